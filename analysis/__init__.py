@@ -1,0 +1,1 @@
+"""Analysis of soilbag DEM runs: envelopes, bag tension, comparison with theory."""
