@@ -1,0 +1,251 @@
+"""Parameters as frozen dataclasses, loaded from the one presets file.
+
+``load_preset(name)`` returns a :class:`Preset`: the shared physics (geometry,
+Table 1 contacts, bag law) with the preset's explicit coarsening applied, and the
+preset's numerical settings.  Every value is checked; a missing, unknown,
+mistyped or out-of-range key raises :class:`ParameterError` with one line naming
+the key, the value and what is accepted.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import tomllib
+from dataclasses import dataclass, fields
+
+PRESETS_FILE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "presets.toml")
+PAIRS = ("particle_particle", "bag_bag", "particle_bag", "particle_wall", "bag_wall")
+
+
+class ParameterError(ValueError):
+    """Bad parameter: the message is one line, fit to print as it is."""
+
+
+@dataclass(frozen=True)
+class Geometry:
+    bag_width_m: float
+    bag_height_m: float
+    corner_radius_m: float
+    discs_per_bag: int
+    d_min_m: float
+    d_max_m: float
+    size_exponent: float
+    bag_particles: int
+    bag_particle_diameter_m: float
+    specimen_width_m: float
+    specimen_height_m: float
+    min_clearance_m: float
+    fill_area_fraction: float
+    growth_start: float
+    thickness_m: float
+
+    # short names used by bagmodel.geometry
+    bag_width = property(lambda s: s.bag_width_m)
+    bag_height = property(lambda s: s.bag_height_m)
+    corner_radius = property(lambda s: s.corner_radius_m)
+    d_min = property(lambda s: s.d_min_m)
+    d_max = property(lambda s: s.d_max_m)
+    bag_particle_diameter = property(lambda s: s.bag_particle_diameter_m)
+    specimen_width = property(lambda s: s.specimen_width_m)
+    specimen_height = property(lambda s: s.specimen_height_m)
+    min_clearance = property(lambda s: s.min_clearance_m)
+
+
+@dataclass(frozen=True)
+class PairContact:
+    """Linear spring-dashpot + Coulomb contact of one pair of kinds (per unit thickness)."""
+    kn: float      # N/m/m
+    ks: float      # N/m/m
+    eta_n: float   # N s/m/m
+    eta_s: float   # N s/m/m
+    mu: float      # friction coefficient
+
+
+@dataclass(frozen=True)
+class Contacts:
+    density_kg_per_m3: float
+    particle_particle: PairContact
+    bag_bag: PairContact
+    particle_bag: PairContact
+    particle_wall: PairContact
+    bag_wall: PairContact
+
+
+@dataclass(frozen=True)
+class BagLaw:
+    link_kn: float                   # N/m/m
+    link_eta_n: float                # N s/m/m
+    tensile_strength_N_per_m: float  # link force (per m thickness) at which a link breaks
+
+
+@dataclass(frozen=True)
+class Numerics:
+    description: str
+    size_scale: float
+    bag_density_scale: float
+    damping_scale: float
+    stiffness_scale: float
+    dt_safety: float
+    dt_s: float
+    loading_rate_m_per_s: float
+    eps1_max: float
+    record_every: int
+    growth_steps: int
+    growth_stop_fraction: float
+    prep_local_damping: float
+    consolidation_max_steps: int
+    unbalanced_tol: float
+    stress_tol: float
+    servo: str
+    servo_tau_steps: int
+    servo_max_vel_m_per_s: float
+    shear_local_damping: float
+    progress_s: float
+
+
+@dataclass(frozen=True)
+class Preset:
+    name: str
+    geometry: Geometry        # after coarsening
+    contacts: Contacts        # after stiffness/damping scaling
+    bag: BagLaw               # after stiffness/damping scaling
+    numerics: Numerics
+    table1: Contacts          # the paper's values, unscaled, for the record
+
+    def as_dict(self):
+        return dataclasses.asdict(self)
+
+
+# accepted ranges: (lo, hi, lo_open, hi_open)
+_RANGES = {
+    "size_scale": (1.0, 10.0, False, False),
+    "bag_density_scale": (0.0, 1e4, True, False),
+    "damping_scale": (0.0, 10.0, False, False),
+    "stiffness_scale": (0.0, 10.0, True, False),
+    "dt_safety": (0.0, 1.5, True, False),
+    "dt_s": (0.0, 1e-3, False, False),
+    "loading_rate_m_per_s": (0.0, 100.0, True, False),
+    "eps1_max": (0.0, 0.5, True, False),
+    "prep_local_damping": (0.0, 0.95, False, False),
+    "unbalanced_tol": (0.0, 1.0, True, False),
+    "stress_tol": (0.0, 0.5, True, False),
+    "servo_max_vel_m_per_s": (0.0, 100.0, True, False),
+    "shear_local_damping": (0.0, 0.95, False, False),
+    "progress_s": (0.0, 3600.0, True, False),
+    "fill_area_fraction": (0.0, 0.9, False, False),
+    "growth_start": (0.3, 1.0, False, False),
+    "growth_stop_fraction": (0.0, 10.0, True, False),
+    "size_exponent": (1.0, 10.0, True, False),
+    "mu": (0.0, 10.0, False, False),
+}
+
+
+def _check_value(where, key, value, typ):
+    name = f"{where}.{key}"
+    if typ is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ParameterError(f"{name}={value!r} must be an integer")
+        if value <= 0:
+            raise ParameterError(f"{name}={value} must be a positive integer")
+        return value
+    if typ is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ParameterError(f"{name}={value!r} must be a number")
+        value = float(value)
+        if not math.isfinite(value):
+            raise ParameterError(f"{name}={value} must be finite")
+        if key in _RANGES:
+            lo, hi, lo_open, hi_open = _RANGES[key]
+            bad = value < lo or value > hi or (lo_open and value == lo) or (hi_open and value == hi)
+            if bad:
+                lb, rb = ("(" if lo_open else "["), (")" if hi_open else "]")
+                raise ParameterError(f"{name}={value} is outside the accepted range {lb}{lo}, {hi}{rb}")
+        elif key in ("ks", "eta_n", "eta_s"):
+            if value < 0:
+                raise ParameterError(f"{name}={value} must be >= 0")
+        elif value <= 0:
+            raise ParameterError(f"{name}={value} must be > 0")
+        return value
+    if typ is str:
+        if not isinstance(value, str):
+            raise ParameterError(f"{name}={value!r} must be a string")
+        return value
+    raise TypeError(typ)
+
+
+def _build(cls, table, where):
+    if not isinstance(table, dict):
+        raise ParameterError(f"{where} must be a table of keys, got {table!r}")
+    names = [f.name for f in fields(cls)]
+    for key in table:
+        if key not in names:
+            raise ParameterError(f"{where}.{key} is not a known key (accepted: {', '.join(names)})")
+    kw = {}
+    for f in fields(cls):
+        if f.name not in table:
+            raise ParameterError(f"{where}.{f.name} is missing from the presets file")
+        typ = {"float": float, "int": int, "str": str, "PairContact": PairContact}[f.type]
+        if typ is PairContact:
+            kw[f.name] = _build(PairContact, table[f.name], f"{where}.{f.name}")
+        else:
+            kw[f.name] = _check_value(where, f.name, table[f.name], typ)
+    return cls(**kw)
+
+
+def read_presets(path=PRESETS_FILE):
+    """The raw presets file as a dict (TOML)."""
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise ParameterError(f"presets file {path} does not exist") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"presets file {path} is not valid TOML: {exc}") from None
+
+
+def preset_names(path=PRESETS_FILE):
+    return sorted(read_presets(path).get("presets", {}))
+
+
+def load_preset(name, path=PRESETS_FILE, overrides=None):
+    """Load preset ``name``; ``overrides`` is a dict of Numerics keys to replace.
+
+    Coarsening by ``size_scale`` k: disc and bag-particle diameters x k, discs per
+    bag / k², bag particles / k (the gap between bag particles keeps its ratio to
+    the smallest disc).  ``stiffness_scale`` multiplies every k (contacts and links),
+    ``damping_scale`` every η.
+    """
+    raw = read_presets(path)
+    presets = raw.get("presets", {})
+    if name not in presets:
+        raise ParameterError(f"preset={name!r} is not defined (accepted: {', '.join(sorted(presets))})")
+    for section in ("geometry", "contacts", "bag"):
+        if section not in raw:
+            raise ParameterError(f"[{section}] is missing from the presets file {path}")
+    table = dict(presets[name])
+    for k, v in (overrides or {}).items():
+        if k not in table:
+            raise ParameterError(f"override {k} is not a preset key")
+        table[k] = v
+    num = _build(Numerics, table, f"presets.{name}")
+    if num.servo not in ("pi", "tsc"):
+        raise ParameterError(f"presets.{name}.servo={num.servo!r} is not accepted (accepted: pi, tsc)")
+    geom = _build(Geometry, raw["geometry"], "geometry")
+    table1 = _build(Contacts, raw["contacts"], "contacts")
+    bag = _build(BagLaw, raw["bag"], "bag")
+    k = num.size_scale
+    geom = dataclasses.replace(
+        geom,
+        d_min_m=geom.d_min_m * k, d_max_m=geom.d_max_m * k,
+        discs_per_bag=max(1, int(round(geom.discs_per_bag / k ** 2))),
+        bag_particles=max(8, int(round(geom.bag_particles / k))),
+        bag_particle_diameter_m=geom.bag_particle_diameter_m * k)
+    fs, fd = num.stiffness_scale, num.damping_scale
+    scaled = {p: dataclasses.replace(getattr(table1, p), kn=getattr(table1, p).kn * fs,
+                                     ks=getattr(table1, p).ks * fs,
+                                     eta_n=getattr(table1, p).eta_n * fd,
+                                     eta_s=getattr(table1, p).eta_s * fd) for p in PAIRS}
+    contacts = Contacts(density_kg_per_m3=table1.density_kg_per_m3, **scaled)
+    bag = dataclasses.replace(bag, link_kn=bag.link_kn * fs, link_eta_n=bag.link_eta_n * fd)
+    return Preset(name=name, geometry=geom, contacts=contacts, bag=bag, numerics=num, table1=table1)

@@ -1,0 +1,124 @@
+"""Run outputs: strength from a record series, atomic files, provenance (no YADE)."""
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import subprocess
+import tempfile
+
+import numpy as np
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def failure_point(deviator, broken_links):
+    """Strength of a run (DESIGN §1): index of failure and its kind.
+
+    deviator: (n,) deviator (σ1 − σ3) per record; broken_links: (n,) cumulative
+    broken links.  If links break and the deviator never again exceeds its value at
+    the first break, failure is "bag_break" at the largest deviator up to that
+    record; otherwise "peak", the largest deviator of the run.
+    Returns (index, kind); (None, None) for an empty series.
+    """
+    dev = np.asarray(deviator, float)
+    brk = np.asarray(broken_links)
+    if dev.size == 0:
+        return None, None
+    first = np.flatnonzero(brk > brk[0])
+    if first.size:
+        ib = int(first[0])
+        if dev[ib:].max() <= dev[ib] or ib == dev.size - 1:
+            return int(np.argmax(dev[: ib + 1])), "bag_break"
+        # deviator dropped at the break and never recovered beyond the pre-break maximum
+        pre = dev[: ib + 1].max()
+        if dev[ib + 1:].max() <= pre:
+            return int(np.argmax(dev[: ib + 1])), "bag_break"
+    return int(np.argmax(dev)), "peak"
+
+
+def atomic_write_text(path, text):
+    """Write text to path via a temporary file in the same folder and a rename."""
+    folder = os.path.dirname(os.path.abspath(path))
+    os.makedirs(folder, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=os.path.basename(path))
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _clean(obj):
+    """JSON-safe copy: numpy scalars to Python, NaN/inf to None."""
+    if isinstance(obj, dict):
+        return {str(k): _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _clean(obj.tolist())
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        v = float(obj)
+        return v if math.isfinite(v) else None
+    return obj
+
+
+def write_json(path, data):
+    atomic_write_text(path, json.dumps(_clean(data), indent=2, sort_keys=True) + "\n")
+
+
+def write_csv(path, columns, header_comment=None):
+    """Write dict name -> sequence as CSV (atomic). Optional '# ...' first line."""
+    names = list(columns)
+    n = len(columns[names[0]]) if names else 0
+    buf = io.StringIO()
+    if header_comment:
+        buf.write("# " + header_comment + "\n")
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(names)
+    for i in range(n):
+        w.writerow([_fmt(columns[c][i]) for c in names])
+    atomic_write_text(path, buf.getvalue())
+
+
+def _fmt(v):
+    if isinstance(v, (float, np.floating)):
+        return repr(float(v))
+    return v
+
+
+def read_csv(path):
+    """Read a CSV written by :func:`write_csv` into dict name -> numpy array."""
+    with open(path) as fh:
+        lines = [ln for ln in fh if not ln.startswith("#")]
+    rows = list(csv.reader(lines))
+    if not rows:
+        return {}
+    names, data = rows[0], rows[1:]
+    out = {}
+    for j, n in enumerate(names):
+        col = [r[j] for r in data]
+        try:
+            out[n] = np.array([float(x) for x in col])
+        except ValueError:
+            out[n] = np.array(col)
+    return out
+
+
+def git_revision():
+    """(revision, dirty) of the project checkout; ('unknown', None) outside git."""
+    try:
+        rev = subprocess.run(["git", "-C", REPO, "rev-parse", "HEAD"], capture_output=True,
+                             text=True, timeout=10).stdout.strip()
+        st = subprocess.run(["git", "-C", REPO, "status", "--porcelain", "--untracked-files=no"],
+                            capture_output=True, text=True, timeout=10).stdout.strip()
+        return (rev or "unknown"), (bool(st) if rev else None)
+    except (OSError, subprocess.SubprocessError):
+        return "unknown", None

@@ -1,0 +1,138 @@
+"""Biaxial compression of stacked soilbags at inclination delta (one case).
+
+    yade -n yade_scripts/biaxial.py --delta 30 --sigma3 100 --preset fast --out results/fast/d30_s100
+    yade -n yade_scripts/biaxial.py --delta 0 --sigma3 100 --bags 0      # unbagged calibration
+
+Writes series.csv, summary.json, profiles.csv and contacts_final.npz into --out
+(DESIGN §3).  Exit status: 0 on success, 2 on bad input, 3 when the run blew up
+(the message says how; partial outputs are kept, status "blowup"), 1 otherwise.
+"""
+import argparse
+import math
+import os
+import sys
+import time
+import traceback
+
+# under yade, __file__ is /usr/bin/yade and sys.argv[0] is this script
+_me = __file__ if __file__.endswith(".py") else sys.argv[0]
+HERE = os.path.dirname(os.path.abspath(_me))
+ROOT = os.path.dirname(HERE)
+for p in (ROOT, HERE):
+    if p not in sys.path:
+        sys.path.insert(0, p)
+
+from bagmodel.parameters import ParameterError, load_preset, preset_names  # noqa: E402
+
+
+def finish(code):
+    """Exit with ``code`` whether run as `yade -n script.py` or `yade -n -x script.py`."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
+
+
+class ArgError(Exception):
+    pass
+
+
+class Parser(argparse.ArgumentParser):
+    def error(self, message):
+        raise ArgError(message)
+
+
+def number(name, lo, hi, lo_open=False):
+    def conv(text):
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name}={text!r} is not a number") from None
+        if not math.isfinite(v) or v < lo or v > hi or (lo_open and v == lo):
+            raise argparse.ArgumentTypeError(
+                f"{name}={text} is outside the accepted range {'(' if lo_open else '['}{lo:g}, {hi:g}]")
+        return v
+    return conv
+
+
+def integer(name, allowed=None, lo=None):
+    def conv(text):
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name}={text!r} is not an integer") from None
+        if allowed is not None and v not in allowed:
+            raise argparse.ArgumentTypeError(
+                f"{name}={v} is not accepted (accepted: {', '.join(map(str, allowed))})")
+        if lo is not None and v < lo:
+            raise argparse.ArgumentTypeError(f"{name}={v} must be >= {lo}")
+        return v
+    return conv
+
+
+def make_parser():
+    ap = Parser(prog="yade -n yade_scripts/biaxial.py",
+                description="DEM biaxial test on stacked soilbags inclined at delta (paper §4.3).")
+    ap.add_argument("--delta", type=number("--delta", 0, 90), required=True,
+                    help="bag inclination δ to σ1, degrees in [0, 90]")
+    ap.add_argument("--sigma3", type=number("--sigma3", 0, 10000), required=True,
+                    help="confining stress σ3, kPa in [0, 10000]; 0 = unconfined (no side walls, no fill)")
+    ap.add_argument("--preset", default="fast",
+                    help="numerical preset in bagmodel/presets.toml (default fast; smoke, fast, paper)")
+    ap.add_argument("--out", default=None,
+                    help="output folder (default results/<preset>/d<delta>_s<sigma3>[_bagsN])")
+    ap.add_argument("--bags", type=integer("--bags", allowed=(0, 1, 3)), default=3,
+                    help="number of bags: 3 (default), 1, or 0 (unbagged calibration of the fill)")
+    ap.add_argument("--seed", type=integer("--seed", lo=0), default=1, help="packing seed (default 1)")
+    return ap
+
+
+def default_out(preset, delta, sigma3, bags):
+    from bagmodel.cases import case_dir
+    return case_dir(preset, delta, sigma3, bags)
+
+
+def parse(argv):
+    ap = make_parser()
+    if any(a in ("-h", "--help") for a in argv):
+        ap.print_help()
+        finish(0)
+    args = ap.parse_args(argv)
+    names = preset_names()
+    if args.preset not in names:
+        raise ArgError(f"--preset={args.preset!r} is not defined (accepted: {', '.join(names)})")
+    if args.sigma3 == 0 and args.bags == 0:
+        raise ArgError("--sigma3=0 with --bags=0 is an unconfined test of loose fill, which has no "
+                       "strength; use --bags 1 or 3, or sigma3 > 0")
+    preset = load_preset(args.preset)
+    if args.out is None:
+        args.out = default_out(args.preset, args.delta, args.sigma3, args.bags)
+    try:
+        os.makedirs(args.out, exist_ok=True)
+        probe = os.path.join(args.out, ".write-test")
+        with open(probe, "w") as fh:
+            fh.write("ok")
+        os.unlink(probe)
+    except OSError as exc:
+        raise ArgError(f"--out={args.out!r} cannot be written ({exc.strerror})") from None
+    return args, preset
+
+
+def main(argv):
+    try:
+        args, preset = parse(argv)
+    except (ArgError, ParameterError) as exc:
+        print(f"biaxial.py: error: {exc}", file=sys.stderr)
+        finish(2)
+    from run_case import run_case
+    code = run_case(args, preset)
+    finish(code)
+
+
+if __name__ == "__main__":
+    try:
+        main(sys.argv[1:])
+    except SystemExit as exc:  # argparse or a library calling sys.exit
+        finish(exc.code if isinstance(exc.code, int) else 1)
+    except BaseException:
+        traceback.print_exc()
+        finish(1)

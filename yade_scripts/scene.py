@@ -1,0 +1,540 @@
+"""The biaxial test on stacked soilbags as a YADE scene (paper §4.3, DESIGN §1).
+
+``BiaxialTest`` builds the scene for one case and runs its phases: growth of the
+discs inside fixed bag outlines and walls, isotropic consolidation to σ3 with
+frictionless discs, friction restored, then shear: bottom wall fixed, top wall
+lowered at the preset's rate, side walls held at σ3 by YADE's
+TriaxialStressController.  Records follow the output contract (DESIGN §3).
+"""
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+if ROOT not in sys.path:
+    sys.path.insert(0, ROOT)
+
+import numpy as np  # noqa: E402
+from matplotlib.path import Path  # noqa: E402
+
+from bagmodel import contacts as ct  # noqa: E402
+from bagmodel import geometry  # noqa: E402
+from bagmodel import yade_adapter as ya  # noqa: E402
+from bagmodel.records import failure_point  # noqa: E402
+
+from yade import O, Vector3, utils  # noqa: E402
+from yade.wrapper import (ForceResetter, InsertionSortCollider, Bo1_Sphere_Aabb,  # noqa: E402
+                          Bo1_Box_Aabb, InteractionLoop, Ig2_Sphere_Sphere_ScGeom,
+                          Ig2_Box_Sphere_ScGeom, Ip2_ViscElMat_ViscElMat_ViscElPhys,
+                          Law2_ScGeom_ViscElPhys_Basic, NewtonIntegrator, PyRunner,
+                          TriaxialStressController)
+
+PROFILE_STRAINS = (0.02, 0.04, 0.08, 0.15)
+WALL_THICKNESS = 0.05
+
+
+class BlowUp(RuntimeError):
+    """The simulation became unphysical; the message says how."""
+
+
+class BiaxialTest:
+    def __init__(self, preset, delta_deg, sigma3_kPa, n_bags=3, seed=1, log=print):
+        self.p = preset
+        self.delta = float(delta_deg)
+        self.sigma3 = float(sigma3_kPa) * 1e3          # Pa
+        self.n_bags = int(n_bags)
+        self.seed = int(seed)
+        self.log = log
+        self.unconfined = self.sigma3 == 0.0
+        self.records = {k: [] for k in (
+            "step", "time_s", "eps1", "eps_v", "sigma1_kPa", "sigma3_kPa", "sigma3_left_kPa",
+            "sigma3_right_kPa", "deviator_kPa", "T_mid_N_per_m", "broken_links",
+            "unbalanced_force", "inertial_number", "kinetic_energy_J")}
+        for k in range(self.n_bags):
+            self.records[f"T_bag{k}_N_per_m"] = []
+        self.profiles = []
+        self.phase_steps = {}
+        self.wall_start = time.time()
+
+    # ------------------------------------------------------------------ build
+    def build(self):
+        p, g = self.p, self.p.geometry
+        O.reset()
+        self.dt = ct.time_step(p)
+        with_fill = not self.unconfined
+        self.layout = geometry.build_specimen(g, self.n_bags, self.delta, self.seed, with_fill=with_fill)
+        L = self.layout
+        mats = ya.make_materials(p)
+        self.mats = mats
+        t = g.thickness_m
+        rho = p.contacts.density_kg_per_m3
+        self.rho_bag = rho * p.numerics.bag_density_scale
+        self.walls = ya.add_walls(L.width, L.height, mats["wall"], sides=not self.unconfined,
+                                  wall_thickness=WALL_THICKNESS, depth=t)
+        s = L.growth_start
+        self.disc_ids, self.disc_radius = [], []
+        self.bag_disc_ids = []
+        for b in L.bags:
+            ids = [ya.add_disc(x, y, r * s, mats["particle"], rho, t) for (x, y), r in zip(b.discs, b.disc_radii)]
+            self.bag_disc_ids.append(ids)
+            self.disc_ids += ids
+            self.disc_radius += list(b.disc_radii)
+        self.fill_ids = [ya.add_disc(x, y, r * s, mats["particle"], rho, t)
+                         for (x, y), r in zip(L.fill, L.fill_radii)]
+        self.disc_ids += self.fill_ids
+        self.disc_radius += list(L.fill_radii)
+        self.bag_particle_ids = []
+        for b in L.bags:
+            ids = [ya.add_disc(x, y, L.bag_particle_radius, mats["bag"], self.rho_bag, t, dynamic=False)
+                   for x, y in b.outline]
+            self.bag_particle_ids.append(ids)
+        engines = [
+            ForceResetter(),
+            InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Box_Aabb()], label="collider"),
+            InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Box_Sphere_ScGeom()],
+                            [Ip2_ViscElMat_ViscElMat_ViscElPhys()],
+                            [Law2_ScGeom_ViscElPhys_Basic()]),
+        ]
+        self.servo = None
+        self.tsc = None
+        if not self.unconfined and p.numerics.servo == "pi":
+            w = self.walls
+            loaded = {"left": self.loaded_height, "right": self.loaded_height,
+                      "top": self.loaded_width, "bottom": self.loaded_width}
+            self.servo = ya.WallServo(
+                {"left": (w["left"], 0, -1), "right": (w["right"], 0, 1),
+                 "bottom": (w["bottom"], 1, -1), "top": (w["top"], 1, 1)},
+                goal_Pa=self.sigma3, tau_steps=p.numerics.servo_tau_steps,
+                max_vel=p.numerics.servo_max_vel_m_per_s, length_of=lambda n: loaded[n](),
+                thickness=g.thickness_m, kn_min=ct.pair_table(p.contacts, g.thickness_m)["particle_wall"]["kn"])
+            self.servo.active = {n: False for n in self.servo.walls}
+            ya.register("servo", self.servo)
+            engines.append(PyRunner(command="_soilbag_objects['servo'].step()", iterPeriod=1, label="servo"))
+        elif not self.unconfined:
+            w = self.walls
+            self.tsc = TriaxialStressController(
+                wall_left_id=w["left"], wall_right_id=w["right"], wall_bottom_id=w["bottom"],
+                wall_top_id=w["top"], wall_back_id=w["back"], wall_front_id=w["front"],
+                wall_back_activated=False, wall_front_activated=False,
+                thickness=WALL_THICKNESS, internalCompaction=False, stressMask=3,
+                goal1=-self.sigma3, goal2=-self.sigma3, goal3=0.0,
+                max_vel=p.numerics.servo_max_vel_m_per_s, computeStressStrainInterval=1,
+                label="tsc", dead=True)
+            engines.append(self.tsc)
+        if self.n_bags:
+            self.links = ya.BagLinks(self.bag_particle_ids, [b.link_rest_length for b in L.bags],
+                                     p.bag.link_kn * t, p.bag.link_eta_n * t,
+                                     p.bag.tensile_strength_N_per_m * t)
+            ya.register("bag_links", self.links)
+            self.links.active = False
+            engines.append(PyRunner(command="_soilbag_objects['bag_links'].step()", iterPeriod=1,
+                                    label="bagLinkEngine"))
+        else:
+            self.links = None
+        meter_walls = {"top": (self.walls["top"], 1, 1), "bottom": (self.walls["bottom"], 1, -1)}
+        if not self.unconfined:
+            meter_walls.update(left=(self.walls["left"], 0, -1), right=(self.walls["right"], 0, 1))
+        self.meter = ya.WallStressMeter(meter_walls)
+        ya.register("meter", self.meter)
+        self.top_driver = ya.TopWallDriver(self.walls["top"])
+        ya.register("top_wall", self.top_driver)
+        engines.append(PyRunner(command="_soilbag_objects['top_wall'].step()", iterPeriod=1,
+                                label="topWallDriver"))
+        # after the interaction loop the forces of this step are complete
+        engines.insert(3, PyRunner(command="_soilbag_objects['meter'].step()", iterPeriod=1, label="meter"))
+        self.newton = NewtonIntegrator(damping=p.numerics.prep_local_damping, gravity=(0, 0, 0),
+                                       label="newton")
+        engines.append(self.newton)
+        O.engines = engines
+        O.dt = self.dt
+        self.interior_paths = None
+        n_bp = sum(len(i) for i in self.bag_particle_ids)
+        self.log(f"scene: {len(self.disc_ids)} discs ({len(self.fill_ids)} fill), {n_bp} bag particles, "
+                 f"{self.n_bags} bags, delta={self.delta:g} deg, sigma3={self.sigma3 / 1e3:g} kPa; "
+                 f"area fraction bag {L.area_fraction_bag:.3f} fill {L.area_fraction_fill:.3f}; "
+                 f"dt={self.dt:.3e} s")
+
+    # ------------------------------------------------------------------ helpers
+    def wall_pos(self, name):
+        return O.bodies[self.walls[name]].state.pos
+
+    def box(self):
+        """(width, height) in m between the inner faces of the walls (or the bag extent)."""
+        h = self.wall_pos("top")[1] - self.wall_pos("bottom")[1] - WALL_THICKNESS
+        if self.unconfined:
+            w = self.free_width()
+        else:
+            w = self.wall_pos("right")[0] - self.wall_pos("left")[0] - WALL_THICKNESS
+        return w, h
+
+    def loaded_height(self):
+        return self.box()[1]
+
+    def loaded_width(self):
+        return self.box()[0]
+
+    def free_width(self):
+        xs = [O.bodies[i].state.pos[0] for ids in self.bag_particle_ids for i in ids]
+        return max(xs) - min(xs)
+
+    def stresses(self):
+        """(σ1, σ3_left, σ3_right) in Pa from the wall forces (compression positive)."""
+        t = self.p.geometry.thickness_m
+        w, h = self.box()
+        f_top = O.forces.f(self.walls["top"])[1]
+        f_bot = O.forces.f(self.walls["bottom"])[1]
+        s1 = 0.5 * (f_top - f_bot) / (w * t)
+        if self.unconfined:
+            return s1, 0.0, 0.0
+        sl = -O.forces.f(self.walls["left"])[0] / (h * t)
+        sr = O.forces.f(self.walls["right"])[0] / (h * t)
+        return s1, sl, sr
+
+    def mean_stresses(self):
+        """(σ1, σ3_left, σ3_right) in Pa averaged over the steps since the last call."""
+        F = self.meter.take_mean_forces()
+        if F is None:
+            return self.stresses()
+        t = self.p.geometry.thickness_m
+        w, h = self.box()
+        s1 = 0.5 * (F["top"] + F["bottom"]) / (w * t)
+        if self.unconfined:
+            return s1, 0.0, 0.0
+        return s1, F["left"] / (h * t), F["right"] / (h * t)
+
+    def grow(self):
+        """Grow the discs from growth_start·r towards r, bag outlines and walls fixed, frictionless.
+
+        Each group (the interior of each bag, and the fill) grows by equal steps
+        until it reaches full size or its pressure on the fixed boundary exceeds
+        growth_stop_fraction x σ3 (10 kPa when unconfined): a jammed group stops
+        short of full size instead of being forced into large overlaps.  The final
+        scale of each group is reported (growth_scale in the summary).
+        """
+        p = self.p.numerics
+        self.set_friction(False)
+        n_inc = 40
+        s0 = self.layout.growth_start
+        t, rho = self.p.geometry.thickness_m, self.p.contacts.density_kg_per_m3
+        groups = [("bag%d" % k, ids) for k, ids in enumerate(self.bag_disc_ids)]
+        if self.fill_ids:
+            groups.append(("fill", self.fill_ids))
+        radius = dict(zip(self.disc_ids, self.disc_radius))
+        scale = {g: s0 for g, _ in groups}
+        growing = {g: True for g, _ in groups}
+        p_stop = p.growth_stop_fraction * (self.sigma3 if self.sigma3 > 0 else 1e4)
+        per = max(1, p.growth_steps // (n_inc + 5))
+        for k in range(1, n_inc + 1):
+            for g, ids in groups:
+                if not growing[g]:
+                    continue
+                scale[g] = s0 + (1 - s0) * k / n_inc
+                for i in ids:
+                    ya.set_disc_radius(O.bodies[i], radius[i] * scale[g], rho, t)
+            # the collider does not see radius changes: force new bounds and a full sort
+            O.engines[1].doSort = True
+            # pressure = the least of three samples: rattling impacts are spikes, jamming persists
+            samples = {g: [] for g, _ in groups}
+            for _ in range(3):
+                self.run(max(1, per // 3), "growth")
+                for g, _ids in groups:
+                    if growing[g]:
+                        samples[g].append(self.group_pressure(g))
+            for g, _ids in groups:
+                if growing[g]:
+                    pg = min(samples[g])
+                    if os.environ.get("SOILBAG_DEBUG"):
+                        self.log(f"growth {k} {g} scale {scale[g]:.3f} p {pg:.0f} Pa")
+                    growing[g] = pg <= p_stop
+            if not any(growing.values()):
+                break
+        self.run(per * 5, "growth")
+        self.growth_scale = scale
+        self.growth_pressure_kPa = {g: self.group_pressure(g) / 1e3 for g, _ in groups}
+        self.log("growth: final scale " + ", ".join(f"{g} {v:.3f}" for g, v in scale.items()) +
+                 "; boundary pressure " + ", ".join(f"{g} {v:.1f} kPa" for g, v in
+                                                    self.growth_pressure_kPa.items()))
+        self.check_sane("growth")
+
+    def group_pressure(self, group):
+        """Mean pressure (Pa) of a group of discs on its fixed boundary.
+
+        A bag: Σ|F| on its bag particles / (outline length · t).  The fill: mean
+        normal stress on the four walls.
+        """
+        t = self.p.geometry.thickness_m
+        if group == "fill":
+            s1, sl, sr = self.stresses()
+            return (s1 + 0.5 * (sl + sr)) / 2
+        k = int(group[3:])
+        ids = self.bag_particle_ids[k]
+        f = sum(O.forces.f(i).norm() for i in ids)
+        return f / (float(np.sum(self.layout.bags[k].link_rest_length)) * t)
+
+    def set_friction(self, on):
+        """Friction of discs and walls: Table 1 μ (on) or zero (preparation)."""
+        mu = self.p.contacts.particle_particle.mu if on else 0.0
+        angle = math.atan(mu)
+        for kind in ("particle", "wall"):
+            O.materials[self.mats[kind]].frictionAngle = angle
+        bag_ids = set(i for ids in self.bag_particle_ids for i in ids)
+        tan = math.tan(angle)
+        for i in O.interactions:
+            if not i.isReal:
+                continue
+            if i.id1 in bag_ids or i.id2 in bag_ids:
+                continue
+            i.phys.tangensOfFrictionAngle = tan
+
+    def release_bags(self):
+        for ids in self.bag_particle_ids:
+            for i in ids:
+                b = O.bodies[i]
+                b.dynamic = True
+                b.state.blockedDOFs = "zXYZ"
+                b.state.vel = Vector3(0, 0, 0)
+        if self.links:
+            self.links.active = True
+        # interior discs are inside their own bag's polygon: checked during the run
+        self.interior_paths = True
+
+    def run(self, n, phase):
+        O.run(int(n), True)
+        self.phase_steps[phase] = self.phase_steps.get(phase, 0) + int(n)
+
+    # ------------------------------------------------------------------ phases
+    def consolidate(self):
+        """Isotropic consolidation to σ3 (frictionless), then friction restored."""
+        p = self.p.numerics
+        if self.n_bags:
+            self.release_bags()
+        if self.unconfined:
+            self.seat_unconfined()
+            return
+        if self.tsc is not None:
+            self.tsc.dead = False
+            self.tsc.stressMask = 3
+        else:
+            self.servo.active = {n: True for n in self.servo.walls}
+        chunk = 500
+        done = 0
+        friction_on = False
+        while True:
+            self.run(chunk, "consolidation")
+            done += chunk
+            s1, sl, sr = self.stresses()
+            err = max(abs(s1 - self.sigma3), abs(sl - self.sigma3), abs(sr - self.sigma3)) / self.sigma3
+            unb = utils.unbalancedForce()
+            self.check_sane("consolidation")
+            if err < p.stress_tol and unb < p.unbalanced_tol:
+                if friction_on:
+                    break
+                self.set_friction(True)
+                friction_on = True
+                self.log(f"consolidated (frictionless) after {done} steps: stress error {err:.3%}, "
+                         f"unbalanced {unb:.3g}; friction restored")
+                continue
+            if done >= p.consolidation_max_steps:
+                if not friction_on:
+                    self.set_friction(True)
+                self.log(f"warning: consolidation stopped at {done} steps with stress error {err:.2%}, "
+                         f"unbalanced force {unb:.3g} (targets {p.stress_tol:.2%}, {p.unbalanced_tol})")
+                break
+        self.log(f"consolidation done after {done} steps: sigma1={s1 / 1e3:.2f} kPa "
+                 f"sigma3={0.5 * (sl + sr) / 1e3:.2f} kPa unbalanced={unb:.3g}")
+
+    def seat_unconfined(self):
+        """Unconfined test: bring top and bottom walls to the bags, no side support."""
+        self.set_friction(True)
+        ys = [O.bodies[i].state.pos[1] for ids in self.bag_particle_ids for i in ids]
+        r = self.layout.bag_particle_radius
+        top, bot = O.bodies[self.walls["top"]], O.bodies[self.walls["bottom"]]
+        top.state.pos = Vector3(0, max(ys) + r + WALL_THICKNESS / 2, 0)
+        bot.state.pos = Vector3(0, min(ys) - r - WALL_THICKNESS / 2, 0)
+        self.run(max(500, self.p.numerics.growth_steps // 4), "consolidation")
+        self.check_sane("consolidation")
+
+    def shear(self, progress=None):
+        """Lower the top wall at the preset rate to ε1 = eps1_max; side walls hold σ3."""
+        p = self.p.numerics
+        self.newton.damping = p.shear_local_damping
+        if self.servo is not None:
+            self.servo.active["top"] = self.servo.active["bottom"] = False
+            for name in ("top", "bottom"):
+                O.bodies[self.walls[name]].state.vel = Vector3(0, 0, 0)
+        if self.tsc is not None:
+            self.tsc.stressMask = 1
+            self.tsc.wall_top_activated = False
+            self.tsc.wall_bottom_activated = False
+            for name in ("top", "bottom"):
+                O.bodies[self.walls[name]].state.vel = Vector3(0, 0, 0)
+        if self.links:
+            self.links.new_breaks = 0
+            self.broken_at_start = self.links.broken()
+        self.w0, self.h0 = self.box()
+        self.area0 = self.w0 * self.h0
+        v = p.loading_rate_m_per_s
+        self.top_driver.velocity = v
+        self.strain_rate = v / self.h0
+        n_total = int(math.ceil(p.eps1_max * self.h0 / (v * self.dt)))
+        self.shear_steps_planned = n_total
+        self.log(f"shear: h0={self.h0:.4f} m w0={self.w0:.4f} m, rate {v} m/s "
+                 f"(strain rate {self.strain_rate:.3g}/s), {n_total} steps to eps1={p.eps1_max:.0%}")
+        self.meter.take_mean_forces()
+        if self.links:
+            self.links.take_mean_tension()
+        self.record()
+        next_profile = 0
+        t_last = time.time()
+        t_start = time.time()
+        done = 0
+        while done < n_total:
+            n = min(p.record_every, n_total - done)
+            self.run(n, "shear")
+            done += n
+            self.record()
+            eps1 = self.records["eps1"][-1]
+            while next_profile < len(PROFILE_STRAINS) and eps1 >= PROFILE_STRAINS[next_profile] - 1e-9:
+                self.save_profile(PROFILE_STRAINS[next_profile])
+                next_profile += 1
+            self.check_sane("shear")
+            now = time.time()
+            if now - t_last >= p.progress_s or done >= n_total:
+                rate = done / max(now - t_start, 1e-9)
+                eta = (n_total - done) / max(rate, 1e-9)
+                self.log(f"progress: eps1={eps1:.4f} deviator={self.records['deviator_kPa'][-1]:.1f} kPa "
+                         f"T_mid={self.records['T_mid_N_per_m'][-1]:.1f} N/m "
+                         f"broken={self.records['broken_links'][-1]} "
+                         f"{rate:.0f} steps/s ETA {eta:.0f} s")
+                t_last = now
+        if next_profile < len(PROFILE_STRAINS):
+            self.save_profile(self.records["eps1"][-1])
+
+    # ------------------------------------------------------------------ records
+    def record(self):
+        """One row of series.csv: wall stresses and tensions are means over the interval."""
+        w, h = self.box()
+        s1, sl, sr = self.mean_stresses()
+        s3 = 0.5 * (sl + sr)
+        eps1 = (self.h0 - h) / self.h0
+        eps_v = (self.area0 - w * h) / self.area0
+        T = self.links.take_mean_tension() if self.links else np.zeros(0)
+        R = self.records
+        R["step"].append(O.iter)
+        R["time_s"].append(O.time)
+        R["eps1"].append(eps1)
+        R["eps_v"].append(eps_v)
+        R["sigma1_kPa"].append(s1 / 1e3)
+        R["sigma3_kPa"].append(s3 / 1e3)
+        R["sigma3_left_kPa"].append(sl / 1e3)
+        R["sigma3_right_kPa"].append(sr / 1e3)
+        R["deviator_kPa"].append((s1 - s3) / 1e3)
+        mid = self.n_bags // 2
+        R["T_mid_N_per_m"].append(float(T[mid]) if self.n_bags else 0.0)
+        for k in range(self.n_bags):
+            R[f"T_bag{k}_N_per_m"].append(float(T[k]))
+        R["broken_links"].append(self.links.broken() if self.links else 0)
+        R["unbalanced_force"].append(utils.unbalancedForce())
+        stress_ref = self.sigma3 if self.sigma3 > 0 else max(0.5 * (s1 + s3), 1.0)
+        R["inertial_number"].append(self.strain_rate * self.d50() * math.sqrt(
+            self.p.contacts.density_kg_per_m3 / stress_ref))
+        R["kinetic_energy_J"].append(utils.kineticEnergy())
+
+    def d50(self):
+        if not hasattr(self, "_d50"):
+            self._d50 = 2 * float(np.median(self.disc_radius))
+        return self._d50
+
+    def save_profile(self, target):
+        """Per-link tension around each bag at the current ε1 (target: the nominal ε1)."""
+        if not self.links:
+            return
+        pos = self.links.read()
+        mid = 0.5 * (pos[self.links.first] + pos[self.links.second])
+        self.profiles.append(dict(eps1_target=float(target), eps1=float(self.records["eps1"][-1]),
+                                  bag=self.links.bag_of_link.copy(), mid=mid,
+                                  tension=self.links.tension.copy(), intact=self.links.intact.copy()))
+
+    # ------------------------------------------------------------------ checks
+    def check_sane(self, phase):
+        """Raise BlowUp on NaN, a kinetic-energy surge, a body outside the walls or an escaped disc."""
+        ke = utils.kineticEnergy()
+        if not math.isfinite(ke):
+            raise BlowUp(f"{phase}: kinetic energy is {ke} at step {O.iter}")
+        s1, sl, sr = self.stresses()
+        if not all(math.isfinite(x) for x in (s1, sl, sr)):
+            raise BlowUp(f"{phase}: wall stress is not finite at step {O.iter}")
+        w, h = self.box()
+        ref = max(self.sigma3, abs(s1), 1e3) * w * h * self.p.geometry.thickness_m
+        # kinetic energy above the elastic work scale sigma*A*0.05 is not quasi-static
+        if ke > 0.05 * ref:
+            raise BlowUp(f"{phase}: kinetic energy {ke:.3g} J exceeds 5% of sigma*A "
+                         f"({0.05 * ref:.3g} J) at step {O.iter}")
+        pos = np.array([(O.bodies[i].state.pos[0], O.bodies[i].state.pos[1]) for i in self.disc_ids])
+        if not np.all(np.isfinite(pos)):
+            raise BlowUp(f"{phase}: NaN particle position at step {O.iter}")
+        ytop = self.wall_pos("top")[1] - WALL_THICKNESS / 2
+        ybot = self.wall_pos("bottom")[1] + WALL_THICKNESS / 2
+        tol = self.p.geometry.d_max_m
+        out = (pos[:, 1] > ytop + tol) | (pos[:, 1] < ybot - tol)
+        if not self.unconfined:
+            xl = self.wall_pos("left")[0] + WALL_THICKNESS / 2
+            xr = self.wall_pos("right")[0] - WALL_THICKNESS / 2
+            out |= (pos[:, 0] > xr + tol) | (pos[:, 0] < xl - tol)
+        if out.any():
+            raise BlowUp(f"{phase}: {int(out.sum())} particles outside the walls at step {O.iter}")
+        if self.links and self.interior_paths:
+            bp = self.links.read()
+            off = 0
+            for k, ids in enumerate(self.bag_disc_ids):
+                n_bp = len(self.bag_particle_ids[k])
+                links_k = self.links.intact[off:off + n_bp]
+                outline = bp[off:off + n_bp]
+                off += n_bp
+                if not links_k.all():
+                    continue  # the bag is open: discs may leave, and broken_links says so
+                inside = Path(outline).contains_points(self._positions(ids))
+                if not inside.all():
+                    raise BlowUp(f"{phase}: {int((~inside).sum())} discs escaped intact bag {k} "
+                                 f"at step {O.iter} (bag particles too far apart or time step too large)")
+
+    def _positions(self, ids):
+        return np.array([(O.bodies[i].state.pos[0], O.bodies[i].state.pos[1]) for i in ids])
+
+    # ------------------------------------------------------------------ results
+    def failure(self):
+        R = self.records
+        i, kind = failure_point(R["deviator_kPa"], R["broken_links"])
+        return i, kind
+
+    def contact_snapshot(self):
+        """Bodies and contact forces at the current state (for the force-network figure)."""
+        ids = self.disc_ids + [i for ids in self.bag_particle_ids for i in ids]
+        kind = np.array(["fill"] * len(self.disc_ids) + ["bag_particle"] * (len(ids) - len(self.disc_ids)),
+                        dtype=object)
+        bag_of = np.full(len(ids), -1)
+        index = {b: j for j, b in enumerate(ids)}
+        for k, dids in enumerate(self.bag_disc_ids):
+            for d in dids:
+                kind[index[d]] = "bag_disc"
+                bag_of[index[d]] = k
+        off = len(self.disc_ids)
+        for k, bids in enumerate(self.bag_particle_ids):
+            bag_of[off:off + len(bids)] = k
+            off += len(bids)
+        xy = np.array([(O.bodies[i].state.pos[0], O.bodies[i].state.pos[1]) for i in ids])
+        r = np.array([O.bodies[i].shape.radius for i in ids])
+        pairs, fn, fs = [], [], []
+        for it in O.interactions:
+            if not it.isReal:
+                continue
+            pairs.append((it.id1, it.id2))
+            fn.append(it.phys.normalForce.norm())
+            fs.append(it.phys.shearForce.norm())
+        return dict(body_id=np.array(ids), kind=kind.astype(str), bag=bag_of, x_m=xy[:, 0], y_m=xy[:, 1],
+                    r_m=r, pairs=np.array(pairs).reshape(-1, 2), fn_N=np.array(fn), fs_N=np.array(fs),
+                    walls=dict(self.walls))
