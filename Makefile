@@ -6,14 +6,24 @@ PRESET  ?= fast
 DELTA   ?= 0
 SIGMA3  ?= 100
 SEED    ?= 1
-RESULTS := results
+BAGS    ?= 3
+RESULTS ?= results
+DELTAS  ?= 0 5 15 30 45
+SIGMA3S ?= 100 200 300
 DEB_PKGS := yade python3-numpy python3-scipy python3-matplotlib python3-pytest \
             python3-nbclient python3-ipykernel python3-nbformat
 
-.PHONY: setup test demo theory-figures case matrix calibration help
+RUN := OMP_NUM_THREADS=1 $(YADE) -n -x yade_scripts/biaxial.py
+
+.PHONY: help setup test demo theory-figures case matrix calibration matrix-status
 
 help:
-	@echo "make demo | test | theory-figures | case DELTA= SIGMA3= PRESET= | matrix PRESET= | calibration PRESET="
+	@echo "make demo                         closed-form demo and figures (the main job, for now)"
+	@echo "make test                         install what is missing, run the test suite"
+	@echo "make case DELTA=0 SIGMA3=100 PRESET=fast [BAGS=3] [SEED=1]"
+	@echo "make matrix PRESET=fast           delta 0,5,15,30,45 x sigma3 100,200,300 + calibration (make -j2 safe)"
+	@echo "make calibration PRESET=fast      unbagged fill at sigma3 100,200,300"
+	@echo "make theory-figures               closed-form figures in results/theory/"
 
 # Installs only what is missing; silent no-op when everything is present.
 setup:
@@ -32,3 +42,36 @@ theory-figures: setup
 
 demo: setup theory-figures
 	$(PY) -m bagmodel.theory --delta 30 --Tv 6400 --B 0.4 --H 0.1 --phi 24
+
+# ---------------------------------------------------------------- DEM runs
+case_dir = $(RESULTS)/$(PRESET)/$(if $(filter 0,$(BAGS)),calib_s$(SIGMA3),d$(DELTA)_s$(SIGMA3)$(if $(filter 3,$(BAGS)),,_bags$(BAGS)))
+
+case: setup
+	$(RUN) --delta $(DELTA) --sigma3 $(SIGMA3) --preset $(PRESET) --bags $(BAGS) --seed $(SEED) --out $(case_dir)
+
+MATRIX_CASES := $(foreach d,$(DELTAS),$(foreach s,$(SIGMA3S),$(RESULTS)/$(PRESET)/d$(d)_s$(s)/summary.json))
+CALIB_CASES  := $(foreach s,$(SIGMA3S),$(RESULTS)/$(PRESET)/calib_s$(s)/summary.json)
+
+# A finished case (summary.json present) is not rerun; a case killed before its
+# summary was written is run again.  Each case logs to its folder's run.log.
+$(RESULTS)/$(PRESET)/d%/summary.json:
+	@mkdir -p $(@D)
+	$(RUN) --delta $(word 1,$(subst _s, ,$*)) --sigma3 $(word 2,$(subst _s, ,$*)) --preset $(PRESET) \
+	  --seed $(SEED) --out $(@D) > $(@D)/stdout.log 2>&1 || { echo "case $(@D) failed: see $(@D)/run.log"; exit 1; }
+
+$(RESULTS)/$(PRESET)/calib_s%/summary.json:
+	@mkdir -p $(@D)
+	$(RUN) --delta 0 --sigma3 $* --bags 0 --preset $(PRESET) --seed $(SEED) --out $(@D) \
+	  > $(@D)/stdout.log 2>&1 || { echo "case $(@D) failed: see $(@D)/run.log"; exit 1; }
+
+matrix: setup
+	@$(MAKE) --no-print-directory -k matrix-cases PRESET=$(PRESET); status=$$?; \
+	$(PY) -m analysis.batch_status $(RESULTS)/$(PRESET); exit $$status
+
+matrix-cases: $(MATRIX_CASES) $(CALIB_CASES)
+
+calibration: setup $(CALIB_CASES)
+	@$(PY) -m analysis.batch_status $(RESULTS)/$(PRESET)
+
+matrix-status:
+	@$(PY) -m analysis.batch_status $(RESULTS)/$(PRESET)

@@ -180,7 +180,8 @@ def _build(cls, table, where):
     names = [f.name for f in fields(cls)]
     for key in table:
         if key not in names:
-            raise ParameterError(f"{where}.{key} is not a known key (accepted: {', '.join(names)})")
+            raise ParameterError(f"{where}.{key}={table[key]!r}: {key} is not a known key "
+                                 f"(accepted: {', '.join(names)})")
     kw = {}
     for f in fields(cls):
         if f.name not in table:
@@ -226,7 +227,10 @@ def load_preset(name, path=PRESETS_FILE, overrides=None):
     table = dict(presets[name])
     for k, v in (overrides or {}).items():
         if k not in table:
-            raise ParameterError(f"override {k} is not a preset key")
+            raise ParameterError(f"override {k}={v!r}: {k} is not a preset key "
+                                 f"(accepted: {', '.join(sorted(table))})")
+        if isinstance(table[k], float) and isinstance(v, int):
+            v = float(v)
         table[k] = v
     num = _build(Numerics, table, f"presets.{name}")
     if num.servo not in ("pi", "tsc"):

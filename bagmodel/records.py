@@ -30,11 +30,8 @@ def failure_point(deviator, broken_links):
     first = np.flatnonzero(brk > brk[0])
     if first.size:
         ib = int(first[0])
-        if dev[ib:].max() <= dev[ib] or ib == dev.size - 1:
-            return int(np.argmax(dev[: ib + 1])), "bag_break"
-        # deviator dropped at the break and never recovered beyond the pre-break maximum
         pre = dev[: ib + 1].max()
-        if dev[ib + 1:].max() <= pre:
+        if ib == dev.size - 1 or dev[ib + 1:].max() <= pre:
             return int(np.argmax(dev[: ib + 1])), "bag_break"
     return int(np.argmax(dev)), "peak"
 

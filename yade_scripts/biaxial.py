@@ -83,7 +83,23 @@ def make_parser():
     ap.add_argument("--bags", type=integer("--bags", allowed=(0, 1, 3)), default=3,
                     help="number of bags: 3 (default), 1, or 0 (unbagged calibration of the fill)")
     ap.add_argument("--seed", type=integer("--seed", lo=0), default=1, help="packing seed (default 1)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="override one numerical key of the preset (e.g. loading_rate_m_per_s=0.5); "
+                         "repeatable; recorded in summary.json")
     return ap
+
+
+def parse_overrides(items):
+    out = {}
+    for item in items:
+        if "=" not in item:
+            raise ArgError(f"--set {item!r} must have the form KEY=VALUE")
+        k, v = item.split("=", 1)
+        try:
+            out[k] = int(v) if v.strip().lstrip("-").isdigit() else float(v)
+        except ValueError:
+            out[k] = v
+    return out
 
 
 def default_out(preset, delta, sigma3, bags):
@@ -103,7 +119,8 @@ def parse(argv):
     if args.sigma3 == 0 and args.bags == 0:
         raise ArgError("--sigma3=0 with --bags=0 is an unconfined test of loose fill, which has no "
                        "strength; use --bags 1 or 3, or sigma3 > 0")
-    preset = load_preset(args.preset)
+    args.overrides = parse_overrides(args.set)
+    preset = load_preset(args.preset, overrides=args.overrides)
     if args.out is None:
         args.out = default_out(args.preset, args.delta, args.sigma3, args.bags)
     try:
@@ -117,7 +134,18 @@ def parse(argv):
     return args, preset
 
 
+def argv_from_batch_table():
+    """Under yade-batch (PARAM_TABLE set, no options given) read this job's table line."""
+    from yade import utils
+    utils.readParamsFromTable(delta=0.0, sigma3=100.0, preset="fast", bags=3, seed=1, noTableOk=False)
+    from yade.params import table
+    return ["--delta", str(table.delta), "--sigma3", str(table.sigma3), "--preset", str(table.preset),
+            "--bags", str(table.bags), "--seed", str(table.seed)]
+
+
 def main(argv):
+    if not argv and os.environ.get("PARAM_TABLE"):
+        argv = argv_from_batch_table()
     try:
         args, preset = parse(argv)
     except (ArgError, ParameterError) as exc:

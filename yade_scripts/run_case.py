@@ -80,7 +80,8 @@ def summarise(test, preset, args, status, message, wall):
              seed=args.seed, status=status, message=message, steps=int(O.iter),
              dt_s=getattr(test, "dt", None), wall_s=wall, git_rev=rev, git_dirty=dirty,
              threads=int(os.environ.get("OMP_NUM_THREADS", "1")),
-             parameters=preset.as_dict(), phase_steps=test.phase_steps)
+             overrides=getattr(args, "overrides", {}), parameters=preset.as_dict(),
+             phase_steps=test.phase_steps, growth_scale=getattr(test, "growth_scale", None))
     if hasattr(test, "layout"):
         L = test.layout
         s["n_bodies"] = len(O.bodies)

@@ -323,14 +323,17 @@ class BiaxialTest:
         chunk = 500
         done = 0
         friction_on = False
+        self.meter.take_mean_forces()
         while True:
             self.run(chunk, "consolidation")
             done += chunk
-            s1, sl, sr = self.stresses()
+            s1, sl, sr = self.mean_stresses()     # means over the chunk, not snapshots
             err = max(abs(s1 - self.sigma3), abs(sl - self.sigma3), abs(sr - self.sigma3)) / self.sigma3
             unb = utils.unbalancedForce()
             self.check_sane("consolidation")
-            if err < p.stress_tol and unb < p.unbalanced_tol:
+            # frictionless stage: the stress target is enough (a frictionless packing
+            # keeps rattling long after it carries the stress); with friction, both
+            if err < p.stress_tol and (unb < p.unbalanced_tol or not friction_on):
                 if friction_on:
                     break
                 self.set_friction(True)
@@ -344,6 +347,8 @@ class BiaxialTest:
                 self.log(f"warning: consolidation stopped at {done} steps with stress error {err:.2%}, "
                          f"unbalanced force {unb:.3g} (targets {p.stress_tol:.2%}, {p.unbalanced_tol})")
                 break
+        self.consolidation_error = err
+        self.consolidation_unbalanced = unb
         self.log(f"consolidation done after {done} steps: sigma1={s1 / 1e3:.2f} kPa "
                  f"sigma3={0.5 * (sl + sr) / 1e3:.2f} kPa unbalanced={unb:.3g}")
 

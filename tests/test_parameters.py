@@ -1,0 +1,293 @@
+"""Tests of bagmodel.parameters: loading, coarsening and error paths of presets.toml.
+
+Expected values come from the presets file read independently with tomllib (or
+typed in where stated).  Bad presets files are made by copying the real file to
+tmp_path and editing one line of its text.
+"""
+
+import math
+import re
+import tomllib
+
+import pytest
+
+from bagmodel import parameters as P
+from bagmodel.parameters import ParameterError, load_preset, preset_names
+
+with open(P.PRESETS_FILE, "rb") as _fh:
+    RAW = tomllib.load(_fh)
+TEXT = open(P.PRESETS_FILE).read()
+PAIRS = ("particle_particle", "bag_bag", "particle_bag", "particle_wall", "bag_wall")
+
+
+# ---------------------------------------------------------------- helpers for bad files
+
+def edit(section, key, new_line, text=TEXT):
+    """Replace the line `key = ...` inside [section] by new_line (None: delete it)."""
+    out, current, done = [], None, False
+    for line in text.splitlines(keepends=True):
+        m = re.match(r"\s*\[([^\]]+)\]", line)
+        if m:
+            current = m.group(1).strip()
+        if current == section and re.match(rf"\s*{re.escape(key)}\s*=", line) and not done:
+            done = True
+            if new_line is not None:
+                out.append(new_line + "\n")
+            continue
+        out.append(line)
+    assert done, f"{section}.{key} not in presets file"
+    return "".join(out)
+
+
+def insert_after_header(section, new_line, text=TEXT):
+    out = []
+    for line in text.splitlines(keepends=True):
+        out.append(line)
+        if line.strip() == f"[{section}]":
+            out.append(new_line + "\n")
+    assert len(out) > len(text.splitlines()), section
+    return "".join(out)
+
+
+def write(tmp_path, text):
+    path = tmp_path / "presets.toml"
+    path.write_text(text)
+    return str(path)
+
+
+def error_of(path, name="smoke", **kw):
+    with pytest.raises(ParameterError) as info:
+        load_preset(name, path=path, **kw)
+    msg = str(info.value)
+    assert "\n" not in msg            # one line, fit to print
+    return msg
+
+
+# ---------------------------------------------------------------- loading
+
+def test_all_presets_load():
+    names = preset_names()
+    assert set(names) == set(RAW["presets"])
+    assert {"smoke", "fast", "paper"} <= set(names)
+    for name in names:
+        p = load_preset(name)
+        assert p.name == name
+        assert p.numerics.description == RAW["presets"][name]["description"]
+        assert p.numerics.servo in ("pi", "tsc")
+        assert isinstance(p.geometry.discs_per_bag, int)
+        d = p.as_dict()
+        assert d["numerics"]["size_scale"] == RAW["presets"][name]["size_scale"]
+
+
+def test_copy_of_real_file_loads_identically(tmp_path):
+    path = write(tmp_path, TEXT)
+    assert load_preset("fast", path=path) == load_preset("fast")
+
+
+def test_table1_kept_unscaled():
+    for name in preset_names():
+        t1 = load_preset(name).table1
+        assert t1.density_kg_per_m3 == RAW["contacts"]["density_kg_per_m3"]
+        for pair in PAIRS:
+            for key, val in RAW["contacts"][pair].items():
+                assert getattr(getattr(t1, pair), key) == pytest.approx(val, rel=1e-15)
+    # and those are the paper's Table 1 k_n (typed in from the paper)
+    t1 = load_preset("paper").table1
+    assert [getattr(t1, p).kn for p in PAIRS] == [9.0e9, 9.0e8, 9.0e8, 1.8e10, 1.8e9]
+
+
+# ---------------------------------------------------------------- coarsening and scaling
+
+@pytest.mark.parametrize("name", ["smoke", "fast", "paper"])
+def test_size_coarsening(name):
+    g0, k = RAW["geometry"], RAW["presets"][name]["size_scale"]
+    g = load_preset(name).geometry
+    assert g.d_min_m == pytest.approx(g0["d_min_m"] * k, rel=1e-14)
+    assert g.d_max_m == pytest.approx(g0["d_max_m"] * k, rel=1e-14)
+    assert g.bag_particle_diameter_m == pytest.approx(g0["bag_particle_diameter_m"] * k, rel=1e-14)
+    assert g.discs_per_bag == round(g0["discs_per_bag"] / k ** 2)
+    assert g.bag_particles == round(g0["bag_particles"] / k)
+    # unchanged by coarsening
+    for key in ("bag_width_m", "bag_height_m", "corner_radius_m", "specimen_width_m",
+                "specimen_height_m", "min_clearance_m", "size_exponent", "fill_area_fraction",
+                "growth_start", "thickness_m"):
+        assert getattr(g, key) == pytest.approx(g0[key], rel=1e-15), key
+
+
+def test_size_coarsening_hand_values():
+    # smoke, k = 2.5: 921/6.25 = 147.4 -> 147 discs; 480/2.5 = 192 bag particles of 2.25 mm
+    g = load_preset("smoke").geometry
+    assert (g.discs_per_bag, g.bag_particles) == (147, 192)
+    assert g.bag_particle_diameter_m == pytest.approx(2.25e-3, rel=1e-12)
+    assert (g.d_min_m, g.d_max_m) == (pytest.approx(0.010), pytest.approx(0.040))
+    # fast, k = 1.5: 921/2.25 = 409.3 -> 409; 480/1.5 = 320
+    g = load_preset("fast").geometry
+    assert (g.discs_per_bag, g.bag_particles) == (409, 320)
+    # paper: unchanged
+    g = load_preset("paper").geometry
+    assert (g.discs_per_bag, g.bag_particles, g.d_min_m) == (921, 480, 0.004)
+
+
+def test_bag_gap_keeps_its_ratio_to_smallest_disc():
+    # gap = perimeter/n_bp - d_bp; perimeter = 2(B+H) - (8 - 2 pi) rc
+    def ratio(g):
+        per = 2 * (g.bag_width_m + g.bag_height_m) - (8 - 2 * math.pi) * g.corner_radius_m
+        return (per / g.bag_particles - g.bag_particle_diameter_m) / g.d_min_m
+    r0 = ratio(load_preset("paper").geometry)
+    for name in ("smoke", "fast"):
+        assert ratio(load_preset(name).geometry) == pytest.approx(r0, rel=0.01), name
+
+
+@pytest.mark.parametrize("name", ["smoke", "fast", "paper"])
+def test_stiffness_and_damping_scaling(name):
+    p = load_preset(name)
+    fs, fd = RAW["presets"][name]["stiffness_scale"], RAW["presets"][name]["damping_scale"]
+    for pair in PAIRS:
+        raw, got = RAW["contacts"][pair], getattr(p.contacts, pair)
+        assert got.kn == pytest.approx(raw["kn"] * fs, rel=1e-14)
+        assert got.ks == pytest.approx(raw["ks"] * fs, rel=1e-14)
+        assert got.eta_n == pytest.approx(raw["eta_n"] * fd, rel=1e-14)
+        assert got.eta_s == pytest.approx(raw["eta_s"] * fd, rel=1e-14)
+        assert got.mu == raw["mu"]
+    assert p.contacts.density_kg_per_m3 == RAW["contacts"]["density_kg_per_m3"]
+    assert p.bag.link_kn == pytest.approx(RAW["bag"]["link_kn"] * fs, rel=1e-14)
+    assert p.bag.link_eta_n == pytest.approx(RAW["bag"]["link_eta_n"] * fd, rel=1e-14)
+    assert p.bag.tensile_strength_N_per_m == RAW["bag"]["tensile_strength_N_per_m"]
+
+
+def test_smoke_scaling_hand_values():
+    # smoke: stiffness x 0.1, damping x 0.05
+    c = load_preset("smoke").contacts
+    assert c.particle_particle.kn == pytest.approx(9.0e8, rel=1e-14)
+    assert c.particle_wall.eta_n == pytest.approx(5.5e3, rel=1e-14)
+
+
+def test_overrides():
+    p = load_preset("smoke", overrides={"stiffness_scale": 0.3, "damping_scale": 0.7, "dt_s": 1e-6})
+    assert p.numerics.dt_s == 1e-6
+    assert p.contacts.bag_wall.kn == pytest.approx(1.8e9 * 0.3, rel=1e-14)
+    assert p.bag.link_eta_n == pytest.approx(4.3e3 * 0.7, rel=1e-14)
+    with pytest.raises(ParameterError, match="bogus"):
+        load_preset("smoke", overrides={"bogus": 1})
+    with pytest.raises(ParameterError, match=r"dt_safety=2\.0"):
+        load_preset("smoke", overrides={"dt_safety": 2})
+
+
+# ---------------------------------------------------------------- error paths
+
+def test_unknown_preset():
+    msg = error_of(P.PRESETS_FILE, name="nonexistent")
+    assert "preset='nonexistent'" in msg
+    assert "smoke" in msg and "paper" in msg           # what is accepted
+
+
+@pytest.mark.parametrize("section, key, where", [
+    ("geometry", "d_min_m", "geometry.d_min_m"),
+    ("contacts.bag_wall", "eta_s", "contacts.bag_wall.eta_s"),
+    ("bag", "tensile_strength_N_per_m", "bag.tensile_strength_N_per_m"),
+    ("presets.smoke", "servo_tau_steps", "presets.smoke.servo_tau_steps"),
+])
+def test_missing_key(tmp_path, section, key, where):
+    msg = error_of(write(tmp_path, edit(section, key, None)))
+    assert where in msg and "missing" in msg
+
+
+def test_missing_section(tmp_path):
+    msg = error_of(write(tmp_path, TEXT.replace("[bag]\n", "[bagz]\n")))
+    assert "[bag]" in msg and "missing" in msg
+
+
+@pytest.mark.parametrize("section, where", [
+    ("geometry", "geometry.colour_m"),
+    ("contacts.particle_bag", "contacts.particle_bag.colour_m"),
+    ("presets.smoke", "presets.smoke.colour_m"),
+])
+def test_unknown_key(tmp_path, section, where):
+    msg = error_of(write(tmp_path, insert_after_header(section, "colour_m = 0.123")))
+    assert where in msg and "not a known key" in msg
+    assert "accepted" in msg
+
+
+def test_unknown_key_message_gives_value(tmp_path):
+    msg = error_of(write(tmp_path, insert_after_header("geometry", "colour_m = 0.123")))
+    assert "0.123" in msg
+
+
+@pytest.mark.parametrize("section, key, line, expect", [
+    ("presets.smoke", "size_scale", 'size_scale = "2.5"', ["presets.smoke.size_scale", "'2.5'",
+                                                           "must be a number"]),
+    ("geometry", "d_min_m", 'd_min_m = "4 mm"', ["geometry.d_min_m", "'4 mm'", "number"]),
+    ("geometry", "discs_per_bag", "discs_per_bag = 921.5", ["geometry.discs_per_bag", "921.5",
+                                                            "integer"]),
+    ("presets.smoke", "dt_safety", "dt_safety = true", ["presets.smoke.dt_safety", "True",
+                                                        "number"]),
+    ("presets.smoke", "servo", "servo = 1", ["presets.smoke.servo", "1", "string"]),
+])
+def test_mistyped_value(tmp_path, section, key, line, expect):
+    msg = error_of(write(tmp_path, edit(section, key, line)))
+    for part in expect:
+        assert part in msg, (part, msg)
+
+
+@pytest.mark.parametrize("pair, value", [("particle_particle", "0.0"), ("bag_wall", "-1.8e9")])
+def test_non_positive_table1_stiffness(tmp_path, pair, value):
+    msg = error_of(write(tmp_path, edit(f"contacts.{pair}", "kn", f"kn = {value}")))
+    assert f"contacts.{pair}.kn={float(value)}" in msg and "> 0" in msg
+
+
+def test_negative_shear_stiffness_and_zero_link_stiffness(tmp_path):
+    msg = error_of(write(tmp_path, edit("contacts.particle_wall", "ks", "ks = -1.0")))
+    assert "contacts.particle_wall.ks=-1.0" in msg and ">= 0" in msg
+    msg = error_of(write(tmp_path, edit("bag", "link_kn", "link_kn = 0.0")))
+    assert "bag.link_kn=0.0" in msg
+
+
+def test_zero_shear_stiffness_is_accepted(tmp_path):
+    # bag-bag has k_s = 0 in Table 1; 0 must stay legal for ks, eta_s, eta_n
+    text = edit("contacts.particle_particle", "eta_s", "eta_s = 0.0")
+    assert load_preset("smoke", path=write(tmp_path, text)).contacts.particle_particle.eta_s == 0.0
+
+
+@pytest.mark.parametrize("section, key, line, expect", [
+    ("presets.smoke", "dt_safety", "dt_safety = 2", "presets.smoke.dt_safety=2.0"),
+    ("presets.smoke", "dt_safety", "dt_safety = 0.0", "presets.smoke.dt_safety=0.0"),
+    ("presets.fast", "size_scale", "size_scale = 0.5", "presets.fast.size_scale=0.5"),
+    ("geometry", "growth_start", "growth_start = 0.2", "geometry.growth_start=0.2"),
+    ("contacts.particle_particle", "mu", "mu = -0.1", "contacts.particle_particle.mu=-0.1"),
+])
+def test_out_of_range(tmp_path, section, key, line, expect):
+    name = section.split(".")[1] if section.startswith("presets.") else "smoke"
+    msg = error_of(write(tmp_path, edit(section, key, line)), name=name)
+    assert expect in msg and "outside the accepted range" in msg
+
+
+def test_range_upper_bound_inclusive(tmp_path):
+    # dt_safety accepted range (0, 1.5]
+    p = load_preset("smoke", path=write(tmp_path, edit("presets.smoke", "dt_safety", "dt_safety = 1.5")))
+    assert p.numerics.dt_safety == 1.5
+
+
+def test_bad_servo(tmp_path):
+    msg = error_of(write(tmp_path, edit("presets.smoke", "servo", 'servo = "bangbang"')))
+    assert "presets.smoke.servo='bangbang'" in msg and "pi" in msg and "tsc" in msg
+
+
+def test_error_only_in_the_preset_asked_for(tmp_path):
+    # a bad value in [presets.fast] does not stop [presets.smoke] from loading
+    path = write(tmp_path, edit("presets.fast", "servo", 'servo = "bangbang"'))
+    assert load_preset("smoke", path=path).name == "smoke"
+    assert "presets.fast.servo" in error_of(path, name="fast")
+
+
+def test_invalid_toml(tmp_path):
+    path = write(tmp_path, edit("geometry", "d_min_m", "d_min_m = = 0.004"))
+    msg = error_of(path)
+    assert "not valid TOML" in msg and str(path) in msg
+    with pytest.raises(ParameterError, match="not valid TOML"):
+        preset_names(path)
+
+
+def test_missing_file(tmp_path):
+    path = str(tmp_path / "nowhere.toml")
+    msg = error_of(path)
+    assert path in msg and "does not exist" in msg

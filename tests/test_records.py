@@ -1,0 +1,132 @@
+"""Tests of bagmodel.records: failure point, atomic files, CSV/JSON, provenance."""
+
+import json
+import math
+import os
+import re
+import subprocess
+
+import numpy as np
+import pytest
+
+from bagmodel import records as R
+
+
+# ---------------------------------------------------------------- failure_point
+
+def test_peak_without_breaks():
+    dev = [0, 40, 80, 100, 95, 90, 92]
+    assert R.failure_point(dev, [0] * 7) == (3, "peak")
+
+
+def test_bag_break_with_drop_never_recovering():
+    # links break at record 4 (deviator 120, still rising), deviator then drops for good
+    dev = [0, 50, 90, 110, 120, 60, 55, 70, 80]
+    brk = [0, 0, 0, 0, 3, 10, 12, 12, 15]
+    assert R.failure_point(dev, brk) == (4, "bag_break")
+
+
+def test_bag_break_after_the_peak_reports_the_pre_break_maximum():
+    # deviator peaks at record 2, falls a little, a bag breaks at record 4, then collapses
+    dev = [0, 80, 100, 97, 96, 40, 30]
+    brk = [0, 0, 0, 0, 1, 5, 9]
+    assert R.failure_point(dev, brk) == (2, "bag_break")
+
+
+def test_break_then_deviator_keeps_rising_is_peak():
+    # a few links break at record 3 but the bag holds: the deviator keeps rising
+    dev = [0, 50, 80, 90, 100, 120, 130, 125]
+    brk = [0, 0, 0, 2, 2, 3, 3, 3]
+    assert R.failure_point(dev, brk) == (6, "peak")
+
+
+def test_break_at_last_record_is_bag_break():
+    dev = [0, 50, 80, 90]
+    brk = [0, 0, 0, 4]
+    assert R.failure_point(dev, brk) == (3, "bag_break")
+
+
+def test_links_broken_from_the_start_do_not_count():
+    # the count is cumulative: only an increase after record 0 is a break during the run
+    dev = [0, 50, 80, 70]
+    assert R.failure_point(dev, [2, 2, 2, 2]) == (2, "peak")
+
+
+def test_empty_series():
+    assert R.failure_point([], []) == (None, None)
+
+
+def test_numpy_inputs_and_int_index():
+    i, kind = R.failure_point(np.array([1.0, 3.0, 2.0]), np.zeros(3, int))
+    assert (i, kind) == (1, "peak") and type(i) is int
+
+
+# ---------------------------------------------------------------- atomic writes
+
+def test_atomic_write_text_creates_replaces_and_leaves_no_temp(tmp_path):
+    path = tmp_path / "sub" / "out.txt"          # folder created on demand
+    R.atomic_write_text(str(path), "first\n")
+    assert path.read_text() == "first\n"
+    R.atomic_write_text(str(path), "second")
+    assert path.read_text() == "second"
+    assert os.listdir(path.parent) == ["out.txt"]
+
+
+def test_atomic_write_text_failure_keeps_old_content(tmp_path):
+    path = tmp_path / "out.txt"
+    R.atomic_write_text(str(path), "old")
+    with pytest.raises(TypeError):
+        R.atomic_write_text(str(path), 12345)     # write() of a non-string fails mid-way
+    assert path.read_text() == "old"
+    assert os.listdir(tmp_path) == ["out.txt"]
+
+
+# ---------------------------------------------------------------- CSV and JSON
+
+def test_csv_round_trip_with_provenance_line(tmp_path):
+    path = str(tmp_path / "series.csv")
+    cols = {"eps1": np.linspace(0, 0.15, 7), "deviator_kPa": np.array([0, 1 / 3, 2e-17, 1e12, -5.5, 7, math.pi]),
+            "broken_links": np.array([0, 0, 1, 1, 2, 3, 3]), "phase": ["a", "b", "c", "d", "e", "f", "g"]}
+    R.write_csv(path, cols, header_comment="git abc123, preset smoke")
+    lines = open(path).read().splitlines()
+    assert lines[0] == "# git abc123, preset smoke"
+    assert lines[1] == "eps1,deviator_kPa,broken_links,phase"
+    assert len(lines) == 2 + 7
+    back = R.read_csv(path)
+    assert list(back) == list(cols)
+    for name in ("eps1", "deviator_kPa"):
+        assert np.array_equal(back[name], cols[name])            # repr(float): exact round trip
+    np.testing.assert_array_equal(back["broken_links"], [0, 0, 1, 1, 2, 3, 3])
+    assert back["phase"].tolist() == cols["phase"]
+    assert not [f for f in os.listdir(tmp_path) if f != "series.csv"]
+
+
+def test_csv_without_comment_and_nan(tmp_path):
+    path = str(tmp_path / "s.csv")
+    R.write_csv(path, {"x": [1.0, float("nan")]})
+    assert open(path).readline().strip() == "x"
+    back = R.read_csv(path)
+    assert back["x"][0] == 1.0 and math.isnan(back["x"][1])
+
+
+def test_write_json_nan_inf_to_null_and_numpy_types(tmp_path):
+    path = str(tmp_path / "summary.json")
+    R.write_json(path, {"strength_kPa": float("nan"), "T": np.float64(np.inf), "steps": np.int64(7),
+                        "eps": np.array([0.1, np.nan]), "nested": {"a": [1.5, -math.inf]}, "s": "peak"})
+    text = open(path).read()
+    assert "NaN" not in text and "Infinity" not in text
+    data = json.loads(text)
+    assert data == {"strength_kPa": None, "T": None, "steps": 7, "eps": [0.1, None],
+                    "nested": {"a": [1.5, None]}, "s": "peak"}
+    assert type(data["steps"]) is int
+
+
+# ---------------------------------------------------------------- provenance
+
+def test_git_revision_in_this_repo():
+    rev, dirty = R.git_revision()
+    assert re.fullmatch(r"[0-9a-f]{40}", rev)
+    head = subprocess.run(["git", "-C", R.REPO, "rev-parse", "HEAD"], capture_output=True,
+                          text=True).stdout.strip()
+    assert rev == head
+    assert isinstance(dirty, bool)
