@@ -183,13 +183,19 @@ class BagLinks:
         return int((~self.intact).sum())
 
     def state(self):
-        return {"intact": self.intact.tolist(), "active": self.active,
-                "prev_pos": None if self.prev_pos is None else self.prev_pos.tolist()}
+        return {"intact": self.intact.copy(), "active": self.active,
+                "prev_pos": None if self.prev_pos is None else self.prev_pos.copy(),
+                "tension": self.tension.copy(), "tension_sum": self.tension_sum.copy(),
+                "n_sum": self.n_sum, "new_breaks": self.new_breaks}
 
     def restore(self, state):
-        self.intact = np.asarray(state["intact"], bool)
+        self.intact = np.asarray(state["intact"], bool).copy()
         self.active = bool(state["active"])
-        self.prev_pos = None if state["prev_pos"] is None else np.asarray(state["prev_pos"])
+        self.prev_pos = None if state["prev_pos"] is None else np.asarray(state["prev_pos"]).copy()
+        self.tension = np.asarray(state["tension"]).copy()
+        self.tension_sum = np.asarray(state["tension_sum"]).copy()
+        self.n_sum = int(state["n_sum"])
+        self.new_breaks = int(state["new_breaks"])
 
 
 def register(name, obj):
@@ -229,6 +235,13 @@ class WallStressMeter:
         self.sums = {n: 0.0 for n in self.walls}
         self.n = 0
         return out
+
+    def state(self):
+        return {"sums": dict(self.sums), "n": self.n}
+
+    def restore(self, st):
+        self.sums = dict(st["sums"])
+        self.n = int(st["n"])
 
 
 class TopWallDriver:

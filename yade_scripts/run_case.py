@@ -1,6 +1,9 @@
 """Run one biaxial case and write its outputs (called by biaxial.py)."""
+import hashlib
+import json
 import math
 import os
+import pickle
 import sys
 import time
 
@@ -34,6 +37,76 @@ def estimate_cost(test, preset):
     return int(preset.numerics.growth_steps + shear)
 
 
+def fingerprint(args, preset):
+    """Hash of everything that defines a case: a checkpoint is resumed only by the same case."""
+    blob = json.dumps(dict(delta=args.delta, sigma3=args.sigma3, bags=args.bags, seed=args.seed,
+                           parameters=preset.as_dict()), sort_keys=True, default=str)
+    return hashlib.sha256(blob.encode()).hexdigest()
+
+
+class Checkpointer:
+    """Periodic checkpoints in <out>/checkpoint/: a YADE save plus the Python-side state.
+
+    Two slots are written alternately; the pointer file checkpoint.json names the
+    last complete slot and is replaced atomically last, so a kill at any moment
+    leaves a consistent checkpoint behind.
+    """
+
+    def __init__(self, out, fp, every_s, log):
+        self.folder = os.path.join(out, "checkpoint")
+        self.pointer = os.path.join(self.folder, "checkpoint.json")
+        self.fp = fp
+        self.every_s = every_s
+        self.log = log
+        self.t_last = time.time()
+
+    def load(self):
+        """(scene path, state) of the last checkpoint of this case, or None."""
+        try:
+            with open(self.pointer) as fh:
+                ptr = json.load(fh)
+        except (OSError, ValueError):
+            return None
+        if ptr.get("fingerprint") != self.fp:
+            self.log("checkpoint belongs to other parameters: ignored, starting afresh")
+            return None
+        scene = os.path.join(self.folder, ptr["scene"])
+        try:
+            with open(os.path.join(self.folder, ptr["state"]), "rb") as fh:
+                state = pickle.load(fh)
+        except (OSError, pickle.UnpicklingError, EOFError):
+            return None
+        if not os.path.exists(scene) or state.get("iter") != ptr.get("iter"):
+            return None
+        return scene, state
+
+    def save(self, test, wall_elapsed, force=False):
+        from yade import O
+        if not force and (self.every_s <= 0 or time.time() - self.t_last < self.every_s):
+            return
+        os.makedirs(self.folder, exist_ok=True)
+        try:
+            with open(self.pointer) as fh:
+                slot = "b" if json.load(fh).get("slot") == "a" else "a"
+        except (OSError, ValueError):
+            slot = "a"
+        scene, state = f"scene_{slot}.yade.gz", f"state_{slot}.pkl"
+        O.save(os.path.join(self.folder, scene))
+        st = test.checkpoint_state()
+        st["wall_elapsed"] = wall_elapsed
+        tmp = os.path.join(self.folder, f".tmp-{state}")
+        with open(tmp, "wb") as fh:
+            pickle.dump(st, fh, protocol=4)
+        os.replace(tmp, os.path.join(self.folder, state))
+        write_json(self.pointer, dict(slot=slot, scene=scene, state=state, iter=st["iter"],
+                                      fingerprint=self.fp, phase=st.get("phase_done")))
+        self.t_last = time.time()
+
+    def clear(self):
+        import shutil
+        shutil.rmtree(self.folder, ignore_errors=True)
+
+
 def run_case(args, preset):
     from scene import BiaxialTest, BlowUp
     from bagmodel.yade_adapter import yade_version
@@ -41,30 +114,46 @@ def run_case(args, preset):
 
     out = args.out
     log = Logger(out)
-    for name in ("summary.json",):
-        path = os.path.join(out, name)
-        if os.path.exists(path):
-            os.unlink(path)     # a rerun replaces the old result; never mix two runs
+    path = os.path.join(out, "summary.json")
+    if os.path.exists(path):
+        os.unlink(path)     # a rerun replaces the old result; never mix two runs
+    ck = Checkpointer(out, fingerprint(args, preset), getattr(args, "checkpoint_s", 60.0), log)
     test = BiaxialTest(preset, args.delta, args.sigma3, n_bags=args.bags, seed=args.seed, log=log)
     status, message, code = "complete", "", EXIT_OK
     t0 = time.time()
+    wall_before = 0.0
     try:
-        test.build()
-        steps_est = estimate_cost(test, preset)
-        dtc, limiting = ct.critical_dt(preset)
-        log(f"preset {preset.name}: dt={test.dt:.3e} s (critical {dtc:.3e} s, limited by {limiting}); "
-            f"about {steps_est} steps")
-        test.grow()
-        test.consolidate()
-        test.shear()
+        found = ck.load()
+        if found:
+            scene, state = found
+            O.load(scene)
+            test.restore_state(state)
+            wall_before = state.get("wall_elapsed", 0.0)
+            log(f"resumed from checkpoint at step {O.iter} (phase done: {state.get('phase_done')}, "
+                f"shear {state.get('shear_done', 0)}/{state.get('shear_total', '?')} steps)")
+        else:
+            test.build()
+            dtc, limiting = ct.critical_dt(preset)
+            log(f"preset {preset.name}: dt={test.dt:.3e} s (critical {dtc:.3e} s, limited by {limiting}); "
+                f"about {estimate_cost(test, preset)} steps")
+            test.grow()
+            test.consolidate()
+            test.start_shear()
+            test.phase_done = "consolidation"
+            ck.save(test, time.time() - t0, force=getattr(args, "checkpoint_s", 60.0) > 0)
+        test.shear(checkpoint=lambda: ck.save(test, wall_before + time.time() - t0))
+        test.phase_done = "shear"
     except BlowUp as exc:
         status, message, code = "blowup", str(exc), EXIT_BLOWUP
         log(f"BLOW-UP: {exc}")
-    wall = time.time() - t0
-    R = test.records
+    wall = wall_before + time.time() - t0
     summary = summarise(test, preset, args, status, message, wall)
     summary["yade_version"] = yade_version()
+    summary["resumed"] = wall_before > 0
     write_outputs(test, out, summary)
+    if status == "complete":
+        O.save(os.path.join(out, "final.yade.gz"))   # open with `yade final.yade.gz` to inspect
+        ck.clear()
     log(f"{status}: strength {summary.get('strength_kPa')} kPa ({summary.get('failure')}), "
         f"T_mid at failure {summary.get('T_mid_at_failure_N_per_m')} N/m, "
         f"sigma3 error max {summary.get('sigma3_error_max_pct')} %, wall {wall:.0f} s, "

@@ -99,20 +99,8 @@ class BiaxialTest:
                             [Ip2_ViscElMat_ViscElMat_ViscElPhys()],
                             [Law2_ScGeom_ViscElPhys_Basic()]),
         ]
-        self.servo = None
         self.tsc = None
         if not self.unconfined and p.numerics.servo == "pi":
-            w = self.walls
-            loaded = {"left": self.loaded_height, "right": self.loaded_height,
-                      "top": self.loaded_width, "bottom": self.loaded_width}
-            self.servo = ya.WallServo(
-                {"left": (w["left"], 0, -1), "right": (w["right"], 0, 1),
-                 "bottom": (w["bottom"], 1, -1), "top": (w["top"], 1, 1)},
-                goal_Pa=self.sigma3, tau_steps=p.numerics.servo_tau_steps,
-                max_vel=p.numerics.servo_max_vel_m_per_s, length_of=lambda n: loaded[n](),
-                thickness=g.thickness_m, kn_min=ct.pair_table(p.contacts, g.thickness_m)["particle_wall"]["kn"])
-            self.servo.active = {n: False for n in self.servo.walls}
-            ya.register("servo", self.servo)
             engines.append(PyRunner(command="_soilbag_objects['servo'].step()", iterPeriod=1, label="servo"))
         elif not self.unconfined:
             w = self.walls
@@ -126,22 +114,8 @@ class BiaxialTest:
                 label="tsc", dead=True)
             engines.append(self.tsc)
         if self.n_bags:
-            self.links = ya.BagLinks(self.bag_particle_ids, [b.link_rest_length for b in L.bags],
-                                     p.bag.link_kn * t, p.bag.link_eta_n * t,
-                                     p.bag.tensile_strength_N_per_m * t)
-            ya.register("bag_links", self.links)
-            self.links.active = False
             engines.append(PyRunner(command="_soilbag_objects['bag_links'].step()", iterPeriod=1,
                                     label="bagLinkEngine"))
-        else:
-            self.links = None
-        meter_walls = {"top": (self.walls["top"], 1, 1), "bottom": (self.walls["bottom"], 1, -1)}
-        if not self.unconfined:
-            meter_walls.update(left=(self.walls["left"], 0, -1), right=(self.walls["right"], 0, 1))
-        self.meter = ya.WallStressMeter(meter_walls)
-        ya.register("meter", self.meter)
-        self.top_driver = ya.TopWallDriver(self.walls["top"])
-        ya.register("top_wall", self.top_driver)
         engines.append(PyRunner(command="_soilbag_objects['top_wall'].step()", iterPeriod=1,
                                 label="topWallDriver"))
         # after the interaction loop the forces of this step are complete
@@ -151,12 +125,85 @@ class BiaxialTest:
         engines.append(self.newton)
         O.engines = engines
         O.dt = self.dt
+        self.make_python_engines()
         self.interior_paths = None
         n_bp = sum(len(i) for i in self.bag_particle_ids)
         self.log(f"scene: {len(self.disc_ids)} discs ({len(self.fill_ids)} fill), {n_bp} bag particles, "
                  f"{self.n_bags} bags, delta={self.delta:g} deg, sigma3={self.sigma3 / 1e3:g} kPa; "
                  f"area fraction bag {L.area_fraction_bag:.3f} fill {L.area_fraction_fill:.3f}; "
                  f"dt={self.dt:.3e} s")
+
+    def make_python_engines(self):
+        """(Re)create the Python objects the scene's PyRunners call, and register them.
+
+        Called after build() and after a checkpoint is loaded: a saved scene keeps
+        its PyRunner commands but not the Python objects behind them.
+        """
+        p, g = self.p, self.p.geometry
+        t = g.thickness_m
+        self.servo = None
+        if not self.unconfined and p.numerics.servo == "pi":
+            w = self.walls
+            loaded = {"left": self.loaded_height, "right": self.loaded_height,
+                      "top": self.loaded_width, "bottom": self.loaded_width}
+            self.servo = ya.WallServo(
+                {"left": (w["left"], 0, -1), "right": (w["right"], 0, 1),
+                 "bottom": (w["bottom"], 1, -1), "top": (w["top"], 1, 1)},
+                goal_Pa=self.sigma3, tau_steps=p.numerics.servo_tau_steps,
+                max_vel=p.numerics.servo_max_vel_m_per_s, length_of=lambda n: loaded[n](),
+                thickness=t, kn_min=ct.pair_table(p.contacts, t)["particle_wall"]["kn"])
+            self.servo.active = {n: False for n in self.servo.walls}
+            ya.register("servo", self.servo)
+        self.links = None
+        if self.n_bags:
+            self.links = ya.BagLinks(self.bag_particle_ids, [b.link_rest_length for b in self.layout.bags],
+                                     p.bag.link_kn * t, p.bag.link_eta_n * t,
+                                     p.bag.tensile_strength_N_per_m * t)
+            self.links.active = False
+            ya.register("bag_links", self.links)
+        meter_walls = {"top": (self.walls["top"], 1, 1), "bottom": (self.walls["bottom"], 1, -1)}
+        if not self.unconfined:
+            meter_walls.update(left=(self.walls["left"], 0, -1), right=(self.walls["right"], 0, 1))
+        self.meter = ya.WallStressMeter(meter_walls)
+        ya.register("meter", self.meter)
+        self.top_driver = ya.TopWallDriver(self.walls["top"])
+        ya.register("top_wall", self.top_driver)
+        for e in O.engines:
+            if e.label == "newton":
+                self.newton = e
+            elif e.label == "tsc":
+                self.tsc = e
+
+    # ------------------------------------------------------------------ checkpoints
+    _SAVED = ("dt", "layout", "mats", "rho_bag", "walls", "disc_ids", "disc_radius", "bag_disc_ids",
+              "fill_ids", "bag_particle_ids", "records", "profiles", "phase_steps", "interior_paths",
+              "growth_scale", "growth_pressure_kPa", "consolidation_error", "consolidation_unbalanced",
+              "w0", "h0", "area0", "strain_rate", "shear_total", "shear_done", "next_profile",
+              "broken_at_start", "phase_done", "_d50")
+
+    def checkpoint_state(self):
+        st = {k: getattr(self, k) for k in self._SAVED if hasattr(self, k)}
+        st["iter"] = O.iter
+        st["engines"] = {
+            "links": self.links.state() if self.links else None,
+            "servo": self.servo.state() if self.servo else None,
+            "meter": self.meter.state(),
+            "top_velocity": self.top_driver.velocity,
+        }
+        return st
+
+    def restore_state(self, st):
+        for k in self._SAVED:
+            if k in st:
+                setattr(self, k, st[k])
+        self.make_python_engines()
+        e = st["engines"]
+        if self.links and e["links"] is not None:
+            self.links.restore(e["links"])
+        if self.servo and e["servo"] is not None:
+            self.servo.restore(e["servo"])
+        self.meter.restore(e["meter"])
+        self.top_driver.velocity = e["top_velocity"]
 
     # ------------------------------------------------------------------ helpers
     def wall_pos(self, name):
@@ -363,8 +410,8 @@ class BiaxialTest:
         self.run(max(500, self.p.numerics.growth_steps // 4), "consolidation")
         self.check_sane("consolidation")
 
-    def shear(self, progress=None):
-        """Lower the top wall at the preset rate to ε1 = eps1_max; side walls hold σ3."""
+    def start_shear(self):
+        """Switch to shear: bottom fixed, top wall lowered at the preset rate, sides hold σ3."""
         p = self.p.numerics
         self.newton.damping = p.shear_local_damping
         if self.servo is not None:
@@ -385,39 +432,47 @@ class BiaxialTest:
         v = p.loading_rate_m_per_s
         self.top_driver.velocity = v
         self.strain_rate = v / self.h0
-        n_total = int(math.ceil(p.eps1_max * self.h0 / (v * self.dt)))
-        self.shear_steps_planned = n_total
+        self.shear_total = int(math.ceil(p.eps1_max * self.h0 / (v * self.dt)))
+        self.shear_done = 0
+        self.next_profile = 0
         self.log(f"shear: h0={self.h0:.4f} m w0={self.w0:.4f} m, rate {v} m/s "
-                 f"(strain rate {self.strain_rate:.3g}/s), {n_total} steps to eps1={p.eps1_max:.0%}")
+                 f"(strain rate {self.strain_rate:.3g}/s), {self.shear_total} steps to eps1={p.eps1_max:.0%}")
         self.meter.take_mean_forces()
         if self.links:
             self.links.take_mean_tension()
         self.record()
-        next_profile = 0
-        t_last = time.time()
-        t_start = time.time()
-        done = 0
-        while done < n_total:
-            n = min(p.record_every, n_total - done)
+
+    def shear(self, checkpoint=None):
+        """Run (or continue) shear to ε1 = eps1_max.  checkpoint(): called between records."""
+        p = self.p.numerics
+        t_last = t_start = time.time()
+        done0 = self.shear_done
+        n_total = self.shear_total
+        while self.shear_done < n_total:
+            n = min(p.record_every, n_total - self.shear_done)
             self.run(n, "shear")
-            done += n
+            self.shear_done += n
             self.record()
             eps1 = self.records["eps1"][-1]
-            while next_profile < len(PROFILE_STRAINS) and eps1 >= PROFILE_STRAINS[next_profile] - 1e-9:
-                self.save_profile(PROFILE_STRAINS[next_profile])
-                next_profile += 1
+            while self.next_profile < len(PROFILE_STRAINS) and \
+                    eps1 >= PROFILE_STRAINS[self.next_profile] - 1e-9:
+                self.save_profile(PROFILE_STRAINS[self.next_profile])
+                self.next_profile += 1
             self.check_sane("shear")
             now = time.time()
-            if now - t_last >= p.progress_s or done >= n_total:
-                rate = done / max(now - t_start, 1e-9)
-                eta = (n_total - done) / max(rate, 1e-9)
+            if now - t_last >= p.progress_s or self.shear_done >= n_total:
+                rate = (self.shear_done - done0) / max(now - t_start, 1e-9)
+                eta = (n_total - self.shear_done) / max(rate, 1e-9)
                 self.log(f"progress: eps1={eps1:.4f} deviator={self.records['deviator_kPa'][-1]:.1f} kPa "
                          f"T_mid={self.records['T_mid_N_per_m'][-1]:.1f} N/m "
                          f"broken={self.records['broken_links'][-1]} "
                          f"{rate:.0f} steps/s ETA {eta:.0f} s")
                 t_last = now
-        if next_profile < len(PROFILE_STRAINS):
+            if checkpoint is not None and self.shear_done < n_total:
+                checkpoint()
+        if self.next_profile < len(PROFILE_STRAINS):
             self.save_profile(self.records["eps1"][-1])
+            self.next_profile = len(PROFILE_STRAINS)
 
     # ------------------------------------------------------------------ records
     def record(self):

@@ -1,0 +1,282 @@
+"""Load a preset's results folder into case records (DESIGN §3 output contract).
+
+A preset's folder ``results/<preset>/`` holds one sub-folder per case:
+
+* ``d<delta>_s<sigma3>``  three bags inclined by delta (deg) at confining stress
+  sigma3 (kPa); the middle bag is bag 1;
+* ``calib_s<sigma3>``     the unbagged calibration of the fill (n_bags = 0).
+
+Each case folder has ``summary.json`` (read at once), ``series.csv``,
+``profiles.csv`` and ``contacts_final.npz`` (read on first use and cached on
+the :class:`Case`).  Other folders (``analysis/``, ``d30_s100_bags1``, ...)
+are not cases of the matrix and are ignored.
+
+Nothing is dropped silently: :func:`load_results` returns every *expected*
+case -- the matrix (delta in 0, 5, 15, 30, 45 deg; sigma3 in 100, 200, 300 kPa;
+the calibration) together with any other delta or sigma3 found on disk --
+with a ``status``:
+
+``complete``    summary.json says so and the strength is a finite number;
+``blowup``      the run stopped on a blow-up (partial outputs kept);
+``incomplete``  the folder exists but has no summary.json (killed, crashed or
+                still running);
+``failed``      summary.json unreadable, status not 'complete', or a complete
+                summary without a finite strength;
+``missing``     no folder at all.
+
+Only ``complete`` cases enter the analysis; :meth:`ResultSet.problems` lists the
+others with their log paths.  Units are those of the files (kPa, N/m, strain as
+a fraction); the analysis modules convert to SI where they compute.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from bagmodel.cases import DELTAS, SIGMA3S, case_name
+from bagmodel.records import read_csv
+
+__all__ = ["Case", "ResultSet", "load_results", "parse_case_name", "COMPLETE"]
+
+COMPLETE = "complete"
+_BAGGED = re.compile(r"^d(\d+(?:\.\d+)?)_s(\d+(?:\.\d+)?)$")
+_CALIB = re.compile(r"^calib_s(\d+(?:\.\d+)?)$")
+
+
+def parse_case_name(name):
+    """('bagged', delta_deg, sigma3_kPa) or ('calib', None, sigma3_kPa) or None for other names."""
+    m = _BAGGED.match(name)
+    if m:
+        return "bagged", float(m.group(1)), float(m.group(2))
+    m = _CALIB.match(name)
+    if m:
+        return "calib", None, float(m.group(1))
+    return None
+
+
+def _finite(x):
+    try:
+        return x is not None and math.isfinite(float(x))
+    except (TypeError, ValueError):
+        return False
+
+
+@dataclass
+class Case:
+    """One case folder.  ``summary`` is the parsed summary.json (None if absent).
+
+    name        folder name (``d30_s100``, ``calib_s200``)
+    folder      its path
+    kind        'bagged' or 'calib'
+    delta_deg   inclination of the bags, deg (None for the calibration)
+    sigma3_kPa  nominal confining stress, kPa
+    status      see the module docstring
+    message     why a case is not complete (empty when it is)
+    """
+
+    name: str
+    folder: str
+    kind: str
+    delta_deg: float | None
+    sigma3_kPa: float
+    status: str
+    message: str = ""
+    summary: dict | None = None
+    _cache: dict = field(default_factory=dict, repr=False, compare=False)
+
+    @property
+    def ok(self):
+        return self.status == COMPLETE
+
+    @property
+    def log_path(self):
+        """The case's log: run.log if present, else stdout.log, else where run.log would be."""
+        for name in ("run.log", "stdout.log"):
+            p = os.path.join(self.folder, name)
+            if os.path.exists(p):
+                return p
+        return os.path.join(self.folder, "run.log")
+
+    def _csv(self, filename):
+        if filename not in self._cache:
+            path = os.path.join(self.folder, filename)
+            self._cache[filename] = read_csv(path) if os.path.exists(path) else None
+        return self._cache[filename]
+
+    @property
+    def series(self):
+        """series.csv as dict column -> array (eps1, eps_v fractions; stresses kPa; T N/m), or None."""
+        return self._csv("series.csv")
+
+    @property
+    def profiles(self):
+        """profiles.csv as dict column -> array, or None."""
+        return self._csv("profiles.csv")
+
+    @property
+    def contacts(self):
+        """contacts_final.npz as dict name -> array, or None when the file is absent."""
+        if "contacts" not in self._cache:
+            path = os.path.join(self.folder, "contacts_final.npz")
+            data = None
+            if os.path.exists(path):
+                with np.load(path, allow_pickle=False) as z:
+                    data = {k: z[k] for k in z.files}
+            self._cache["contacts"] = data
+        return self._cache["contacts"]
+
+    def get(self, key, default=math.nan):
+        """A summary value, or ``default`` when there is no summary or no such key."""
+        if not self.summary:
+            return default
+        v = self.summary.get(key, default)
+        return default if v is None else v
+
+
+@dataclass
+class ResultSet:
+    """All expected cases of one preset.
+
+    root     the preset's results folder
+    preset   its name (from the summaries, else the folder name)
+    cases    dict name -> Case, every expected case (missing ones included)
+    deltas   expected inclinations, deg, sorted
+    sigma3s  expected confining stresses, kPa, sorted
+    ignored  names of sub-folders that are not matrix cases
+    """
+
+    root: str
+    preset: str
+    cases: dict
+    deltas: tuple
+    sigma3s: tuple
+    ignored: tuple = ()
+
+    def bagged(self, delta_deg, complete_only=True):
+        """Bagged cases at ``delta_deg``, sorted by sigma3."""
+        out = [c for c in self.cases.values() if c.kind == "bagged"
+               and abs(c.delta_deg - float(delta_deg)) < 1e-9 and (c.ok or not complete_only)]
+        return sorted(out, key=lambda c: c.sigma3_kPa)
+
+    def calibration(self, complete_only=True):
+        """Calibration cases, sorted by sigma3."""
+        out = [c for c in self.cases.values() if c.kind == "calib" and (c.ok or not complete_only)]
+        return sorted(out, key=lambda c: c.sigma3_kPa)
+
+    def case(self, delta_deg, sigma3_kPa, bags=3):
+        """The Case of (delta, sigma3), or None if it is not an expected case."""
+        return self.cases.get(case_name(delta_deg, sigma3_kPa, bags))
+
+    def complete(self):
+        return [c for c in self.cases.values() if c.ok]
+
+    def deltas_available(self):
+        """Inclinations with at least one complete case, deg."""
+        return tuple(d for d in self.deltas if self.bagged(d))
+
+    def problems(self):
+        """Cases that are not complete: list of (name, status, message, log_path)."""
+        out = [(c.name, c.status, c.message, c.log_path)
+               for c in self.cases.values() if not c.ok]
+        return sorted(out, key=lambda t: _sort_key(t[0]))
+
+
+def _sort_key(name):
+    p = parse_case_name(name)
+    if p is None:
+        return (2, 0.0, 0.0, name)
+    kind, d, s = p
+    return (0 if kind == "bagged" else 1, d if d is not None else 0.0, s, name)
+
+
+def _read_case(root, name, kind, delta, sigma3):
+    folder = os.path.join(root, name)
+    base = dict(name=name, folder=folder, kind=kind, delta_deg=delta, sigma3_kPa=sigma3)
+    if not os.path.isdir(folder):
+        return Case(status="missing", message="no case folder", **base)
+    spath = os.path.join(folder, "summary.json")
+    if not os.path.exists(spath):
+        return Case(status="incomplete",
+                    message="no summary.json (run killed, crashed or still running)", **base)
+    try:
+        with open(spath) as fh:
+            summary = json.load(fh)
+    except (OSError, ValueError) as exc:
+        return Case(status="failed", message=f"summary.json unreadable: {exc}", **base)
+    status = str(summary.get("status", "failed"))
+    msg = str(summary.get("message", "") or "")
+    if status == COMPLETE:
+        if not _finite(summary.get("strength_kPa")):
+            status, msg = "failed", "summary says complete but strength_kPa is not a number"
+        elif not os.path.exists(os.path.join(folder, "series.csv")):
+            status, msg = "failed", "summary says complete but series.csv is absent"
+        else:
+            msg = ""
+            # the summary's own delta/sigma3 must agree with the folder name
+            sd, ss = summary.get("delta_deg"), summary.get("sigma3_kPa")
+            if _finite(ss) and abs(float(ss) - sigma3) > 1e-6:
+                msg = f"summary sigma3_kPa={ss} differs from the folder name"
+            if kind == "bagged" and _finite(sd) and abs(float(sd) - delta) > 1e-6:
+                msg = f"summary delta_deg={sd} differs from the folder name"
+            if msg:
+                status = "failed"
+    elif not msg:
+        msg = f"summary status {status!r}"
+    return Case(status=status, message=msg, summary=summary, **base)
+
+
+def load_results(root, deltas=None, sigma3s=None, include_present=True):
+    """Read every expected case of the results folder ``root`` (``results/<preset>``).
+
+    deltas, sigma3s : expected inclinations (deg) and confining stresses (kPa);
+        default the matrix of DESIGN §3 (0, 5, 15, 30, 45 deg; 100, 200, 300 kPa).
+        ``deltas="present"`` expects only the inclinations found on disk.
+    include_present : also expect any other delta / sigma3 found on disk.
+
+    Every combination delta x sigma3 and every calib_s<sigma3> is returned as a
+    :class:`Case`, whatever became of it.  Raises FileNotFoundError if ``root``
+    is not a folder.
+    """
+    if not os.path.isdir(root):
+        raise FileNotFoundError(f"results folder {root!r} does not exist")
+    found_d, found_s, ignored = set(), set(), []
+    for name in sorted(os.listdir(root)):
+        if not os.path.isdir(os.path.join(root, name)):
+            continue
+        p = parse_case_name(name)
+        if p is None:
+            if name != "analysis" and not name.startswith("."):
+                ignored.append(name)
+            continue
+        kind, d, s = p
+        if kind == "bagged":
+            found_d.add(d)
+        found_s.add(s)
+    if isinstance(deltas, str) and deltas == "present":
+        exp_d = set(found_d)
+    else:
+        exp_d = {float(d) for d in (DELTAS if deltas is None else deltas)}
+        if include_present:
+            exp_d |= found_d
+    exp_s = {float(s) for s in (SIGMA3S if sigma3s is None else sigma3s)}
+    if include_present:
+        exp_s |= found_s
+    cases = {}
+    for d in sorted(exp_d):
+        for s in sorted(exp_s):
+            name = case_name(d, s)
+            cases[name] = _read_case(root, name, "bagged", d, s)
+    for s in sorted(exp_s):
+        name = case_name(0, s, bags=0)
+        cases[name] = _read_case(root, name, "calib", None, s)
+    presets = {c.summary.get("preset") for c in cases.values() if c.summary and c.summary.get("preset")}
+    preset = presets.pop() if len(presets) == 1 else (
+        "+".join(sorted(presets)) if presets else os.path.basename(os.path.normpath(root)))
+    return ResultSet(root=root, preset=preset, cases=cases, deltas=tuple(sorted(exp_d)),
+                     sigma3s=tuple(sorted(exp_s)), ignored=tuple(ignored))

@@ -1,0 +1,120 @@
+"""The biaxial driver end to end: a smoke case per the output contract, and bad input.
+
+The smoke case runs once per session (module fixture, ~45 s on this machine) in a
+`yade -n -x` subprocess, exactly as a user would start it.
+"""
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+from bagmodel.records import read_csv  # noqa: E402
+
+YADE = shutil.which("yade")
+pytestmark = pytest.mark.skipif(YADE is None, reason="yade is not installed")
+SCRIPT = os.path.join(ROOT, "yade_scripts", "biaxial.py")
+
+SERIES_COLUMNS = ("eps1", "eps_v", "sigma1_kPa", "sigma3_kPa", "deviator_kPa", "T_mid_N_per_m",
+                  "broken_links", "unbalanced_force", "inertial_number", "kinetic_energy_J")
+SUMMARY_KEYS = ("delta_deg", "sigma3_kPa", "preset", "strength_kPa", "eps1_at_failure", "failure",
+                "T_mid_at_failure_N_per_m", "steps", "dt_s", "wall_s", "n_bodies", "inertial_number",
+                "seed", "yade_version", "git_rev", "parameters", "sigma3_error_max_pct",
+                "broken_links_final")
+
+
+def run(args, interactive_form=False, timeout=600):
+    cmd = [YADE, "-n"] + ([] if interactive_form else ["-x"]) + [SCRIPT] + args
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env,
+                          stdin=subprocess.DEVNULL)
+
+
+@pytest.fixture(scope="module")
+def smoke_case(tmp_path_factory):
+    out = tmp_path_factory.mktemp("smoke") / "d30_s100"
+    p = run(["--delta", "30", "--sigma3", "100", "--preset", "smoke", "--out", str(out)])
+    return p, out
+
+
+def test_smoke_case_exits_zero_and_writes_contract(smoke_case):
+    p, out = smoke_case
+    assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
+    for name in ("series.csv", "summary.json", "profiles.csv", "contacts_final.npz"):
+        assert (out / name).exists(), name
+    s = json.loads((out / "summary.json").read_text())
+    for k in SUMMARY_KEYS:
+        assert k in s, k
+    assert s["status"] == "complete"
+    assert s["preset"] == "smoke" and s["delta_deg"] == 30 and s["sigma3_kPa"] == 100
+    assert len(s["git_rev"]) == 40
+    assert s["yade_version"].startswith("2023")
+    R = read_csv(out / "series.csv")
+    for c in SERIES_COLUMNS:
+        assert c in R and np.all(np.isfinite(R[c])), c
+    assert R["eps1"][-1] == pytest.approx(0.15, abs=0.005)   # sheared to 15 %
+
+
+def test_smoke_case_physics(smoke_case):
+    """σ3 held, positive strength, bag tension positive and growing, no disc escaped."""
+    p, out = smoke_case
+    s = json.loads((out / "summary.json").read_text())
+    R = read_csv(out / "series.csv")
+    # servo: interval-mean σ3 on each side wall within 5 % at smoke size (fast/paper: 2 %)
+    assert s["sigma3_error_max_pct"] < 5.0
+    assert s["strength_kPa"] > 20.0
+    assert np.all(R["deviator_kPa"][1:] > 0)
+    T = R["T_mid_N_per_m"]
+    assert T[0] > 0                                   # consolidation already tensions the bag
+    n = len(T)
+    assert T[n // 3: n // 3 + 5].mean() > T[:3].mean()   # grows with ε1 at first
+    assert "escaped" not in p.stdout
+    # the profile at 15 % is the mean tension of the middle bag's links
+    P = read_csv(out / "profiles.csv")
+    last = P["eps1_target"] == P["eps1_target"].max()
+    mid = last & (P["bag"] == 1)
+    assert mid.sum() == s["n_bag_particles"] // 3
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["--delta", "95", "--sigma3", "100"], "--delta=95 is outside the accepted range [0, 90]"),
+    (["--delta", "abc", "--sigma3", "100"], "--delta='abc' is not a number"),
+    (["--delta", "0", "--sigma3", "-5"], "--sigma3=-5 is outside the accepted range"),
+    (["--delta", "0", "--sigma3", "100", "--preset", "nope"], "--preset='nope' is not defined"),
+    (["--delta", "0", "--sigma3", "100", "--bags", "2"], "--bags=2 is not accepted (accepted: 0, 1, 3)"),
+    (["--delta", "0", "--sigma3", "100", "--seed", "1.5"], "--seed='1.5' is not an integer"),
+    (["--delta", "0", "--sigma3", "0", "--bags", "0"], "--sigma3=0 with --bags=0"),
+    (["--delta", "0", "--sigma3", "100", "--out", "/proc/forbidden"], "cannot be written"),
+    (["--delta", "0", "--sigma3", "100", "--set", "dt_safety=7"], "dt_safety=7.0 is outside"),
+    (["--delta", "0", "--sigma3", "100", "--set", "colour=1"], "colour is not a preset key"),
+])
+def test_bad_input_one_line_exit_2(args, needle, tmp_path):
+    check_bad_input(args, needle, tmp_path, interactive_form=False)
+
+
+def test_bad_input_exit_status_without_x(tmp_path):
+    """Plain `yade -n script.py` (no -x) must also exit non-zero, not drop into the shell."""
+    check_bad_input(["--delta", "95", "--sigma3", "100"], "--delta=95", tmp_path, interactive_form=True)
+
+
+def check_bad_input(args, needle, tmp_path, interactive_form):
+    p = run(args + ([] if "--out" in args else ["--out", str(tmp_path / "o")]),
+            interactive_form=interactive_form, timeout=60)
+    assert p.returncode == 2, (p.returncode, p.stderr[-500:])
+    errors = [ln for ln in p.stderr.splitlines() if "error" in ln]
+    assert len(errors) == 1 and needle in errors[0], p.stderr
+    assert "Traceback" not in p.stderr + p.stdout
+    assert not (tmp_path / "o" / "summary.json").exists()
+
+
+def test_help_lists_options_with_units():
+    p = run(["--help"], timeout=60)
+    assert p.returncode == 0
+    for opt in ("--delta", "--sigma3", "--preset", "--bags", "--seed", "--out", "--set"):
+        assert opt in p.stdout
+    assert "degrees" in p.stdout and "kPa" in p.stdout
