@@ -41,6 +41,7 @@ __all__ = ["fig08_stress_strain", "fig09_mohr", "fig10_contact_network", "fig11_
            "fig15_cohesion_vs_delta", "write_figures", "FIGURES", "SIGMA3_COLOURS", "BAG_COLOURS"]
 
 DPI = 130
+EPS_MAX_PCT = 15.0        # strain axis range (%), the paper's end of shearing
 SIGMA3_COLOURS = {100.0: "tab:blue", 200.0: "tab:orange", 300.0: "tab:green"}
 BAG_COLOURS = ("tab:red", "tab:blue", "tab:green")
 
@@ -98,6 +99,7 @@ def fig08_stress_strain(results, path):
         ax.set_title(f"δ = {d:g}°")
         ax.set_xlabel("axial strain ε1 (%)")
         ax.set_ylabel("deviator σ1 − σ3 (kPa)")
+        ax.set_xlim(0, EPS_MAX_PCT)
         ax.grid(alpha=0.3)
         if not cases:
             _no_data(ax, f"no complete case at δ = {d:g}°")
@@ -218,22 +220,24 @@ def fig10_contact_network(results, path, sigma3_kPa=100.0):
         fn = np.abs(np.asarray(c.contacts["fn_N"], float))
         if fn.size:
             fmax = max(fmax, float(np.max(fn)))
-    fig, axes = _panels(len(deltas), size=(4.0, 4.2))
-    for ax, d in zip(axes, deltas):
-        c = cases[d]
-        if d not in have:
-            why = "case not complete" if c is None or not c.ok else "no contacts_final.npz"
-            ax.set_title(f"δ = {d:g}°, σ3 = {sigma3_kPa:g} kPa", fontsize=10)
-            _no_data(ax, why)
-            ax.set_xticks([])
-            ax.set_yticks([])
-            continue
+    shown = [d for d in deltas if d in have]
+    fig, axes = _panels(len(shown) or 1, size=(4.6, 4.6))
+    if not shown:
+        _no_data(axes[0], f"no contacts_final.npz of a complete case at σ3 = {sigma3_kPa:g} kPa")
+        axes[0].set_xticks([])
+        axes[0].set_yticks([])
+    for ax, d in zip(axes, shown):
+        c = have[d]
         n = _network(ax, c, fmax)
         eps = float(c.get("eps1_final", c.get("eps1_at_failure")))
         ax.set_title(f"δ = {d:g}°, σ3 = {sigma3_kPa:g} kPa, ε1 = {100 * eps:.1f} %\n"
-                     f"{n} contacts, max |fn| = {fmax / 1e3:.1f} kN/m", fontsize=9)
-    fig.suptitle("Contact forces at the end of shearing (cf. paper Fig. 10); "
-                 "width ∝ |fn|; red/blue/green: inside bag 0/1/2, black: fill", fontsize=9)
+                     f"{n} contacts; widest line |fn| = {fmax / 1e3:.1f} kN/m", fontsize=9)
+    absent = [d for d in deltas if d not in have]
+    if absent:
+        fig.text(0.01, 0.005, "not shown (case not complete or no contacts_final.npz): δ = "
+                 + ", ".join(f"{d:g}" for d in absent) + "°", fontsize=8, color="tab:red")
+    fig.suptitle("Contact forces at the end of shearing (cf. paper Fig. 10)\nwidth ∝ |fn|; "
+                 "red / blue / green: inside bag 0 / 1 (middle) / 2; black: fill and fill–bag", fontsize=9)
     return _save(fig, path)
 
 
@@ -287,6 +291,7 @@ def fig12_tension(results, path):
         ax.set_title(f"σ3 = {s:g} kPa")
         ax.set_xlabel("axial strain ε1 (%)")
         ax.set_ylabel("middle-bag tension T (N/m)")
+        ax.set_xlim(0, EPS_MAX_PCT)
         ax.grid(alpha=0.3)
         drawn = 0
         for d in results.deltas:
@@ -313,6 +318,7 @@ def fig12b_tension_each_bag(results, path, sigma3_kPa=100.0):
         ax.set_title(f"δ = {d:g}°, σ3 = {sigma3_kPa:g} kPa")
         ax.set_xlabel("axial strain ε1 (%)")
         ax.set_ylabel("bag tension T (N/m)")
+        ax.set_xlim(0, EPS_MAX_PCT)
         ax.grid(alpha=0.3)
         c = results.case(d, sigma3_kPa)
         drawn = 0
@@ -361,6 +367,7 @@ def fig13_lambda(results, table, path):
             ax.plot([100 * ls.eps_end], [cd], "<", color=col, ms=6)
             drawn += 1
         ax.set_ylim(-0.1, 1.6)
+        ax.set_xlim(0, EPS_MAX_PCT)
         if drawn:
             ax.legend(fontsize=7, loc="upper right")
             ax.text(0.02, 0.02, "dashed: plateau; ◄ cos 2δ", transform=ax.transAxes, fontsize=7)
@@ -390,9 +397,12 @@ def fig14_lambda_vs_delta(summaries, cos_fit, path, table=None):
             label="paper (0.47 at 30°, 0.13 at 45°)")
     sims = [s for s in summaries.values() if s.delta_deg > 0 and math.isfinite(s.mean)]
     if table:
-        for (d, s), (_, p) in table.items():
+        seen = set()
+        for (d, s), (_, p) in sorted(table.items()):
             if math.isfinite(p.value):
-                ax.plot(d, p.value, ".", color=_s3_colour(s), ms=5)
+                ax.plot(d + 0.8 * (s - 200.0) / 100.0, p.value, "d", color=_s3_colour(s), ms=4,
+                        label=None if s in seen else f"σ3 = {s:g} kPa")
+                seen.add(s)
     if sims:
         ax.errorbar([s.delta_deg for s in sims], [s.mean for s in sims],
                     yerr=[s.std if math.isfinite(s.std) else 0 for s in sims], fmt="o",

@@ -96,7 +96,10 @@ class Case:
 
     @property
     def log_path(self):
-        """The case's log: run.log if present, else stdout.log, else where run.log would be."""
+        """The case's log: run.log if present, else stdout.log, else where run.log would be;
+        None when there is no case folder at all."""
+        if not os.path.isdir(self.folder):
+            return None
         for name in ("run.log", "stdout.log"):
             p = os.path.join(self.folder, name)
             if os.path.exists(p):

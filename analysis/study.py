@@ -47,7 +47,8 @@ class Study:
 
 
 def study_from_results(results, start_fraction=_tension.START_FRACTION, band=_tension.BAND,
-                       min_plateau=_tension.MIN_PLATEAU, use_measured_sigma3=True):
+                       min_plateau=_tension.MIN_PLATEAU, use_measured_sigma3=True,
+                       lambda_cut=_tension.CUTS[0]):
     """Run steps 2–4 on a loaded :class:`ResultSet`."""
     cal = _env.calibration_envelope(results, use_measured_sigma3)
     phi_cal = cal.free.phi_deg if cal.free is not None else math.nan
@@ -58,13 +59,14 @@ def study_from_results(results, start_fraction=_tension.START_FRACTION, band=_te
     states = {d: _env.failure_states(results.bagged(d), use_measured_sigma3) for d in results.deltas}
     envs = {d: _env.fit_states(st, phi_fix, d) for d, st in states.items()}
     envs24 = {d: _env.fit_states(st, _env.PAPER_PHI_DEG, d) for d, st in states.items()}
-    table, skipped = _tension.lambda_table(results, start_fraction, band, min_plateau)
+    table, skipped = _tension.lambda_table(results, start_fraction, band, min_plateau, cut=lambda_cut)
     lsum = _tension.lambda_by_delta(table, results.deltas)
     cos_fit = _tension.fit_cos2delta(lsum)
     lam_sim = {d: s.mean for d, s in lsum.items()}
     comp = _compare.compare(results, phi_fix, lam_sim, phi_source)
     settings = dict(start_fraction=start_fraction, band=band, min_plateau=min_plateau,
-                    use_measured_sigma3=use_measured_sigma3, n_grid=_tension.N_GRID)
+                    use_measured_sigma3=use_measured_sigma3, n_grid=_tension.N_GRID,
+                    lambda_cut=lambda_cut)
     return Study(results=results, calibration=cal, phi_calibration_deg=phi_cal,
                  phi_fixed_deg=phi_fix, phi_source=phi_source, envelopes=envs,
                  envelopes_paper_phi=envs24, lambda_table=table, lambda_skipped=skipped,

@@ -6,9 +6,14 @@ out-of-plane thickness (``T_mid_N_per_m`` = middle bag = bag 1;
 
 Reduction factor (Eq. 15): lambda(delta, sigma3, eps1) = T_mid(delta)/T_mid(0)
 at the same eps1 and sigma3.  Both series are interpolated linearly on a common
-eps1 grid from 0 to the smaller of the two final strains, and the grid is cut
-at the first broken link of either run (after a bag opens its mean tension no
-longer measures confinement).  At small strain T(0) is near zero and the ratio
+eps1 grid from 0 to the smaller of the two final strains, cut (``cut=``):
+
+* ``"reference_failure"`` (default): at the failure strain of the delta = 0
+  run (``eps1_at_failure``, peak or bag break) and at the bag break of the
+  delta run -- T_v of Eq. (15) is the tension at failure of the delta = 0 run,
+  and beyond it T(0) is a post-failure (often collapsing) tension;
+* ``"bag_break"``: only at the failure strain of a run that failed by a bag break;
+* ``"none"``: no cut.  At small strain T(0) is near zero and the ratio
 is noise, so lambda starts where T(0) first reaches ``start_fraction`` (default
 0.10) of its maximum over the grid; before that it is NaN.
 
@@ -20,9 +25,13 @@ Stabilised lambda (the paper's "stabilized value", Fig. 13):
                  +-``band`` (default 0.05) of lambda_ref;
     lambda_s   = mean of lambda over [eps_a, eps_end]  (spread: its std).
 
+(The in-band end of a steep approach is inside [eps_a, eps_end], so lambda_s can
+be biased by a small fraction of ``band`` towards the approach side.)
+
 The plateau is flagged ``stabilised=False`` when [eps_a, eps_end] is shorter
 than ``min_plateau`` (default 0.2) of the valid range, i.e. lambda is still
-drifting at the end of the run; lambda_s is then still reported.
+drifting at the end of the run; lambda_s is then lambda_ref, the mean over the
+last half (eps_a is then the start of that half).
 
 Per delta, the stabilised values are averaged over sigma3 (mean, sample std,
 min, max).  Against Eq. (18), lambda = cos 2delta: the least-squares scale a of
@@ -41,7 +50,8 @@ import numpy as np
 from bagmodel.theory import reduction_factor
 
 __all__ = ["tension_series", "LambdaSeries", "Plateau", "LambdaSummary", "CosFit",
-           "lambda_series", "plateau", "lambda_table", "lambda_by_delta", "fit_cos2delta",
+           "lambda_series", "plateau", "bag_break_strain", "first_break_strain", "lambda_table",
+           "lambda_by_delta", "fit_cos2delta", "failure_strain", "CUTS",
            "START_FRACTION", "BAND", "MIN_PLATEAU", "N_GRID"]
 
 START_FRACTION = 0.10
@@ -77,6 +87,14 @@ def first_break_strain(case):
     return float(s["eps1"][i[0]]) if i.size else math.inf
 
 
+def bag_break_strain(case):
+    """eps1 at failure when the run failed by a bag break (summary ``failure``), else inf."""
+    if case.get("failure", "") != "bag_break":
+        return math.inf
+    e = float(case.get("eps1_at_failure"))
+    return e if math.isfinite(e) else math.inf
+
+
 @dataclass(frozen=True)
 class LambdaSeries:
     """lambda(eps1) of one delta at one sigma3.
@@ -99,13 +117,32 @@ class LambdaSeries:
     start_fraction: float
 
 
-def lambda_series(case0, case, start_fraction=START_FRACTION, n_grid=N_GRID, column="T_mid_N_per_m"):
-    """lambda(eps1) = T(case)/T(case0) on a common grid (see module docstring); None if impossible."""
+def failure_strain(case):
+    """eps1_at_failure of a case (any failure kind), inf if not a finite number."""
+    e = float(case.get("eps1_at_failure"))
+    return e if math.isfinite(e) else math.inf
+
+
+CUTS = ("reference_failure", "bag_break", "none")
+
+
+def lambda_series(case0, case, start_fraction=START_FRACTION, n_grid=N_GRID, column="T_mid_N_per_m",
+                  cut=CUTS[0]):
+    """lambda(eps1) = T(case)/T(case0) on a common grid (see module docstring); None if impossible.
+
+    case0 : the delta = 0 case (reference), case : the delta case, same sigma3.
+    """
+    if cut not in CUTS:
+        raise ValueError(f"cut={cut!r} is not one of {CUTS}")
     e0, t0 = tension_series(case0, column)
     e1, t1 = tension_series(case, column)
     if e0 is None or e1 is None or e0.size < 2 or e1.size < 2:
         return None
-    hi = min(e0[-1], e1[-1], first_break_strain(case0), first_break_strain(case))
+    hi = min(e0[-1], e1[-1])
+    if cut == "reference_failure":
+        hi = min(hi, failure_strain(case0), bag_break_strain(case))
+    elif cut == "bag_break":
+        hi = min(hi, bag_break_strain(case0), bag_break_strain(case))
     lo = max(e0[0], e1[0])
     if not hi > lo:
         return None
@@ -155,18 +192,17 @@ def plateau(eps1, lam, band=BAND, min_plateau=MIN_PLATEAU):
     ia = int(np.flatnonzero(out)[-1]) + 1 if np.any(out) else 0
     if ia >= y.size:                  # the last point itself is outside the band
         ia = y.size - 1
-    sel = slice(ia, None)
-    length = e_e - float(e[ia])
     span = e_e - e_s
-    stab = bool(span > 0 and length >= min_plateau * span and not out[-1])
+    stab = bool(span > 0 and e_e - float(e[ia]) >= min_plateau * span and not out[-1])
+    sel = np.arange(ia, y.size) if stab else np.flatnonzero(half)
     val = float(np.mean(y[sel]))
-    std = float(np.std(y[sel], ddof=1)) if y[sel].size > 1 else 0.0
-    return Plateau(value=val, std=std, eps_a=float(e[ia]), eps_end=e_e, lambda_ref=ref,
+    std = float(np.std(y[sel], ddof=1)) if sel.size > 1 else 0.0
+    return Plateau(value=val, std=std, eps_a=float(e[sel[0]]), eps_end=e_e, lambda_ref=ref,
                    stabilised=stab)
 
 
 def lambda_table(results, start_fraction=START_FRACTION, band=BAND, min_plateau=MIN_PLATEAU,
-                 n_grid=N_GRID):
+                 n_grid=N_GRID, cut=CUTS[0]):
     """dict (delta, sigma3) -> (LambdaSeries, Plateau) for every delta > 0 and sigma3 where both
     the delta case and the delta = 0 case at that sigma3 are complete.  Pairs that cannot be
     formed are listed in the second return value as (delta, sigma3, reason)."""
@@ -183,7 +219,7 @@ def lambda_table(results, start_fraction=START_FRACTION, band=BAND, min_plateau=
             if c0 is None or not c0.ok:
                 skipped.append((d, s, f"d0_s{s:g} not complete"))
                 continue
-            ls = lambda_series(c0, c, start_fraction, n_grid)
+            ls = lambda_series(c0, c, start_fraction, n_grid, cut=cut)
             if ls is None:
                 skipped.append((d, s, "no common strain range"))
                 continue

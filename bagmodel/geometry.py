@@ -214,7 +214,7 @@ class SpecimenLayout:
 
 def stack_centres(n_bags, pitch):
     """Centres (stack frame, m) of n_bags bags stacked along y with a given pitch."""
-    return np.array([[0.0, (k - (n_bags - 1) / 2.0) * pitch] for k in range(n_bags)])
+    return np.array([[0.0, (k - (n_bags - 1) / 2.0) * pitch] for k in range(n_bags)]).reshape(-1, 2)
 
 
 def build_specimen(geom, n_bags, delta_deg, seed, with_fill=True):

@@ -91,6 +91,7 @@ class Numerics:
     loading_rate_m_per_s: float
     eps1_max: float
     record_every: int
+    checkpoint_every_records: int
     growth_steps: int
     growth_stop_fraction: float
     prep_local_damping: float

@@ -245,15 +245,23 @@ class WallStressMeter:
 
 
 class TopWallDriver:
-    """Holds the top wall's velocity each step (TSC zeroes deactivated walls)."""
+    """Drives the top wall down at ``velocity``, reached by a linear ramp over ``ramp_steps``.
+
+    A sudden start at full speed sends a stress wave through the specimen (the
+    deviator of a smoke run swung to −30 kPa); the ramp avoids it.
+    """
 
     def __init__(self, wall_id):
         self.state = O.bodies[wall_id].state
         self.velocity = None      # None: leave the wall to others (consolidation)
+        self.ramp_steps = 0
+        self.steps = 0
 
     def step(self):
         if self.velocity is not None:
-            self.state.vel = (0.0, -self.velocity, 0.0)
+            self.steps += 1
+            f = min(1.0, self.steps / self.ramp_steps) if self.ramp_steps > 0 else 1.0
+            self.state.vel = (0.0, -self.velocity * f, 0.0)
 
 
 class WallServo:

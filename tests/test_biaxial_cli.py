@@ -74,6 +74,7 @@ def test_smoke_case_physics(smoke_case):
     n = len(T)
     assert T[n // 3: n // 3 + 5].mean() > T[:3].mean()   # grows with ε1 at first
     assert "escaped" not in p.stdout
+    assert s["resumed"] is False
     # the profile at 15 % is the mean tension of the middle bag's links
     P = read_csv(out / "profiles.csv")
     last = P["eps1_target"] == P["eps1_target"].max()
@@ -118,3 +119,51 @@ def test_help_lists_options_with_units():
     for opt in ("--delta", "--sigma3", "--preset", "--bags", "--seed", "--out", "--set"):
         assert opt in p.stdout
     assert "degrees" in p.stdout and "kPa" in p.stdout
+
+
+def test_kill_and_resume_matches_uninterrupted(smoke_case, tmp_path):
+    """SIGKILL in mid-shear, rerun the same command: it resumes and ends as the uninterrupted run.
+
+    Checkpoints fall on fixed records and the running case reloads each one, so
+    at one thread the resumed run is identical to the uninterrupted one, not
+    merely close (docs/troubleshooting: resume).
+    """
+    import signal
+    import time
+    _, ref = smoke_case
+    out = tmp_path / "d30_s100"
+    args = ["--delta", "30", "--sigma3", "100", "--preset", "smoke", "--out", str(out)]
+    cmd = [YADE, "-n", "-x", SCRIPT] + args
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            env=dict(os.environ, OMP_NUM_THREADS="1"), start_new_session=True)
+    pointer = out / "checkpoint" / "checkpoint.json"
+    first_iter, killed = None, False
+    deadline = time.time() + 400
+    while time.time() < deadline and proc.poll() is None:
+        time.sleep(0.5)
+        try:
+            it = json.loads(pointer.read_text())["iter"]
+        except (OSError, ValueError, KeyError):
+            continue
+        if first_iter is None:
+            first_iter = it
+        elif it > first_iter:          # a mid-shear checkpoint exists: kill now
+            os.killpg(proc.pid, signal.SIGKILL)
+            killed = True
+            break
+    proc.wait()
+    assert killed, "the run ended before a mid-shear checkpoint could be seen"
+    assert not (out / "summary.json").exists()
+    p = run(args)
+    assert p.returncode == 0, p.stdout[-2000:]
+    assert "resumed from checkpoint" in (out / "run.log").read_text()
+    a = json.loads((out / "summary.json").read_text())
+    b = json.loads((ref / "summary.json").read_text())
+    assert a["resumed"] is True
+    for k in ("strength_kPa", "T_mid_at_failure_N_per_m", "eps1_at_failure", "steps",
+              "broken_links_final", "failure"):
+        assert a[k] == b[k], (k, a[k], b[k])
+    A, B = read_csv(out / "series.csv"), read_csv(ref / "series.csv")
+    np.testing.assert_array_equal(A["deviator_kPa"], B["deviator_kPa"])
+    np.testing.assert_array_equal(A["T_mid_N_per_m"], B["T_mid_N_per_m"])
+    assert not (out / "checkpoint").exists()          # cleared after completion

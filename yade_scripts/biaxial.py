@@ -83,9 +83,11 @@ def make_parser():
     ap.add_argument("--bags", type=integer("--bags", allowed=(0, 1, 3)), default=3,
                     help="number of bags: 3 (default), 1, or 0 (unbagged calibration of the fill)")
     ap.add_argument("--seed", type=integer("--seed", lo=0), default=1, help="packing seed (default 1)")
-    ap.add_argument("--checkpoint-s", dest="checkpoint_s", type=number("--checkpoint-s", 0, 1e6),
-                    default=60.0, help="wall seconds between checkpoints during shear (default 60; 0 = none); "
-                                       "rerunning the same command resumes from the last one")
+    ap.add_argument("--checkpoint-records", dest="checkpoint_records",
+                    type=integer("--checkpoint-records", lo=0), default=None,
+                    help="records between checkpoints during shear (default: the preset's "
+                         "checkpoint_every_records; 0 = none); rerunning the same command resumes "
+                         "from the last checkpoint")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="override one numerical key of the preset (e.g. loading_rate_m_per_s=0.5); "
                          "repeatable; recorded in summary.json")

@@ -45,20 +45,24 @@ def fingerprint(args, preset):
 
 
 class Checkpointer:
-    """Periodic checkpoints in <out>/checkpoint/: a YADE save plus the Python-side state.
+    """Checkpoints in <out>/checkpoint/ every N records: a YADE save plus the Python-side state.
 
     Two slots are written alternately; the pointer file checkpoint.json names the
     last complete slot and is replaced atomically last, so a kill at any moment
-    leaves a consistent checkpoint behind.
+    leaves a consistent checkpoint behind.  After saving, the running case
+    reloads what it saved: a resumed run then follows exactly the path of an
+    uninterrupted one (a reloaded YADE scene sorts its interactions afresh,
+    which changes round-off; reloading in both cases makes them identical).
+    Checkpoints fall on fixed records, never on wall-clock time, so runs stay
+    reproducible.
     """
 
-    def __init__(self, out, fp, every_s, log):
+    def __init__(self, out, fp, every_records, log):
         self.folder = os.path.join(out, "checkpoint")
         self.pointer = os.path.join(self.folder, "checkpoint.json")
         self.fp = fp
-        self.every_s = every_s
+        self.every = int(every_records)
         self.log = log
-        self.t_last = time.time()
 
     def load(self):
         """(scene path, state) of the last checkpoint of this case, or None."""
@@ -80,9 +84,13 @@ class Checkpointer:
             return None
         return scene, state
 
+    def due(self, test):
+        return self.every > 0 and (len(test.records["step"]) - 1) % self.every == 0
+
     def save(self, test, wall_elapsed, force=False):
+        """Save (when due or forced), then reload what was saved into the running scene."""
         from yade import O
-        if not force and (self.every_s <= 0 or time.time() - self.t_last < self.every_s):
+        if self.every <= 0 or not (force or self.due(test)):
             return
         os.makedirs(self.folder, exist_ok=True)
         try:
@@ -100,7 +108,9 @@ class Checkpointer:
         os.replace(tmp, os.path.join(self.folder, state))
         write_json(self.pointer, dict(slot=slot, scene=scene, state=state, iter=st["iter"],
                                       fingerprint=self.fp, phase=st.get("phase_done")))
-        self.t_last = time.time()
+        scene_path, state = self.load()
+        O.load(scene_path)
+        test.restore_state(state)
 
     def clear(self):
         import shutil
@@ -117,7 +127,9 @@ def run_case(args, preset):
     path = os.path.join(out, "summary.json")
     if os.path.exists(path):
         os.unlink(path)     # a rerun replaces the old result; never mix two runs
-    ck = Checkpointer(out, fingerprint(args, preset), getattr(args, "checkpoint_s", 60.0), log)
+    every = args.checkpoint_records if getattr(args, "checkpoint_records", None) is not None \
+        else preset.numerics.checkpoint_every_records
+    ck = Checkpointer(out, fingerprint(args, preset), every, log)
     test = BiaxialTest(preset, args.delta, args.sigma3, n_bags=args.bags, seed=args.seed, log=log)
     status, message, code = "complete", "", EXIT_OK
     t0 = time.time()
@@ -140,7 +152,7 @@ def run_case(args, preset):
             test.consolidate()
             test.start_shear()
             test.phase_done = "consolidation"
-            ck.save(test, time.time() - t0, force=getattr(args, "checkpoint_s", 60.0) > 0)
+            ck.save(test, time.time() - t0, force=True)
         test.shear(checkpoint=lambda: ck.save(test, wall_before + time.time() - t0))
         test.phase_done = "shear"
     except BlowUp as exc:

@@ -34,6 +34,7 @@ from yade.wrapper import (ForceResetter, InsertionSortCollider, Bo1_Sphere_Aabb,
                           TriaxialStressController)
 
 PROFILE_STRAINS = (0.02, 0.04, 0.08, 0.15)
+RAMP_EPS1 = 0.005          # the top wall reaches full speed over the first 0.5 % of ε1
 WALL_THICKNESS = 0.05
 
 
@@ -189,6 +190,7 @@ class BiaxialTest:
             "servo": self.servo.state() if self.servo else None,
             "meter": self.meter.state(),
             "top_velocity": self.top_driver.velocity,
+            "top_ramp": (self.top_driver.ramp_steps, self.top_driver.steps),
         }
         return st
 
@@ -204,6 +206,7 @@ class BiaxialTest:
             self.servo.restore(e["servo"])
         self.meter.restore(e["meter"])
         self.top_driver.velocity = e["top_velocity"]
+        self.top_driver.ramp_steps, self.top_driver.steps = e["top_ramp"]
 
     # ------------------------------------------------------------------ helpers
     def wall_pos(self, name):
@@ -432,7 +435,11 @@ class BiaxialTest:
         v = p.loading_rate_m_per_s
         self.top_driver.velocity = v
         self.strain_rate = v / self.h0
-        self.shear_total = int(math.ceil(p.eps1_max * self.h0 / (v * self.dt)))
+        ramp = int(math.ceil(RAMP_EPS1 * self.h0 / (v * self.dt)))
+        self.top_driver.ramp_steps = ramp
+        self.top_driver.steps = 0
+        # the ramp covers half the distance of full speed over its steps
+        self.shear_total = int(math.ceil(p.eps1_max * self.h0 / (v * self.dt) + ramp / 2))
         self.shear_done = 0
         self.next_profile = 0
         self.log(f"shear: h0={self.h0:.4f} m w0={self.w0:.4f} m, rate {v} m/s "

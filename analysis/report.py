@@ -1,0 +1,305 @@
+"""The analysis report of one preset: ``report.md`` and ``envelopes.json`` (DESIGN §3).
+
+Both go to ``results/<preset>/analysis/`` beside the figures.
+
+``envelopes.json`` -- per inclination (``"deltas": {"0": {...}, "30": {...}}``):
+
+* ``c_kPa``, ``c_stderr_kPa``, ``phi_deg``: the envelope with phi fixed at the
+  calibration phi (the paper's way; ``c_method`` says which phi was used);
+* ``phi_free``: the phi-free fit (``c_kPa``, ``c_stderr_kPa``, ``phi_deg``, ``phi_stderr_deg``);
+* ``phi_paper``: phi fixed at the paper's 24 deg;
+* ``T_N_per_m`` (mean T_mid at failure over sigma3 at this delta), ``T_v_N_per_m``
+  (the same at delta = 0);
+* ``lambda`` (stabilised, mean over sigma3), ``lambda_std``, ``lambda_per_sigma3``,
+  ``lambda_at_failure`` (T/T_v), ``cos2delta``;
+* ``cT_eq14_kPa``, ``cT_eq19_kPa``, ``cT_eq4_kPa``, ``cT_eq16_lambda_sim_kPa``;
+* the failure states used, the paper's values where it gives them.
+
+Top level: preset, calibration fit, B and H, lambda-vs-cos 2delta fit, the
+analysis settings, and the cases that are not complete.  JSON-safe: NaN -> null.
+"""
+
+from __future__ import annotations
+
+import datetime
+import math
+import os
+
+from bagmodel.records import atomic_write_text, write_json
+
+from .compare import PAPER_C_KPA, PAPER_LAMBDA, PAPER_TV_N, closest_prediction
+from .envelopes import PAPER_PHI_DEG, as_kPa
+from .figures import FIGURES
+
+__all__ = ["envelopes_dict", "write_envelopes_json", "report_markdown", "write_report", "delta_key"]
+
+
+_CUT_TEXT = {
+    "reference_failure": "cut at the failure strain of the δ = 0 run and at a bag break of the δ run",
+    "bag_break": "cut at the failure strain of a run that failed by a bag break",
+    "none": "not cut",
+}
+
+
+def delta_key(d):
+    """JSON key of an inclination: '0', '30', '22.5'."""
+    d = float(d)
+    return str(int(d)) if d == int(d) else repr(d)
+
+
+def _f(x, fmt="{:.1f}", none="–"):
+    try:
+        x = float(x)
+    except (TypeError, ValueError):
+        return none
+    return fmt.format(x) if math.isfinite(x) else none
+
+
+def _pm(v, e, fmt="{:.1f}"):
+    if not math.isfinite(v):
+        return "–"
+    return f"{fmt.format(v)} ± {fmt.format(e)}" if math.isfinite(e) else fmt.format(v)
+
+
+def envelopes_dict(study):
+    """The content of envelopes.json as a plain dict (NaN kept; write_json turns them into null)."""
+    r = study.results
+    deltas = {}
+    for d in r.deltas:
+        env = study.envelopes[d]
+        cmp_ = study.comparison[d]
+        lam = study.lambda_summary.get(d)
+        prim = as_kPa(env.primary)
+        deltas[delta_key(d)] = {
+            "delta_deg": d,
+            "c_kPa": prim["c_kPa"], "c_stderr_kPa": prim["c_stderr_kPa"], "phi_deg": prim["phi_deg"],
+            "c_method": env.primary_method,
+            "n_cases": env.states.n,
+            "cases": list(env.states.names),
+            "sigma3f_kPa": [x / 1e3 for x in env.states.sigma3_Pa],
+            "sigma1f_kPa": [x / 1e3 for x in env.states.sigma1_Pa],
+            "failure": list(env.states.failure),
+            "phi_free": as_kPa(env.free),
+            "phi_paper": as_kPa(study.envelopes_paper_phi[d].fixed),
+            "fit_notes": list(env.notes),
+            "T_N_per_m": cmp_.T_N_per_m, "T_std_N_per_m": cmp_.T_std_N_per_m,
+            "T_v_N_per_m": cmp_.T_v_N_per_m,
+            "lambda": lam.mean if lam else math.nan,
+            "lambda_std": lam.std if lam else math.nan,
+            "lambda_min": lam.min if lam else math.nan,
+            "lambda_max": lam.max if lam else math.nan,
+            "lambda_stabilised": lam.all_stabilised if lam else False,
+            "lambda_per_sigma3": {delta_key(s): v for s, v in (lam.per_sigma3 if lam else {}).items()},
+            "lambda_at_failure": cmp_.lambda_at_failure,
+            "cos2delta": cmp_.cos2delta,
+            "cT_eq14_kPa": cmp_.cT_eq14_kPa, "cT_eq19_kPa": cmp_.cT_eq19_kPa,
+            "cT_eq4_kPa": cmp_.cT_eq4_kPa, "cT_eq16_lambda_sim_kPa": cmp_.cT_eq16_lambda_sim_kPa,
+            "paper_c_kPa": PAPER_C_KPA.get(d), "paper_lambda": PAPER_LAMBDA.get(d),
+        }
+    any_c = next(iter(study.comparison.values()), None)
+    cf = study.cos_fit
+    return {
+        "preset": r.preset,
+        "results": os.path.abspath(r.root),
+        "generated_utc": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
+        "phi_fixed_deg": study.phi_fixed_deg,
+        "phi_source": study.phi_source,
+        "calibration": {**as_kPa(study.calibration.free), "cases": list(study.calibration.states.names),
+                        "notes": list(study.calibration.notes)},
+        "B_m": any_c.B_m if any_c else math.nan, "H_m": any_c.H_m if any_c else math.nan,
+        "T_v_N_per_m": any_c.T_v_N_per_m if any_c else math.nan,
+        "lambda_fit_cos2delta": {"a": cf.a, "a_stderr": cf.a_stderr, "rms_lambda_minus_cos2delta":
+                                 cf.rms_cos2delta, "rms_lambda_minus_a_cos2delta": cf.rms_scaled,
+                                 "n_delta": cf.n},
+        "settings": dict(study.settings),
+        "paper": {"c_kPa": {delta_key(k): v for k, v in PAPER_C_KPA.items()},
+                  "lambda": {delta_key(k): v for k, v in PAPER_LAMBDA.items()},
+                  "phi_deg": PAPER_PHI_DEG, "T_v_N": PAPER_TV_N},
+        "not_complete": [{"case": n, "status": st, "message": m, "log": lg}
+                         for n, st, m, lg in r.problems()],
+        "deltas": deltas,
+    }
+
+
+def write_envelopes_json(study, path):
+    data = envelopes_dict(study)
+    write_json(path, data)
+    return path
+
+
+def _cost(results):
+    """(wall_s, steps, dt values, n_bodies values) over every case with a summary (blow-ups cost too)."""
+    cs = [c for c in results.cases.values() if c.summary is not None]
+    wall = sum(float(c.get("wall_s", 0.0)) for c in cs if math.isfinite(float(c.get("wall_s", 0.0))))
+    steps = sum(int(c.get("steps", 0) or 0) for c in cs)
+    dts = sorted({float(c.get("dt_s")) for c in cs if math.isfinite(float(c.get("dt_s")))})
+    nb = sorted({int(c.get("n_bodies", 0) or 0) for c in cs})
+    return wall, steps, dts, nb
+
+
+def _statements(study):
+    out = []
+    for d in study.results.deltas:
+        env = study.envelopes[d]
+        if env.primary is None:
+            out.append(f"- δ = {d:g}°: no envelope ({'; '.join(env.notes) or 'no complete case'}).")
+            continue
+        c_sim = env.primary.c_Pa / 1e3
+        rows = closest_prediction(c_sim, study.comparison[d])
+        if not rows:
+            out.append(f"- δ = {d:g}°: c_sim = {c_sim:.1f} kPa; no closed-form prediction (no T).")
+            continue
+        best = rows[0]
+        se = env.primary.c_stderr_Pa / 1e3
+        c_txt = f"c_sim = {_pm(c_sim, se)} kPa"
+        pct = ""
+        if abs(c_sim) > 1e-9 and not (math.isfinite(se) and abs(c_sim) < 2 * se):
+            pct = f" ({100 * best[2] / abs(c_sim):+.0f} % of c_sim)"
+        if max(v for _, v, _ in rows) - min(v for _, v, _ in rows) < 1e-6:
+            line = (f"- δ = {d:g}°: {c_txt}; " + ", ".join(k for k, _, _ in rows)
+                    + f" coincide here at {best[1]:.1f} kPa, off by {best[2]:+.1f} kPa{pct}")
+        else:
+            others = "; ".join(f"{k} {v:.1f} kPa ({dv:+.1f})" for k, v, dv in rows[1:])
+            line = (f"- δ = {d:g}°: {c_txt}; closest is {best[0]} with {best[1]:.1f} kPa, "
+                    f"off by {best[2]:+.1f} kPa{pct}; then {others}")
+        line += "."
+        if math.isfinite(se) and se > 0:
+            line += f" The closest prediction lies {abs(best[2]) / se:.1f} standard errors of c_sim away."
+        if d in PAPER_C_KPA:
+            line += f" Paper: {PAPER_C_KPA[d]:g} kPa."
+        out.append(line)
+    cf = study.cos_fit
+    if cf.n:
+        out.append(f"- λ(δ) against Eq. (18) over {cf.n} inclination(s) > 0: RMS(λ − cos 2δ) = "
+                   f"{cf.rms_cos2delta:.3f}; least squares λ = a cos 2δ gives a = {_pm(cf.a, cf.a_stderr, '{:.2f}')}"
+                   f" (RMS {_f(cf.rms_scaled, '{:.3f}')}); a = 1 would be the paper's Eq. (18)."
+                   " At 45° cos 2δ = 0, so a is set by the other inclinations only.")
+        for d, pl in PAPER_LAMBDA.items():
+            s = study.lambda_summary.get(d)
+            if s and math.isfinite(s.mean):
+                out.append(f"- λ at δ = {d:g}°: simulated {_pm(s.mean, s.std, '{:.2f}')} "
+                           f"(over {s.n} σ3), paper {pl:.2f}, cos 2δ = {math.cos(math.radians(2 * d)):.2f}.")
+    else:
+        out.append("- No reduction factor λ: it needs complete δ > 0 and δ = 0 cases at the same σ3.")
+    cal = study.calibration.free
+    if cal is not None:
+        out.append(f"- Calibration (fill without bags): φ = {_pm(cal.phi_deg, cal.phi_stderr_deg)}° "
+                   f"(paper ≈ 24°), c = {_pm(cal.c_Pa / 1e3, cal.c_stderr_Pa / 1e3)} kPa (≈ 0 expected).")
+    else:
+        out.append(f"- No calibration fit ({'; '.join(study.calibration.notes) or 'no complete calib case'}):"
+                   f" φ fixed at the paper's {PAPER_PHI_DEG:g}° for the envelopes and Eqs. (14), (19), (4).")
+    any_c = next(iter(study.comparison.values()), None)
+    if any_c is not None and math.isfinite(any_c.T_v_N_per_m):
+        out.append(f"- T_v (mean T_mid at failure at δ = 0) = {any_c.T_v_N_per_m:.0f} N per metre of "
+                   f"thickness; the paper quotes T_v = {PAPER_TV_N:g} N, which with B = 0.4 m and φ = 24° "
+                   "gives c ≈ 1.5 kPa by Eq. (17), not its 88 kPa (DESIGN §1: T ≈ 6.4 kN/m would).")
+    return out
+
+
+def report_markdown(study, figures=None, figure_errors=None):
+    """The text of report.md.  ``figures``: dict file name -> path (links relative to the report)."""
+    r = study.results
+    wall, steps, dts, nb = _cost(r)
+    L = [f"# Soilbags under inclined loads — analysis of preset `{r.preset}`", "",
+         f"Results folder: `{r.root}`. Generated "
+         f"{datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC by `python3 -m analysis.run`.",
+         "", "## Cost", "",
+         f"- complete cases: {len(r.complete())} of {len(r.cases)} expected",
+         f"- total wall time: {wall:.0f} s ({wall / 3600:.2f} h), total steps: {steps} "
+         f"(every run with a summary, failed ones included)",
+         f"- time step dt: {', '.join(f'{x:.3g} s' for x in dts) or '–'}; bodies per case: "
+         f"{', '.join(str(x) for x in nb) or '–'}"]
+    revs = sorted({str(c.get("git_rev", "?")) for c in r.complete()})
+    if revs:
+        L.append(f"- simulation git rev(s): {', '.join('`%s`' % x[:12] for x in revs)}")
+    L += ["", "## Envelopes and theory per inclination", "",
+          f"c and φ: Mohr–Coulomb fit σ1f = K_p σ3f + 2c√K_p over the σ3 of one δ, φ fixed at "
+          f"{study.phi_fixed_deg:.2f}° ({study.phi_source}); ± is the standard error. "
+          "'φ free' fits both. T = mean over σ3 of the middle bag's tension at failure (N per metre of "
+          "thickness); T_v = T at δ = 0. λ_sim = stabilised T(δ)/T(0), mean ± std over σ3 "
+          "(`analysis/tension.py`); λ_f = T/T_v at failure. Eq. (14) uses T, Eqs. (19) and (4) use T_v; "
+          "all with the same φ and B, H from the runs' parameters.", "",
+          "| δ (°) | n | c_sim (kPa) | φ (°) | c, φ free (kPa, °) | T (N/m) | λ_sim | λ_f | cos 2δ "
+          "| c Eq.14 | c Eq.19 | c Eq.4 | paper c | paper λ |",
+          "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for d in r.deltas:
+        env, cmp_, lam = study.envelopes[d], study.comparison[d], study.lambda_summary.get(d)
+        p = as_kPa(env.primary)
+        fr = as_kPa(env.free)
+        free = (f"{_pm(fr['c_kPa'], fr['c_stderr_kPa'])}, {_pm(fr['phi_deg'], fr['phi_stderr_deg'])}"
+                if env.free is not None else "–")
+        lam_txt = "1 (def.)" if d == 0 else (_pm(lam.mean, lam.std, "{:.2f}") if lam else "–")
+        if lam and d != 0 and lam.n and not lam.all_stabilised:
+            lam_txt += " *"
+        L.append(f"| {d:g} | {env.states.n} | {_pm(p['c_kPa'], p['c_stderr_kPa'])} | {_f(p['phi_deg'], '{:.1f}')} "
+                 f"| {free} | {_f(cmp_.T_N_per_m, '{:.0f}')} | {lam_txt} | {_f(cmp_.lambda_at_failure, '{:.2f}')} "
+                 f"| {cmp_.cos2delta:.2f} | {_f(cmp_.cT_eq14_kPa)} | {_f(cmp_.cT_eq19_kPa)} | {_f(cmp_.cT_eq4_kPa)} "
+                 f"| {_f(PAPER_C_KPA.get(d), '{:g}')} | {_f(PAPER_LAMBDA.get(d), '{:g}')} |")
+    L += ["", f"Paper (§4.4): c = 88 / 25 / 5 kPa at δ = 0 / 30 / 45° with φ = {PAPER_PHI_DEG:g}°; "
+          "λ = 0.47 at 30°, 0.13 at 45°. * λ still drifting at the end of the run (plateau shorter than "
+          f"{100 * study.settings['min_plateau']:.0f} % of the valid strain range).", "",
+          "## What the numbers say", ""]
+    L += _statements(study)
+    # lambda detail
+    st = study.settings
+    L += ["", "## Reduction factor per case", "",
+          f"λ(ε1) = T_mid(δ)/T_mid(0) at the same σ3 on a common ε1 grid, from where T(0) first reaches "
+          f"{100 * st['start_fraction']:.0f} % of its maximum, up to the end of the shorter run, "
+          + _CUT_TEXT.get(st.get("lambda_cut"), "") + ". Stabilised value: mean of λ over [ε_a, ε_end], ε_a the smallest strain beyond which "
+          f"λ stays within ±{st['band']:g} of its mean over the last half of the valid range "
+          f"(if that plateau is shorter than {100 * st['min_plateau']:.0f} % of the range: 'stable no', "
+          "and the value is the mean over the last half).", "",
+          "| δ (°) | σ3 (kPa) | λ start ε1 (%) | ε_a (%) | ε_end (%) | λ stabilised | std | stable |",
+          "|---|---|---|---|---|---|---|---|"]
+    for (d, s), (ls, pl) in sorted(study.lambda_table.items()):
+        L.append(f"| {d:g} | {s:g} | {_f(100 * ls.eps_start)} | {_f(100 * pl.eps_a)} | {_f(100 * pl.eps_end)} "
+                 f"| {_f(pl.value, '{:.3f}')} | {_f(pl.std, '{:.3f}')} | {'yes' if pl.stabilised else 'no'} |")
+    if not study.lambda_table:
+        L.append("| – | – | – | – | – | – | – | – |")
+    for d, s, why in study.lambda_skipped:
+        L.append(f"- no λ for δ = {d:g}°, σ3 = {s:g} kPa: {why}")
+    # cases
+    L += ["", "## Cases", "",
+          "| case | status | failure | strength (kPa) | ε1 at failure (%) | T_mid at failure (N/m) "
+          "| σ3 error max (%) | inertial number | broken links | wall (s) | steps | warning |",
+          "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for c in sorted(r.cases.values(), key=lambda c: (c.kind != "bagged", c.delta_deg or 0, c.sigma3_kPa)):
+        if c.summary is None:
+            L.append(f"| `{c.name}` | {c.status} | – | – | – | – | – | – | – | – | – | – |")
+            continue
+        L.append(f"| `{c.name}` | {c.status} | {c.get('failure', '–')} | {_f(c.get('strength_kPa'))} "
+                 f"| {_f(100 * float(c.get('eps1_at_failure')))} | {_f(c.get('T_mid_at_failure_N_per_m'), '{:.0f}')} "
+                 f"| {_f(c.get('sigma3_error_max_pct'), '{:.2f}')} | {_f(c.get('inertial_number'), '{:.2g}')} "
+                 f"| {c.get('broken_links_final', '–')} | {_f(c.get('wall_s'), '{:.0f}')} | {c.get('steps', '–')} "
+                 f"| {str(c.get('warning', '') or '').replace('|', '/')} |")
+    # problems
+    L += ["", "## Missing or failed cases", ""]
+    probs = r.problems()
+    if probs:
+        L += ["These cases are expected but not in the analysis:", "",
+              "| case | status | why | log |", "|---|---|---|---|"]
+        for n, stt, m, lg in probs:
+            L.append(f"| `{n}` | **{stt}** | {m.replace('|', '/')} | {f'`{lg}`' if lg else '–'} |")
+    else:
+        L.append("None: every expected case is complete.")
+    if r.ignored:
+        L += ["", "Folders that are not matrix cases (ignored): " + ", ".join(f"`{x}`" for x in r.ignored)]
+    # figures
+    L += ["", "## Figures", ""]
+    for name, caption in FIGURES:
+        if figures and name in figures:
+            L.append(f"- [{caption}]({figures[name]})")
+        elif figure_errors and name in figure_errors:
+            L.append(f"- {caption}: **not drawn** ({figure_errors[name]})")
+    L += ["", "Machine-readable: [envelopes.json](envelopes.json).", ""]
+    return "\n".join(L)
+
+
+def write_report(study, outdir, figures=None, figure_errors=None):
+    """Write ``outdir``/report.md and ``outdir``/envelopes.json; returns (report_path, json_path)."""
+    os.makedirs(outdir, exist_ok=True)
+    jp = write_envelopes_json(study, os.path.join(outdir, "envelopes.json"))
+    rp = os.path.join(outdir, "report.md")
+    rel = {k: os.path.relpath(v, outdir) for k, v in (figures or {}).items()}
+    atomic_write_text(rp, report_markdown(study, rel, figure_errors))
+    return rp, jp

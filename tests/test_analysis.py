@@ -1,0 +1,316 @@
+"""Tests of the analysis package (issue 4) on recorded smoke runs and synthetic results; no YADE.
+
+Fixtures: tests/fixtures/smoke/ (made by tests/fixtures/make_smoke_fixtures.sh).
+Synthetic results folders are written into tmp_path with known c, phi and lambda.
+"""
+import json
+import math
+import os
+import shutil
+
+import numpy as np
+import pytest
+
+from analysis import figures, load, report, run, study as study_mod, tension
+from bagmodel.records import write_csv, write_json
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+SMOKE = os.path.join(HERE, "fixtures", "smoke")
+NOTEBOOK = os.path.join(ROOT, "analysis", "notebooks", "soilbag_inclined.ipynb")
+CONTRACT_KEYS = ("c_kPa", "c_stderr_kPa", "phi_deg", "lambda", "cT_eq14_kPa", "cT_eq19_kPa")
+B, H = 0.4, 0.1
+
+
+def kp(phi_deg):
+    s = math.sin(math.radians(phi_deg))
+    return (1 + s) / (1 - s)
+
+
+# ------------------------------------------------------------- synthetic results
+
+def write_case(root, delta, sigma3, strength_kPa, T_of_eps, bags=3, status="complete",
+               eps_max=0.15, n=61, noise=0.0, seed=0):
+    """One synthetic case folder with series.csv and summary.json (contract columns/keys).
+
+    T_of_eps : function eps1 -> T_mid (N/m); deviator rises linearly to the strength at eps_max.
+    """
+    name = f"calib_s{sigma3:g}" if bags == 0 else f"d{delta:g}_s{sigma3:g}"
+    folder = os.path.join(root, name)
+    os.makedirs(folder, exist_ok=True)
+    eps = np.linspace(0.0, eps_max, n)
+    rng = np.random.default_rng(seed)
+    dev = strength_kPa * eps / eps_max
+    T = np.array([T_of_eps(e) for e in eps]) if bags else np.zeros(n)
+    T = T * (1 + noise * rng.standard_normal(n))
+    cols = {"step": np.arange(n) * 100, "time_s": eps, "eps1": eps, "eps_v": 0.1 * eps,
+            "sigma1_kPa": sigma3 + dev, "sigma3_kPa": np.full(n, float(sigma3)),
+            "sigma3_left_kPa": np.full(n, float(sigma3)), "sigma3_right_kPa": np.full(n, float(sigma3)),
+            "deviator_kPa": dev, "T_mid_N_per_m": T, "broken_links": np.zeros(n, int),
+            "unbalanced_force": np.full(n, 0.01), "inertial_number": np.full(n, 1e-4),
+            "kinetic_energy_J": np.full(n, 1e-3)}
+    if bags:
+        for b in range(3):
+            cols[f"T_bag{b}_N_per_m"] = T
+    write_csv(os.path.join(folder, "series.csv"), cols, header_comment="provenance synthetic")
+    summary = {"delta_deg": float(delta), "sigma3_kPa": float(sigma3), "preset": "synthetic",
+               "n_bags": bags, "seed": 1, "status": status, "strength_kPa": float(strength_kPa),
+               "eps1_at_failure": eps_max, "failure": "peak",
+               "T_mid_at_failure_N_per_m": float(T[-1]), "T_bags_at_failure_N_per_m": [float(T[-1])] * 3,
+               "sigma1_at_failure_kPa": sigma3 + strength_kPa, "sigma3_at_failure_kPa": float(sigma3),
+               "steps": 1000, "dt_s": 1e-6, "wall_s": 10.0, "n_bodies": 100, "inertial_number": 1e-4,
+               "sigma3_error_max_pct": 0.5, "broken_links_final": 0, "git_rev": "synthetic",
+               "yade_version": "none", "message": "" if status == "complete" else "synthetic blow-up",
+               "parameters": {"geometry": {"bag_width_m": B, "bag_height_m": H}}}
+    write_json(os.path.join(folder, "summary.json"), summary)
+    return folder
+
+
+PHI_FILL = 30.0
+C_BY_DELTA = {0.0: 50.0, 30.0: 20.0, 45.0: 4.0}       # kPa, the cohesions to recover
+LAMBDA_TRUE = {30.0: 0.4, 45.0: 0.1}                  # plateau of T(delta)/T(0)
+
+
+def T0(e):
+    return 20000.0 * e                                # N/m, delta = 0
+
+
+def T_delta(lam):
+    """T(delta) = T0 until 2 %, then a linear change to lam*T0 at 4 %, lam*T0 beyond."""
+    def f(e):
+        w = min(max((e - 0.02) / 0.02, 0.0), 1.0)
+        return T0(e) * ((1 - w) + w * lam)
+    return f
+
+
+@pytest.fixture(scope="module")
+def synthetic(tmp_path_factory):
+    root = str(tmp_path_factory.mktemp("synthetic") / "synthetic")
+    for s3 in (100.0, 200.0, 300.0):
+        write_case(root, 0, s3, (kp(PHI_FILL) - 1) * s3, None, bags=0)
+        for d, c in C_BY_DELTA.items():
+            s1 = kp(PHI_FILL) * s3 + 2 * c * math.sqrt(kp(PHI_FILL))
+            T = T0 if d == 0 else T_delta(LAMBDA_TRUE[d])
+            write_case(root, d, s3, s1 - s3, T)
+    return root
+
+
+# ------------------------------------------------------------- envelopes
+
+def test_fixture_envelopes_finite():
+    st = study_mod.analyse(SMOKE)
+    for d in (0.0, 45.0):
+        env = st.envelopes[d]
+        assert env.states.n == 3
+        for fit in (env.free, env.fixed):
+            assert fit is not None
+            assert math.isfinite(fit.c_Pa) and math.isfinite(fit.c_stderr_Pa) and fit.c_stderr_Pa > 0
+            assert 0 < fit.phi_deg < 90
+        assert math.isfinite(env.free.phi_stderr_deg)
+
+
+def test_synthetic_envelopes_exact(synthetic):
+    st = study_mod.analyse(synthetic, deltas="present")
+    assert st.results.deltas == (0.0, 30.0, 45.0)
+    assert st.calibration.free.phi_deg == pytest.approx(PHI_FILL, abs=1e-9)
+    assert st.calibration.free.c_Pa == pytest.approx(0.0, abs=1e-6)
+    assert st.phi_fixed_deg == pytest.approx(PHI_FILL)
+    for d, c in C_BY_DELTA.items():
+        env = st.envelopes[d]
+        assert env.fixed.c_Pa / 1e3 == pytest.approx(c, rel=1e-9)
+        assert env.free.c_Pa / 1e3 == pytest.approx(c, rel=1e-6)
+        assert env.free.phi_deg == pytest.approx(PHI_FILL, abs=1e-6)
+        assert env.fixed.c_stderr_Pa == pytest.approx(0.0, abs=1e-6)
+
+
+# ------------------------------------------------------------- lambda
+
+def test_plateau_of_known_series():
+    e = np.linspace(0.0, 0.15, 301)
+    lam = np.where(e < 0.03, 1.0 - (e / 0.03) * 0.5, 0.5)
+    p = tension.plateau(e, lam)
+    # the plateau starts where lambda enters the +-0.05 band (0.55 at eps1 = 2.7 %), so the
+    # few in-band points of the approach bias the mean slightly upwards
+    assert p.value == pytest.approx(0.5, abs=2e-3)
+    assert p.stabilised
+    assert 0.026 <= p.eps_a <= 0.03
+
+
+def test_plateau_drifting_is_flagged():
+    e = np.linspace(0.0, 0.15, 301)
+    p = tension.plateau(e, 1.0 - 4 * e)           # never settles
+    assert not p.stabilised
+    assert p.value == pytest.approx(np.mean((1.0 - 4 * e)[e >= 0.075]), rel=1e-6)
+
+
+def test_synthetic_lambda_recovered(synthetic):
+    st = study_mod.analyse(synthetic, deltas="present")
+    for d, lam in LAMBDA_TRUE.items():
+        for s3 in (100.0, 200.0, 300.0):
+            ls, p = st.lambda_table[(d, s3)]
+            assert p.stabilised
+            assert p.value == pytest.approx(lam, abs=2e-3)
+            assert ls.eps_start == pytest.approx(0.10 * 0.15, abs=0.15 / 300)  # T0 reaches 10 % of max
+        summ = st.lambda_summary[d]
+        assert summ.mean == pytest.approx(lam, abs=2e-3) and summ.n == 3
+    # least squares a over delta > 0: only 30 deg has cos 2delta != 0
+    l30, l45 = st.lambda_summary[30.0].mean, st.lambda_summary[45.0].mean
+    assert st.cos_fit.a == pytest.approx(l30 / 0.5, rel=1e-9)
+    rms = math.sqrt(((l30 - 0.5) ** 2 + (l45 - 0.0) ** 2) / 2)
+    assert st.cos_fit.rms_cos2delta == pytest.approx(rms, rel=1e-9)
+
+
+def test_lambda_starts_after_T0_guard():
+    class C:   # minimal stand-in for load.Case
+        def __init__(self, T, d):
+            e = np.linspace(0, 0.15, 31)
+            self.series = {"eps1": e, "T_mid_N_per_m": np.array([T(x) for x in e]),
+                           "broken_links": np.zeros(31)}
+            self.delta_deg, self.sigma3_kPa = d, 100.0
+
+        def get(self, key, default=math.nan):
+            return {"failure": "peak", "eps1_at_failure": 0.15}.get(key, default)
+
+    ls = tension.lambda_series(C(T0, 0), C(T_delta(0.5), 30), start_fraction=0.2)
+    assert np.all(np.isnan(ls.lam[ls.eps1 < 0.2 * 0.15 - 1e-12]))
+    assert np.isfinite(ls.lam[ls.eps1 >= 0.2 * 0.15 + 1e-12]).all()
+
+
+# ------------------------------------------------------------- report, contract
+
+@pytest.fixture(scope="module")
+def smoke_run(tmp_path_factory):
+    """The whole analysis on a copy of the smoke fixtures (figures included)."""
+    root = str(tmp_path_factory.mktemp("smoke") / "smoke")
+    shutil.copytree(SMOKE, root)
+    assert run.main([root]) == 0
+    return root
+
+
+def _strict_json(path):
+    def bad(x):
+        raise ValueError(f"non-JSON constant {x}")
+    with open(path) as fh:
+        return json.loads(fh.read(), parse_constant=bad)
+
+
+def test_report_and_contract_keys(smoke_run):
+    out = os.path.join(smoke_run, "analysis")
+    text = open(os.path.join(out, "report.md")).read()
+    assert "## Envelopes and theory per inclination" in text and "| 45 |" in text
+    data = _strict_json(os.path.join(out, "envelopes.json"))
+    assert data["preset"] == "smoke"
+    for key in ("0", "45"):
+        entry = data["deltas"][key]
+        for k in CONTRACT_KEYS + ("T_N_per_m", "T_v_N_per_m"):
+            assert k in entry, k
+        assert entry["c_kPa"] is not None and entry["cT_eq14_kPa"] is not None
+    assert data["deltas"]["0"]["lambda"] == 1.0
+    assert data["deltas"]["30"]["c_kPa"] is None          # no d30 fixtures: null, not NaN
+
+
+def test_synthetic_report_values(synthetic, tmp_path):
+    out = str(tmp_path / "an")
+    assert run.main([synthetic, "--out", out, "--deltas", "present", "--no-figures"]) == 0
+    data = _strict_json(os.path.join(out, "envelopes.json"))
+    assert data["calibration"]["phi_deg"] == pytest.approx(PHI_FILL)
+    for d, c in C_BY_DELTA.items():
+        e = data["deltas"][report.delta_key(d)]
+        assert e["c_kPa"] == pytest.approx(c, rel=1e-9)
+        assert e["phi_deg"] == pytest.approx(PHI_FILL)
+    assert data["deltas"]["30"]["lambda"] == pytest.approx(0.4, abs=2e-3)
+    # Eq. (14) with T(30) and Eq. (19) with T_v, phi = calibration phi
+    from bagmodel import theory
+    Tv = T0(0.15)
+    T30 = T_delta(0.4)(0.15)
+    assert data["deltas"]["30"]["cT_eq14_kPa"] == pytest.approx(
+        theory.apparent_cohesion(30, T30, B, H, PHI_FILL) / 1e3, rel=1e-9)
+    assert data["deltas"]["30"]["cT_eq19_kPa"] == pytest.approx(
+        theory.apparent_cohesion_inclined(30, Tv, B, H, PHI_FILL) / 1e3, rel=1e-9)
+    assert data["not_complete"] == []
+
+
+def _missing_section(text):
+    return text.split("## Missing or failed cases", 1)[1].split("## Figures", 1)[0]
+
+
+def test_missing_case_is_named(tmp_path):
+    root = str(tmp_path / "smoke")
+    shutil.copytree(SMOKE, root)
+    shutil.rmtree(os.path.join(root, "d45_s200"))
+    assert run.main([root, "--no-figures"]) == 0
+    section = _missing_section(open(os.path.join(root, "analysis", "report.md")).read())
+    assert "`d45_s200` | **missing**" in section
+    data = _strict_json(os.path.join(root, "analysis", "envelopes.json"))
+    assert data["deltas"]["45"]["n_cases"] == 2
+    assert {"case": "d45_s200", "status": "missing"}.items() <= next(
+        p for p in data["not_complete"] if p["case"] == "d45_s200").items()
+
+
+def test_failed_case_is_named(tmp_path):
+    root = str(tmp_path / "smoke")
+    shutil.copytree(SMOKE, root)
+    path = os.path.join(root, "d0_s300", "summary.json")
+    s = json.load(open(path))
+    s["status"], s["failure"], s["message"] = "blowup", "blowup", "kinetic energy exploded"
+    json.dump(s, open(path, "w"))
+    open(os.path.join(root, "d0_s300", "run.log"), "w").write("blew up\n")
+    assert run.main([root, "--no-figures"]) == 0
+    section = _missing_section(open(os.path.join(root, "analysis", "report.md")).read())
+    assert "`d0_s300` | **blowup** | kinetic energy exploded" in section
+    assert os.path.join(root, "d0_s300", "run.log") in section
+    st = study_mod.analyse(root)
+    assert st.envelopes[0.0].states.n == 2 and "d0_s300" not in st.envelopes[0.0].states.names
+
+
+def test_incomplete_case_without_summary(tmp_path):
+    root = str(tmp_path / "r")
+    os.makedirs(os.path.join(root, "d30_s100"))
+    res = load.load_results(root)
+    assert res.cases["d30_s100"].status == "incomplete"
+    assert all(c.status in ("missing", "incomplete") for c in res.cases.values())
+    st = study_mod.study_from_results(res)            # nothing to fit: no crash
+    assert st.envelopes[30.0].primary is None
+
+
+def test_figures_written(smoke_run):
+    out = os.path.join(smoke_run, "analysis")
+    for name, _ in figures.FIGURES:
+        p = os.path.join(out, name)
+        assert os.path.exists(p) and os.path.getsize(p) > 10_000, name
+    text = open(os.path.join(out, "report.md")).read()
+    assert "not drawn" not in text
+
+
+def test_figures_without_any_data(tmp_path):
+    res = load.load_results(str(tmp_path))             # empty folder: everything missing
+    st = study_mod.study_from_results(res)
+    written, errors = figures.write_figures(st, str(tmp_path / "figs"))
+    assert errors == {}
+    assert len(written) == len(figures.FIGURES)
+
+
+def test_run_bad_usage():
+    with pytest.raises(SystemExit) as exc:
+        run.main(["/nonexistent/results/x"])
+    assert exc.value.code == 2
+
+
+def test_notebook_runs_on_fixtures(tmp_path, monkeypatch):
+    nbformat = pytest.importorskip("nbformat")
+    nbclient = pytest.importorskip("nbclient")
+    from jupyter_client.kernelspec import KernelSpecManager, NoSuchKernel
+    try:
+        KernelSpecManager().get_kernel_spec("python3")
+    except NoSuchKernel:
+        pytest.fail("no 'python3' Jupyter kernel registered (install python3-ipykernel)")
+    monkeypatch.setenv("SOILBAG_RESULTS", SMOKE)
+    monkeypatch.setenv("SOILBAG_ROOT", ROOT)
+    monkeypatch.setenv("SOILBAG_NOTEBOOK_OUT", str(tmp_path))
+    nb = nbformat.read(NOTEBOOK, as_version=4)
+    nbclient.NotebookClient(nb, timeout=300, kernel_name="python3",
+                            resources={"metadata": {"path": os.path.dirname(NOTEBOOK)}}).execute()
+    outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
+    assert not [o for o in outputs if o.output_type == "error"]
+    assert sum("image/png" in o.get("data", {}) for o in outputs) >= 6
+    assert os.path.exists(tmp_path / "fig15.png")
