@@ -15,7 +15,7 @@ DEB_PKGS := yade python3-numpy python3-scipy python3-matplotlib python3-pytest \
 
 RUN := OMP_NUM_THREADS=1 $(YADE) -n -x yade_scripts/biaxial.py
 
-.PHONY: help setup test demo theory-figures case matrix calibration matrix-status
+.PHONY: help setup test demo theory-figures case matrix matrix-cases calibration matrix-status analysis paper
 
 help:
 	@echo "make demo                         closed-form demo and figures (the main job, for now)"
@@ -24,6 +24,8 @@ help:
 	@echo "make matrix PRESET=fast           delta 0,5,15,30,45 x sigma3 100,200,300 + calibration (make -j2 safe)"
 	@echo "make calibration PRESET=fast      unbagged fill at sigma3 100,200,300"
 	@echo "make theory-figures               closed-form figures in results/theory/"
+	@echo "make analysis PRESET=fast         envelopes, lambda, theory comparison, figures -> results/<preset>/analysis/"
+	@echo "make paper PRESET=fast            matrix + calibration + analysis (make -j2 safe)"
 
 # Installs only what is missing; silent no-op when everything is present.
 setup:
@@ -75,3 +77,13 @@ calibration: setup $(CALIB_CASES)
 
 matrix-status:
 	@$(PY) -m analysis.batch_status $(RESULTS)/$(PRESET)
+
+analysis: setup
+	$(PY) -m analysis.run $(RESULTS)/$(PRESET)
+
+# matrix + calibration, then the analysis even if some cases failed (the report
+# lists them); the exit status says whether every case completed.
+paper: setup
+	@$(MAKE) --no-print-directory -k matrix-cases PRESET=$(PRESET); status=$$?; \
+	$(PY) -m analysis.batch_status $(RESULTS)/$(PRESET); \
+	$(PY) -m analysis.run $(RESULTS)/$(PRESET) || status=$$?; exit $$status

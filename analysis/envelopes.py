@@ -133,7 +133,10 @@ def fit_states(states, phi_fixed_deg=None, delta_deg=None):
 def calibration_envelope(results, use_measured_sigma3=True):
     """phi-free fit of the unbagged calibration (expected c ~ 0); EnvelopeResult with delta None."""
     states = failure_states(results.calibration(), use_measured_sigma3)
-    return fit_states(states, None, None)
+    res = fit_states(states, None, None)
+    # the calibration has no phi-fixed fit by design: keep only the phi-free notes
+    return EnvelopeResult(delta_deg=None, states=states, free=res.free, fixed=None, phi_fixed_deg=None,
+                          notes=tuple(n for n in res.notes if n.startswith("phi free")))
 
 
 def delta_envelopes(results, phi_fixed_deg=None, use_measured_sigma3=True):

@@ -147,7 +147,7 @@ def _mohr_panel(ax, env, title):
     ax.set_xlim(0, 1.05 * smax / 1e3)
     ax.set_ylim(0, 0.6 * smax / 1e3)
     ax.set_aspect("equal", adjustable="box")
-    if env.notes and (env.fixed is None or env.free is None):
+    if env.notes:
         ax.text(0.02, 0.98, "\n".join(env.notes), transform=ax.transAxes, va="top",
                 fontsize=7, color="tab:red", wrap=True)
     ax.legend(fontsize=7, loc="lower right")

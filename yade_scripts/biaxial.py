@@ -88,6 +88,9 @@ def make_parser():
                     help="records between checkpoints during shear (default: the preset's "
                          "checkpoint_every_records; 0 = none); rerunning the same command resumes "
                          "from the last checkpoint")
+    ap.add_argument("--vtk", action="store_true",
+                    help="also write VTK files (spheres, contacts, walls) to <out>/vtk/ every 5 records, "
+                         "for ParaView")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="override one numerical key of the preset (e.g. loading_rate_m_per_s=0.5); "
                          "repeatable; recorded in summary.json")

@@ -40,7 +40,8 @@ def estimate_cost(test, preset):
 def fingerprint(args, preset):
     """Hash of everything that defines a case: a checkpoint is resumed only by the same case."""
     blob = json.dumps(dict(delta=args.delta, sigma3=args.sigma3, bags=args.bags, seed=args.seed,
-                           parameters=preset.as_dict()), sort_keys=True, default=str)
+                           parameters=preset.as_dict(), code=git_revision()[0]),
+                      sort_keys=True, default=str)
     return hashlib.sha256(blob.encode()).hexdigest()
 
 
@@ -130,7 +131,9 @@ def run_case(args, preset):
     every = args.checkpoint_records if getattr(args, "checkpoint_records", None) is not None \
         else preset.numerics.checkpoint_every_records
     ck = Checkpointer(out, fingerprint(args, preset), every, log)
-    test = BiaxialTest(preset, args.delta, args.sigma3, n_bags=args.bags, seed=args.seed, log=log)
+    vtk = os.path.join(out, "vtk") if getattr(args, "vtk", False) else None
+    test = BiaxialTest(preset, args.delta, args.sigma3, n_bags=args.bags, seed=args.seed, log=log,
+                       vtk_dir=vtk)
     status, message, code = "complete", "", EXIT_OK
     t0 = time.time()
     wall_before = 0.0

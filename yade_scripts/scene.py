@@ -34,6 +34,7 @@ from yade.wrapper import (ForceResetter, InsertionSortCollider, Bo1_Sphere_Aabb,
                           TriaxialStressController)
 
 PROFILE_STRAINS = (0.02, 0.04, 0.08, 0.15)
+KE_SURGE = 100.0           # blow-up when kinetic energy > 100 x 1/2 M v_max^2
 RAMP_EPS1 = 0.005          # the top wall reaches full speed over the first 0.5 % of ε1
 WALL_THICKNESS = 0.05
 
@@ -43,13 +44,14 @@ class BlowUp(RuntimeError):
 
 
 class BiaxialTest:
-    def __init__(self, preset, delta_deg, sigma3_kPa, n_bags=3, seed=1, log=print):
+    def __init__(self, preset, delta_deg, sigma3_kPa, n_bags=3, seed=1, log=print, vtk_dir=None):
         self.p = preset
         self.delta = float(delta_deg)
         self.sigma3 = float(sigma3_kPa) * 1e3          # Pa
         self.n_bags = int(n_bags)
         self.seed = int(seed)
         self.log = log
+        self.vtk_dir = vtk_dir
         self.unconfined = self.sigma3 == 0.0
         self.records = {k: [] for k in (
             "step", "time_s", "eps1", "eps_v", "sigma1_kPa", "sigma3_kPa", "sigma3_left_kPa",
@@ -124,6 +126,12 @@ class BiaxialTest:
         self.newton = NewtonIntegrator(damping=p.numerics.prep_local_damping, gravity=(0, 0, 0),
                                        label="newton")
         engines.append(self.newton)
+        if self.vtk_dir:
+            from yade.wrapper import VTKRecorder
+            os.makedirs(self.vtk_dir, exist_ok=True)
+            engines.append(VTKRecorder(fileName=os.path.join(self.vtk_dir, "soilbag-"),
+                                       recorders=["spheres", "intr", "boxes"],
+                                       iterPeriod=5 * p.numerics.record_every, label="vtk"))
         O.engines = engines
         O.dt = self.dt
         self.make_python_engines()
@@ -535,12 +543,15 @@ class BiaxialTest:
         s1, sl, sr = self.stresses()
         if not all(math.isfinite(x) for x in (s1, sl, sr)):
             raise BlowUp(f"{phase}: wall stress is not finite at step {O.iter}")
-        w, h = self.box()
-        ref = max(self.sigma3, abs(s1), 1e3) * w * h * self.p.geometry.thickness_m
-        # kinetic energy above the elastic work scale sigma*A*0.05 is not quasi-static
-        if ke > 0.05 * ref:
-            raise BlowUp(f"{phase}: kinetic energy {ke:.3g} J exceeds 5% of sigma*A "
-                         f"({0.05 * ref:.3g} J) at step {O.iter}")
+        # a surge: kinetic energy far above that of the whole mass moving at the
+        # fastest speed the loading imposes (top wall or servo cap)
+        if not hasattr(self, "_mass"):
+            self._mass = sum(b.state.mass for b in O.bodies if b.dynamic)
+        v = max(self.p.numerics.loading_rate_m_per_s, self.p.numerics.servo_max_vel_m_per_s)
+        ke_ref = 0.5 * self._mass * v * v
+        if ke > KE_SURGE * ke_ref:
+            raise BlowUp(f"{phase}: kinetic energy {ke:.3g} J exceeds {KE_SURGE:g} x 1/2 M v^2 "
+                         f"({KE_SURGE * ke_ref:.3g} J) at step {O.iter}")
         pos = np.array([(O.bodies[i].state.pos[0], O.bodies[i].state.pos[1]) for i in self.disc_ids])
         if not np.all(np.isfinite(pos)):
             raise BlowUp(f"{phase}: NaN particle position at step {O.iter}")
