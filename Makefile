@@ -42,8 +42,15 @@ test: setup
 theory-figures: setup
 	$(PY) -m analysis.theory_figures --out $(RESULTS)/theory
 
+# The main job, small but complete: δ = 0° and 45° at σ3 = 100, 200, 300 kPa with
+# the smoke preset, the unbagged calibration, the analysis and the report
+# (about 5 minutes on 2 cores), plus the closed-form figures.
+DEMO_PRESET ?= smoke
 demo: setup theory-figures
-	$(PY) -m bagmodel.theory --delta 30 --Tv 6400 --B 0.4 --H 0.1 --phi 24
+	@$(MAKE) --no-print-directory -j2 -k matrix-cases PRESET=$(DEMO_PRESET) DELTAS="0 45"; status=$$?; \
+	$(PY) -m analysis.batch_status $(RESULTS)/$(DEMO_PRESET); \
+	$(PY) -m analysis.run $(RESULTS)/$(DEMO_PRESET) --deltas 0,45 || status=$$?; \
+	echo "report: $(RESULTS)/$(DEMO_PRESET)/analysis/report.md"; exit $$status
 
 # ---------------------------------------------------------------- DEM runs
 case_dir = $(RESULTS)/$(PRESET)/$(if $(filter 0,$(BAGS)),calib_s$(SIGMA3),d$(DELTA)_s$(SIGMA3)$(if $(filter 3,$(BAGS)),,_bags$(BAGS)))
