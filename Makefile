@@ -66,12 +66,12 @@ CALIB_CASES  := $(foreach s,$(SIGMA3S),$(RESULTS)/$(PRESET)/calib_s$(s)/summary.
 $(RESULTS)/$(PRESET)/d%/summary.json:
 	@mkdir -p $(@D)
 	$(RUN) --delta $(word 1,$(subst _s, ,$*)) --sigma3 $(word 2,$(subst _s, ,$*)) --preset $(PRESET) \
-	  --seed $(SEED) --out $(@D) > $(@D)/stdout.log 2>&1 || { echo "case $(@D) failed: see $(@D)/run.log"; exit 1; }
+	  --seed $(SEED) --out $(@D) > $(@D)/stdout.log 2>&1 || { echo "case $(@D) failed: see $(@D)/run.log and $(@D)/stdout.log"; exit 1; }
 
 $(RESULTS)/$(PRESET)/calib_s%/summary.json:
 	@mkdir -p $(@D)
 	$(RUN) --delta 0 --sigma3 $* --bags 0 --preset $(PRESET) --seed $(SEED) --out $(@D) \
-	  > $(@D)/stdout.log 2>&1 || { echo "case $(@D) failed: see $(@D)/run.log"; exit 1; }
+	  > $(@D)/stdout.log 2>&1 || { echo "case $(@D) failed: see $(@D)/run.log and $(@D)/stdout.log"; exit 1; }
 
 matrix: setup
 	@$(MAKE) --no-print-directory -k matrix-cases PRESET=$(PRESET); status=$$?; \

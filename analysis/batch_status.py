@@ -41,7 +41,11 @@ def main(argv):
         else:
             bad.append((name, status, folder))
     for name, status, folder in bad:
-        print(f"  {name:<16} {status.upper():<9} log: {os.path.join(folder, 'run.log')}")
+        # a case rejected as bad input (exit 2) never opens run.log: its error is in stdout.log
+        log = os.path.join(folder, "run.log")
+        if not os.path.exists(log) and os.path.exists(os.path.join(folder, "stdout.log")):
+            log = os.path.join(folder, "stdout.log")
+        print(f"  {name:<16} {status.upper():<9} log: {log}")
     if bad:
         print(f"{len(bad)} case(s) not complete", file=sys.stderr)
         return 1

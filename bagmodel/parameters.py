@@ -211,7 +211,7 @@ def preset_names(path=PRESETS_FILE):
 
 
 def load_preset(name, path=PRESETS_FILE, overrides=None):
-    """Load preset ``name``; ``overrides`` is a dict of Numerics keys to replace.
+    """Load preset ``name``; ``overrides``: dict of Numerics keys (or "bag.<key>") to replace.
 
     Coarsening by ``size_scale`` k: disc and bag-particle diameters x k, discs per
     bag / k², bag particles / k (the gap between bag particles keeps its ratio to
@@ -226,7 +226,15 @@ def load_preset(name, path=PRESETS_FILE, overrides=None):
         if section not in raw:
             raise ParameterError(f"[{section}] is missing from the presets file {path}")
     table = dict(presets[name])
+    bag_table = dict(raw.get("bag", {}))
     for k, v in (overrides or {}).items():
+        if k.startswith("bag."):
+            key = k[4:]
+            if key not in bag_table:
+                raise ParameterError(f"override {k}={v!r}: {key} is not a key of [bag] "
+                                     f"(accepted: {', '.join('bag.' + b for b in sorted(bag_table))})")
+            bag_table[key] = float(v) if isinstance(v, int) else v
+            continue
         if k not in table:
             raise ParameterError(f"override {k}={v!r}: {k} is not a preset key "
                                  f"(accepted: {', '.join(sorted(table))})")
@@ -238,7 +246,7 @@ def load_preset(name, path=PRESETS_FILE, overrides=None):
         raise ParameterError(f"presets.{name}.servo={num.servo!r} is not accepted (accepted: pi, tsc)")
     geom = _build(Geometry, raw["geometry"], "geometry")
     table1 = _build(Contacts, raw["contacts"], "contacts")
-    bag = _build(BagLaw, raw["bag"], "bag")
+    bag = _build(BagLaw, bag_table, "bag")
     k = num.size_scale
     geom = dataclasses.replace(
         geom,

@@ -221,8 +221,16 @@ def summarise(test, preset, args, status, message, wall):
                 if err.size > 1 else None
         else:
             s["sigma3_error_max_pct"] = None
+        warnings = []
         if s["inertial_number"] is not None and s["inertial_number"] > 1e-3:
-            s["warning"] = f"inertial number {s['inertial_number']:.2g} > 1e-3: not quasi-static"
+            warnings.append(f"inertial number {s['inertial_number']:.2g} > 1e-3: not quasi-static")
+        dtc = s.get("dt_critical_s")
+        if dtc and s["dt_s"] > 0.5 * dtc * (1 + 1e-9):
+            warnings.append(f"dt = {s['dt_s'] / dtc:.2f} x critical: above the 0.5 the stability "
+                            f"tests support (docs/stability.md)")
+        if warnings:
+            s["warnings"] = warnings
+            s["warning"] = "; ".join(warnings)
     else:
         s.update(strength_kPa=None, eps1_at_failure=None, failure="blowup" if status != "complete" else None,
                  T_mid_at_failure_N_per_m=None, inertial_number=None, sigma3_error_max_pct=None)

@@ -513,7 +513,10 @@ class BiaxialTest:
         for k in range(self.n_bags):
             R[f"T_bag{k}_N_per_m"].append(float(T[k]))
         R["broken_links"].append(self.links.broken() if self.links else 0)
-        R["unbalanced_force"].append(utils.unbalancedForce())
+        unb = utils.unbalancedForce()
+        # no contact force anywhere (a free bag before the walls touch it): 0/0 in YADE,
+        # recorded as 0 -- nothing is out of balance
+        R["unbalanced_force"].append(unb if math.isfinite(unb) else 0.0)
         stress_ref = self.sigma3 if self.sigma3 > 0 else max(0.5 * (s1 + s3), 1.0)
         R["inertial_number"].append(self.strain_rate * self.d50() * math.sqrt(
             self.p.contacts.density_kg_per_m3 / stress_ref))

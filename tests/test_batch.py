@@ -1,0 +1,113 @@
+"""`make matrix` as a batch: -j2 gives the serial results, finished cases are skipped,
+unfinished ones rerun, and a failing case neither stops the others nor goes unreported.
+
+Uses the `tiny` preset on one δ and one σ3 (two cases: d0_s100 and calib_s100),
+each into its own results folder; about 80 s on this machine's 2 cores.
+"""
+import json
+import os
+import shutil
+import subprocess
+import time
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+CASES = ("d0_s100", "calib_s100")
+SAME = ("strength_kPa", "eps1_at_failure", "failure", "T_mid_at_failure_N_per_m",
+        "T_bags_at_failure_N_per_m", "broken_links_final", "steps", "dt_s", "n_bodies", "status")
+
+pytestmark = pytest.mark.skipif(shutil.which("yade") is None or shutil.which("make") is None,
+                                reason="yade or make is not installed")
+
+
+def make(results, *extra, deltas="0", jobs=1, timeout=600):
+    cmd = ["make", "-C", ROOT, "--no-print-directory"] + (["-j%d" % jobs] if jobs > 1 else []) + \
+          ["matrix", "PRESET=tiny", f"DELTAS={deltas}", "SIGMA3S=100", f"RESULTS={results}"] + list(extra)
+    t0 = time.time()
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, stdin=subprocess.DEVNULL)
+    p.wall = time.time() - t0
+    return p
+
+
+def summary(results, case):
+    with open(os.path.join(results, "tiny", case, "summary.json")) as fh:
+        return json.load(fh)
+
+
+def series_body(results, case):
+    """series.csv without its provenance line (which holds the git revision)."""
+    with open(os.path.join(results, "tiny", case, "series.csv")) as fh:
+        return fh.readlines()[1:]
+
+
+def stamp(results, case):
+    """(summary mtime, run.log size) of a case: both change whenever the case runs."""
+    d = os.path.join(results, "tiny", case)
+    return os.stat(os.path.join(d, "summary.json")).st_mtime_ns, os.path.getsize(os.path.join(d, "run.log"))
+
+
+def out(p):
+    return f"exit {p.returncode}\n--- stdout\n{p.stdout[-3000:]}\n--- stderr\n{p.stderr[-3000:]}"
+
+
+@pytest.fixture(scope="module")
+def batches(tmp_path_factory):
+    serial = str(tmp_path_factory.mktemp("serial"))
+    parallel = str(tmp_path_factory.mktemp("parallel"))
+    ps = make(serial)
+    pp = make(parallel, jobs=2)
+    return dict(serial=serial, parallel=parallel, ps=ps, pp=pp)
+
+
+def test_serial_and_parallel_batches_agree(batches):
+    """(a) at one thread per case the code is deterministic: -j2 changes nothing."""
+    for p in (batches["ps"], batches["pp"]):
+        assert p.returncode == 0, out(p)
+    for case in CASES:
+        a, b = summary(batches["serial"], case), summary(batches["parallel"], case)
+        assert a["status"] == "complete", case
+        for k in SAME:
+            assert a.get(k) == b.get(k), (case, k, a.get(k), b.get(k))
+        assert series_body(batches["serial"], case) == series_body(batches["parallel"], case), case
+    for case in CASES:
+        assert f"{case:<16} complete" in batches["ps"].stdout, out(batches["ps"])
+
+
+def test_rerun_skips_finished_cases(batches):
+    """(b) a second `make matrix` runs nothing: summaries and logs are untouched."""
+    before = {c: stamp(batches["serial"], c) for c in CASES}
+    p = make(batches["serial"])
+    assert p.returncode == 0, out(p)
+    assert "biaxial.py" not in p.stdout, out(p)          # no case command was issued
+    assert {c: stamp(batches["serial"], c) for c in CASES} == before
+    assert p.wall < 30, p.wall
+
+
+def test_unfinished_case_reruns_and_failure_is_isolated(batches):
+    """(c) a case with outputs but no summary.json (a killed run) is run again;
+    (d) a failing case (δ = 999°, rejected as bad input) comes first, yet the
+    others still run, the status lists it with its log and the batch exits non-zero."""
+    res = batches["parallel"]
+    os.unlink(os.path.join(res, "tiny", "d0_s100", "summary.json"))
+    log0 = os.path.getsize(os.path.join(res, "tiny", "d0_s100", "run.log"))
+    calib0 = stamp(res, "calib_s100")
+    p = make(res, deltas="999 0")
+    assert p.returncode != 0, out(p)
+    # (d) the failure is reported by make, then by the batch status with its log path
+    bad = os.path.join(res, "tiny", "d999_s100")
+    assert f"case {bad} failed" in p.stdout, out(p)
+    assert f"{'d999_s100':<16} INCOMPLETE log: {bad}{os.sep}" in p.stdout, out(p)   # run.log or stdout.log
+    assert "1 case(s) not complete" in p.stderr, out(p)
+    with open(os.path.join(bad, "stdout.log")) as fh:
+        assert "--delta=999 is outside the accepted range" in fh.read()
+    # ... and did not stop the case listed after it: (c) d0_s100 ran again
+    assert p.stdout.index(f"case {bad} failed") < p.stdout.index("--out " + os.path.join(res, "tiny", "d0_s100")), out(p)
+    s = summary(res, "d0_s100")
+    assert s["status"] == "complete"
+    assert os.path.getsize(os.path.join(res, "tiny", "d0_s100", "run.log")) > log0
+    ref = summary(batches["serial"], "d0_s100")
+    for k in SAME:
+        assert s.get(k) == ref.get(k), (k, s.get(k), ref.get(k))
+    assert f"{'d0_s100':<16} complete" in p.stdout, out(p)
+    assert stamp(res, "calib_s100") == calib0            # finished: not rerun

@@ -1,0 +1,236 @@
+"""yade_scripts/slurm_matrix.sh: its table reading and skip logic (always, with a stub
+yade and no SLURM), and a real job array on a one-node SLURM (opt-in).
+
+The opt-in part runs only with SOILBAG_SLURM_TEST=1.  It installs Debian's
+`slurm-wlm` and `munge` with apt-get if they are missing (as root, or with sudo),
+starts munged, slurmctld and slurmd on localhost from a slurm.conf written to a
+temporary folder (free ports, its own munge socket: nothing system-wide is
+touched), submits a two-line table with the tiny preset, checks both cases
+finished, that a resubmission skips them, and that SOILBAG_PRESET reaches the
+case; then stops the three daemons it started.  About 1 minute.
+
+    SOILBAG_SLURM_TEST=1 /usr/bin/python3 -m pytest -q tests/test_slurm.py
+"""
+import json
+import os
+import shutil
+import socket
+import subprocess
+import time
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SCRIPT = os.path.join(ROOT, "yade_scripts", "slurm_matrix.sh")
+TWO_LINES = """# two cases of the matrix, tiny preset
+description  delta sigma3 preset bags seed
+d0_s100      0     100    tiny   3    1
+calib_s100   =     =      =      0    =
+"""
+
+
+def task(n, *args, env=None):
+    e = dict(os.environ, SLURM_ARRAY_TASK_ID=str(n), **(env or {}))
+    e.pop("SLURM_SUBMIT_DIR", None)
+    return subprocess.run(["bash", SCRIPT, *args], capture_output=True, text=True, env=e, timeout=120)
+
+
+# ------------------------------------------------------------ without SLURM (always)
+
+@pytest.fixture()
+def stub(tmp_path):
+    """A fake yade that writes summary.json into --out and exits with $STUB_CODE."""
+    path = tmp_path / "fake-yade"
+    path.write_text('#!/bin/bash\nwhile [ $# -gt 0 ]; do [ "$1" = --out ] && out=$2; shift; done\n'
+                    '[ "${STUB_CODE:-0}" = 0 ] && echo "{}" > "$out/summary.json"\n'
+                    'exit ${STUB_CODE:-0}\n')
+    path.chmod(0o755)
+    table = tmp_path / "two.table"
+    table.write_text(TWO_LINES)
+    return dict(yade=str(path), table=str(table), res=str(tmp_path / "res"))
+
+
+def test_count_is_the_number_of_data_lines(stub):
+    p = subprocess.run(["bash", SCRIPT, "--count"], capture_output=True, text=True)
+    assert p.returncode == 0 and p.stdout.strip() == "18", p.stderr
+    p = subprocess.run(["bash", SCRIPT, "--count", stub["table"]], capture_output=True, text=True)
+    assert p.stdout.strip() == "2", p.stderr
+
+
+def test_task_runs_its_line_into_the_case_folder_then_skips_it(stub):
+    env = dict(YADE=stub["yade"])
+    p = task(2, stub["table"], stub["res"], env=env)       # '=' repeats the line above
+    assert p.returncode == 0, p.stdout + p.stderr
+    case = os.path.join(stub["res"], "tiny", "calib_s100")
+    assert os.path.exists(os.path.join(case, "summary.json"))
+    assert os.path.exists(os.path.join(case, "stdout.log"))
+    p = task(2, stub["table"], stub["res"], env=dict(env, STUB_CODE="1"))
+    assert p.returncode == 0 and "skipped" in p.stdout, p.stdout + p.stderr
+    p = task(1, stub["table"], stub["res"], env=dict(env, SOILBAG_PRESET="smoke"))
+    assert p.returncode == 0
+    assert os.path.exists(os.path.join(stub["res"], "smoke", "d0_s100", "summary.json"))
+
+
+def test_task_exits_with_the_case_status_and_rejects_bad_ids(stub):
+    env = dict(YADE=stub["yade"], STUB_CODE="3")
+    p = task(1, stub["table"], stub["res"], env=env)
+    assert p.returncode == 3 and "failed (exit 3)" in p.stdout, p.stdout + p.stderr
+    for bad in ("3", "0", "x"):
+        p = task(bad, stub["table"], stub["res"], env=env)
+        assert p.returncode == 2 and "slurm_matrix.sh: error:" in p.stderr, (bad, p.stderr)
+
+
+# ------------------------------------------------------------ a real SLURM (opt-in)
+
+slurm = pytest.mark.skipif(
+    os.environ.get("SOILBAG_SLURM_TEST") != "1",
+    reason="opt-in: set SOILBAG_SLURM_TEST=1 to start a one-node SLURM on localhost (apt-get installs "
+           "slurm-wlm and munge if missing) and run yade_scripts/slurm_matrix.sh on it")
+DEBS = {"sbatch": "slurm-wlm", "slurmctld": "slurm-wlm", "slurmd": "slurm-wlm", "munged": "munge"}
+
+
+def which(name):
+    return shutil.which(name) or shutil.which(name, path="/usr/sbin:/usr/bin:/sbin:/bin")
+
+
+def install_missing():
+    missing = sorted({deb for exe, deb in DEBS.items() if which(exe) is None})
+    if not missing:
+        return
+    sudo = [] if os.geteuid() == 0 else ["sudo", "-n"]
+    env = dict(os.environ, DEBIAN_FRONTEND="noninteractive")
+    for cmd in (["apt-get", "update", "-qq"], ["apt-get", "install", "-y", "-qq", *missing]):
+        p = subprocess.run(sudo + cmd, capture_output=True, text=True, env=env, timeout=900)
+        if p.returncode:
+            pytest.fail(f"cannot install {' '.join(missing)} ({' '.join(cmd)}): {p.stderr[-1500:]}")
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def wait_for(cond, timeout, what):
+    t0 = time.time()
+    while time.time() - t0 < timeout:
+        if cond():
+            return
+        time.sleep(0.5)
+    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+
+
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory):
+    if shutil.which("yade") is None:
+        pytest.skip("yade is not installed")
+    install_missing()
+    d = tmp_path_factory.mktemp("slurm")
+    for sub in ("munge", "state", "spool"):
+        (d / sub).mkdir(mode=0o700)
+    key, sock = d / "munge" / "munge.key", d / "munge" / "sock"
+    key.write_bytes(os.urandom(128))
+    key.chmod(0o600)
+    pidfiles = []
+
+    def start(cmd, pidfile, env=None):
+        p = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=60)
+        if p.returncode:
+            raise AssertionError(f"{' '.join(map(str, cmd))} failed: {p.stdout}{p.stderr}")
+        wait_for(lambda: pidfile.exists() and pidfile.read_text().strip(), 20, f"{pidfile}")
+        pidfiles.append(pidfile)
+
+    conf = d / "slurm.conf"
+    user = "root" if os.geteuid() == 0 else os.environ.get("USER", "root")
+    conf.write_text(f"""ClusterName=soilbagtest
+SlurmctldHost=localhost(127.0.0.1)
+SlurmctldPort={free_port()}
+SlurmdPort={free_port()}
+SlurmUser={user}
+AuthType=auth/munge
+AuthInfo=socket={sock}
+CredType=cred/munge
+StateSaveLocation={d}/state
+SlurmdSpoolDir={d}/spool/slurmd-%n
+SlurmctldPidFile={d}/slurmctld.pid
+SlurmdPidFile={d}/slurmd.pid
+SlurmctldLogFile={d}/slurmctld.log
+SlurmdLogFile={d}/slurmd.log
+ProctrackType=proctrack/linuxproc
+TaskPlugin=task/none
+JobAcctGatherType=jobacct_gather/none
+AccountingStorageType=accounting_storage/none
+SchedulerType=sched/builtin
+SelectType=select/cons_tres
+SelectTypeParameters=CR_CPU
+ReturnToService=2
+MpiDefault=none
+NodeName=localhost NodeAddr=127.0.0.1 CPUs={min(2, os.cpu_count() or 1)} State=UNKNOWN
+PartitionName=debug Nodes=localhost Default=YES MaxTime=INFINITE State=UP
+""")
+    env = dict(os.environ, SLURM_CONF=str(conf))
+    try:
+        start([which("munged"), "--force", f"--socket={sock}", f"--key-file={key}",
+               f"--log-file={d}/munge/log", f"--pid-file={d}/munge/pid", f"--seed-file={d}/munge/seed"],
+              d / "munge" / "pid")
+        start([which("slurmctld"), "-i"], d / "slurmctld.pid", env)
+        start([which("slurmd"), "-N", "localhost"], d / "slurmd.pid", env)
+
+        def idle():
+            p = subprocess.run(["sinfo", "-h", "-o", "%T"], capture_output=True, text=True, env=env)
+            return p.stdout.strip() == "idle"
+        wait_for(idle, 60, "the node to be idle (see slurmctld.log, slurmd.log in %s)" % d)
+        yield dict(dir=d, env=env)
+    finally:
+        for pf in reversed(pidfiles):            # only the daemons this fixture started
+            try:
+                pid = int(pf.read_text().split()[0])
+                os.kill(pid, 15)
+                wait_for(lambda: not os.path.exists(f"/proc/{pid}"), 20, f"pid {pid} to stop")
+            except (OSError, ValueError, AssertionError):
+                pass
+
+
+def sbatch(cluster, table, res, n, extra_env=None, timeout=600):
+    """Submit the array and wait (sbatch --wait): returns the CompletedProcess."""
+    env = dict(cluster["env"], **(extra_env or {}))
+    cmd = ["sbatch", "--wait", f"--array=1-{n}", f"--output={res}/slurm-%A_%a.log", SCRIPT, table, res]
+    return subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT, timeout=timeout)
+
+
+def logs(res, job):
+    return {n: open(os.path.join(res, f"slurm-{job}_{n}.log")).read() for n in (1, 2)}
+
+
+@slurm
+def test_job_array_runs_the_table_and_resubmission_skips(cluster, tmp_path):
+    table, res = tmp_path / "two.table", str(tmp_path / "results")
+    table.write_text(TWO_LINES)
+    os.makedirs(res)
+    n = subprocess.run(["bash", SCRIPT, "--count", str(table)], capture_output=True, text=True).stdout.strip()
+    assert n == "2"
+    p = sbatch(cluster, str(table), res, n)
+    assert p.returncode == 0, p.stdout + p.stderr + open(cluster["dir"] / "slurmctld.log").read()[-2000:]
+    job = p.stdout.split()[-1]
+    for case in ("d0_s100", "calib_s100"):
+        with open(os.path.join(res, "tiny", case, "summary.json")) as fh:
+            s = json.load(fh)
+        assert s["status"] == "complete" and s["preset"] == "tiny", case
+    first = logs(res, job)
+    assert "d0_s100" in first[1] and "complete" in first[1], first
+    assert "calib_s100" in first[2] and "complete" in first[2], first
+    mtimes = {c: os.stat(os.path.join(res, "tiny", c, "summary.json")).st_mtime_ns
+              for c in ("d0_s100", "calib_s100")}
+
+    # resubmit: both finished, so both tasks skip and nothing is rewritten
+    p = sbatch(cluster, str(table), res, n, timeout=120)
+    assert p.returncode == 0, p.stdout + p.stderr
+    again = logs(res, p.stdout.split()[-1])
+    assert all("skipped" in t for t in again.values()), again
+    assert mtimes == {c: os.stat(os.path.join(res, "tiny", c, "summary.json")).st_mtime_ns for c in mtimes}
+
+    # SOILBAG_PRESET reaches the case (an undefined preset: bad input, exit 2, fast)
+    p = sbatch(cluster, str(table), res, 1, extra_env=dict(SOILBAG_PRESET="nosuch"), timeout=120)
+    assert p.returncode == 2, p.stdout + p.stderr
+    with open(os.path.join(res, "nosuch", "d0_s100", "stdout.log")) as fh:
+        assert "--preset='nosuch' is not defined" in fh.read()

@@ -1,0 +1,135 @@
+"""Numerical stability at the extremes (issue 5 §3), at the `tiny` preset.
+
+Every extreme either completes with sane, physically ordered results or stops
+with the blow-up message (exit 3, summary status "blowup") -- never NaN in the
+outputs, never a disc outside an intact bag.  What happened at each extreme is
+recorded in docs/stability.md.
+"""
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from matplotlib.path import Path
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+from bagmodel.records import read_csv  # noqa: E402
+
+YADE = shutil.which("yade")
+pytestmark = pytest.mark.skipif(YADE is None, reason="yade is not installed")
+SCRIPT = os.path.join(ROOT, "yade_scripts", "biaxial.py")
+
+CASES = {
+    # name: (delta, sigma3, bags, extra --set overrides)
+    "delta0": (0, 100, 3, []),
+    "delta45": (45, 100, 3, []),
+    "delta60": (60, 100, 3, []),
+    "delta90": (90, 100, 3, []),
+    "unconfined": (0, 0, 1, []),
+    "sigma3_10": (0, 10, 3, []),
+    "sigma3_1000": (0, 1000, 3, []),
+    "weak_bag": (0, 100, 3, ["bag.tensile_strength_N_per_m=300"]),
+    "unbreakable_bag": (0, 1000, 3, ["bag.tensile_strength_N_per_m=1e12"]),
+    "dt_0.3": (0, 100, 3, ["dt_safety=0.3"]),
+    "dt_1.0": (0, 100, 3, ["dt_safety=1.0"]),
+}
+_results = {}
+
+
+def run_case(name, tmp_path_factory):
+    if name in _results:
+        return _results[name]
+    delta, s3, bags, sets = CASES[name]
+    out = tmp_path_factory.mktemp(name.replace(".", "_"))
+    cmd = [YADE, "-n", "-x", SCRIPT, "--delta", str(delta), "--sigma3", str(s3), "--bags", str(bags),
+           "--preset", "tiny", "--out", str(out)]
+    for s in sets:
+        cmd += ["--set", s]
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=900,
+                       env=dict(os.environ, OMP_NUM_THREADS="1"), stdin=subprocess.DEVNULL)
+    summary = json.loads((out / "summary.json").read_text()) if (out / "summary.json").exists() else None
+    _results[name] = (p, out, summary)
+    return _results[name]
+
+
+def no_disc_outside_intact_bag(out):
+    """Independent check on the final snapshot: discs of an intact bag lie inside its outline."""
+    snap = np.load(out / "contacts_final.npz", allow_pickle=False)
+    prof = read_csv(out / "profiles.csv")
+    last = prof["eps1_target"] == prof["eps1_target"].max()
+    for k in np.unique(snap["bag"][snap["bag"] >= 0]):
+        intact = prof["intact"][last & (prof["bag"] == k)]
+        if intact.size and not np.all(intact == 1):
+            continue  # an open bag may lose discs; broken_links says so
+        ring = (snap["kind"] == "bag_particle") & (snap["bag"] == k)
+        inner = (snap["kind"] == "bag_disc") & (snap["bag"] == k)
+        poly = Path(np.column_stack([snap["x_m"][ring], snap["y_m"][ring]]))
+        inside = poly.contains_points(np.column_stack([snap["x_m"][inner], snap["y_m"][inner]]))
+        assert inside.all(), f"bag {k}: {int((~inside).sum())} discs outside an intact bag"
+
+
+def check_sane(name, p, out, summary):
+    assert p.returncode in (0, 3), (name, p.returncode, p.stderr[-1500:])
+    assert "Traceback" not in p.stderr, p.stderr[-1500:]
+    assert summary is not None
+    if p.returncode == 3:
+        assert summary["status"] == "blowup" and summary["message"]
+        assert "BLOW-UP" in p.stdout
+        return False
+    assert summary["status"] == "complete"
+    R = read_csv(out / "series.csv")
+    for col, values in R.items():
+        assert np.all(np.isfinite(values)), (name, col)
+    assert summary["strength_kPa"] > 0
+    assert R["eps1"][-1] >= 0.145
+    if name == "dt_1.0":
+        # at the critical step itself the run may finish, but it must say so
+        assert "x critical" in summary.get("warning", ""), summary.get("warning")
+        return True
+    if summary["sigma3_kPa"] > 0:
+        # interval means of σ3 stay near the target through the shear.  tiny is coarse
+        # (a side wall carries ~10 contacts) and a slip along the frictionless bag
+        # interfaces unloads a wall for a record or two: 95 % of records within 10 %.
+        s3 = summary["sigma3_kPa"]
+        err = np.maximum(abs(R["sigma3_left_kPa"] - s3), abs(R["sigma3_right_kPa"] - s3))[1:] / s3
+        assert np.percentile(err, 95) < 0.10, (name, np.percentile(err, 95))
+    if summary["n_bags"]:
+        no_disc_outside_intact_bag(out)
+    return True
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_extreme_completes_sanely_or_stops_cleanly(name, tmp_path_factory):
+    p, out, summary = run_case(name, tmp_path_factory)
+    completed = check_sane(name, p, out, summary)
+    if name in ("delta0", "delta45", "delta60", "delta90", "sigma3_10", "sigma3_1000", "unconfined",
+                "dt_0.3", "unbreakable_bag"):
+        assert completed, f"{name} should complete at the tiny preset: {summary.get('message')}"
+
+
+def test_confinement_orders_strength(tmp_path_factory):
+    """Higher σ3, higher strength: 10 kPa < 100 kPa < 1000 kPa (δ = 0)."""
+    s = [run_case(n, tmp_path_factory)[2]["strength_kPa"] for n in ("sigma3_10", "delta0", "sigma3_1000")]
+    assert s[0] < s[1] < s[2], s
+
+
+def test_weak_bag_breaks_and_strong_bag_does_not(tmp_path_factory):
+    _, _, weak = run_case("weak_bag", tmp_path_factory)
+    _, _, strong = run_case("unbreakable_bag", tmp_path_factory)
+    if weak["status"] == "complete":
+        assert weak["broken_links_final"] > 0
+        assert weak["failure"] in ("bag_break", "peak")
+    assert strong["broken_links_final"] == 0
+    # with bags intact at 1000 kPa their tension is far above the weak bag's 300 N/m limit
+    assert strong["T_mid_at_failure_N_per_m"] > 300.0
+
+
+def test_inclination_lowers_bag_tension(tmp_path_factory):
+    """The paper's main finding, robust even at tiny size: T(0°) > T(90°) at failure."""
+    t0 = run_case("delta0", tmp_path_factory)[2]["T_mid_at_failure_N_per_m"]
+    t90 = run_case("delta90", tmp_path_factory)[2]["T_mid_at_failure_N_per_m"]
+    assert t0 > t90, (t0, t90)
