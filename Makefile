@@ -94,3 +94,30 @@ paper: setup
 	@$(MAKE) --no-print-directory -k matrix-cases PRESET=$(PRESET); status=$$?; \
 	$(PY) -m analysis.batch_status $(RESULTS)/$(PRESET); \
 	$(PY) -m analysis.run $(RESULTS)/$(PRESET) || status=$$?; exit $$status
+
+# ---------------------------------------------------------------- accuracy map
+# One knob at a time around the reference (ACC_PRESET at δ = ACC_DELTA, σ3 = ACC_SIGMA3);
+# seeds 2 and 3 give the statistical spread.  make -j2 safe; finished runs are kept.
+ACC_PRESET ?= fast
+ACC_DELTA  ?= 0
+ACC_SIGMA3 ?= 100
+ACC_DIR    := $(RESULTS)/accuracy
+ACC_RUNS   := ref dt_0.25 rate_half bag_density_1 damping_0.10 bag_particles_x1.5 seed_2 seed_3
+ACC_SET_ref :=
+ACC_SET_dt_0.25 := --set dt_safety=0.25
+ACC_SET_rate_half := --set loading_rate_m_per_s=0.25
+ACC_SET_bag_density_1 := --set bag_density_scale=1.0
+ACC_SET_damping_0.10 := --set damping_scale=0.10
+ACC_SET_bag_particles_x1.5 := --set geometry.bag_particles=480
+ACC_SET_seed_2 := --seed 2
+ACC_SET_seed_3 := --seed 3
+
+$(ACC_DIR)/%/summary.json:
+	@mkdir -p $(@D)
+	$(RUN) --delta $(ACC_DELTA) --sigma3 $(ACC_SIGMA3) --preset $(ACC_PRESET) $(ACC_SET_$*) --out $(@D) \
+	  > $(@D)/stdout.log 2>&1 || { echo "run $(@D) failed: see $(@D)/run.log"; exit 1; }
+
+.PHONY: accuracy
+accuracy: setup
+	@$(MAKE) --no-print-directory -k $(foreach r,$(ACC_RUNS),$(ACC_DIR)/$(r)/summary.json); status=$$?; \
+	$(PY) -m analysis.accuracy $(ACC_DIR) --doc docs/accuracy-speed.md || status=$$?; exit $$status

@@ -211,7 +211,8 @@ def preset_names(path=PRESETS_FILE):
 
 
 def load_preset(name, path=PRESETS_FILE, overrides=None):
-    """Load preset ``name``; ``overrides``: dict of Numerics keys (or "bag.<key>") to replace.
+    """Load preset ``name``; ``overrides``: dict of Numerics keys, "bag.<key>" or
+    "geometry.<key>" (the latter applied after coarsening) to replace.
 
     Coarsening by ``size_scale`` k: disc and bag-particle diameters x k, discs per
     bag / k², bag particles / k (the gap between bag particles keeps its ratio to
@@ -227,7 +228,14 @@ def load_preset(name, path=PRESETS_FILE, overrides=None):
             raise ParameterError(f"[{section}] is missing from the presets file {path}")
     table = dict(presets[name])
     bag_table = dict(raw.get("bag", {}))
+    geom_overrides = {}
     for k, v in (overrides or {}).items():
+        if k.startswith("geometry."):
+            key = k[9:]
+            if key not in raw.get("geometry", {}):
+                raise ParameterError(f"override {k}={v!r}: {key} is not a key of [geometry]")
+            geom_overrides[key] = v
+            continue
         if k.startswith("bag."):
             key = k[4:]
             if key not in bag_table:
@@ -254,6 +262,11 @@ def load_preset(name, path=PRESETS_FILE, overrides=None):
         discs_per_bag=max(1, int(round(geom.discs_per_bag / k ** 2))),
         bag_particles=max(8, int(round(geom.bag_particles / k))),
         bag_particle_diameter_m=geom.bag_particle_diameter_m * k)
+    if geom_overrides:
+        # applied after coarsening: they set the value the scene uses
+        table_g = dataclasses.asdict(geom)
+        table_g.update(geom_overrides)
+        geom = _build(Geometry, table_g, "geometry (with overrides)")
     fs, fd = num.stiffness_scale, num.damping_scale
     scaled = {p: dataclasses.replace(getattr(table1, p), kn=getattr(table1, p).kn * fs,
                                      ks=getattr(table1, p).ks * fs,

@@ -53,7 +53,29 @@ def run_case(name, tmp_path_factory):
                        env=dict(os.environ, OMP_NUM_THREADS="1"), stdin=subprocess.DEVNULL)
     summary = json.loads((out / "summary.json").read_text()) if (out / "summary.json").exists() else None
     _results[name] = (p, out, summary)
+    log_outcome(name, p, out, summary)
     return _results[name]
+
+
+def log_outcome(name, p, out, summary):
+    """One line per extreme in results/stability/outcomes.jsonl, for docs/stability.md."""
+    row = dict(case=name, args=CASES[name], exit=p.returncode)
+    if summary:
+        row.update({k: summary.get(k) for k in ("status", "message", "failure", "strength_kPa",
+                                                 "T_mid_at_failure_N_per_m", "broken_links_final",
+                                                 "sigma3_error_max_pct", "dt_s", "dt_critical_s",
+                                                 "inertial_number", "warning", "git_rev")})
+        if (out / "series.csv").exists():
+            R = read_csv(out / "series.csv")
+            s3 = summary["sigma3_kPa"]
+            if s3 > 0 and len(R["eps1"]) > 1:
+                e = np.maximum(abs(R["sigma3_left_kPa"] - s3), abs(R["sigma3_right_kPa"] - s3))[1:] / s3
+                row["sigma3_error_p95_pct"] = float(np.percentile(e, 95) * 100)
+            row["any_nan"] = bool(any(not np.all(np.isfinite(v)) for v in R.values()))
+    folder = os.path.join(ROOT, "results", "stability")
+    os.makedirs(folder, exist_ok=True)
+    with open(os.path.join(folder, "outcomes.jsonl"), "a") as fh:
+        fh.write(json.dumps(row) + "\n")
 
 
 def no_disc_outside_intact_bag(out):

@@ -88,6 +88,8 @@ def make_parser():
                     help="records between checkpoints during shear (default: the preset's "
                          "checkpoint_every_records; 0 = none); rerunning the same command resumes "
                          "from the last checkpoint")
+    ap.add_argument("--estimate", action="store_true",
+                    help="build the scene, print the time step and the estimated steps and wall time, and exit")
     ap.add_argument("--vtk", action="store_true",
                     help="also write VTK files (spheres, contacts, walls) to <out>/vtk/ every 5 records, "
                          "for ParaView")

@@ -29,12 +29,18 @@ class Logger:
             fh.write(line + "\n")
 
 
+# measured on this project's 2-core machine: smoke (1754 bodies) 470 steps/s and
+# fast (4251 bodies) 215 steps/s, i.e. about 1.2 µs per body and step
+COST_PER_BODY_STEP_S = 1.2e-6
+
+
 def estimate_cost(test, preset):
-    """Rough steps of the whole run (growth + consolidation budget + shear)."""
-    g = preset.geometry
-    v = preset.numerics.loading_rate_m_per_s
-    shear = preset.numerics.eps1_max * g.specimen_height_m / (v * test.dt)
-    return int(preset.numerics.growth_steps + shear)
+    """(steps, wall seconds) expected for the whole run: growth + consolidation + shear."""
+    from yade import O
+    g, n = preset.geometry, preset.numerics
+    shear = n.eps1_max * g.specimen_height_m / (n.loading_rate_m_per_s * test.dt)
+    steps = int(n.growth_steps + 0.5 * n.consolidation_max_steps + shear)
+    return steps, steps * len(O.bodies) * COST_PER_BODY_STEP_S
 
 
 def fingerprint(args, preset):
@@ -149,8 +155,11 @@ def run_case(args, preset):
         else:
             test.build()
             dtc, limiting = ct.critical_dt(preset)
+            steps_est, wall_est = estimate_cost(test, preset)
             log(f"preset {preset.name}: dt={test.dt:.3e} s (critical {dtc:.3e} s, limited by {limiting}); "
-                f"about {estimate_cost(test, preset)} steps")
+                f"estimated {steps_est:.3g} steps, {wall_est / 3600:.3g} h of wall time at one thread")
+            if getattr(args, "estimate", False):
+                return EXIT_OK
             test.grow()
             test.consolidate()
             test.start_shear()
