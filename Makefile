@@ -102,7 +102,7 @@ ACC_PRESET ?= fast
 ACC_DELTA  ?= 0
 ACC_SIGMA3 ?= 100
 ACC_DIR    := $(RESULTS)/accuracy
-ACC_RUNS   := ref dt_0.25 rate_half bag_density_1 damping_0.10 bag_particles_x1.5 seed_2 seed_3
+ACC_RUNS   := ref seed_2 seed_3 rate_half dt_0.25 damping_0.10 bag_particles_x1.5 bag_density_1
 ACC_SET_ref :=
 ACC_SET_dt_0.25 := --set dt_safety=0.25
 ACC_SET_rate_half := --set loading_rate_m_per_s=0.25
