@@ -11,7 +11,7 @@ RESULTS ?= results
 DELTAS  ?= 0 5 15 30 45
 SIGMA3S ?= 100 200 300
 DEB_PKGS := yade python3-numpy python3-scipy python3-matplotlib python3-pytest \
-            python3-nbclient python3-ipykernel python3-nbformat
+            python3-nbclient python3-ipykernel python3-nbformat python3-pytest-xdist
 
 RUN := OMP_NUM_THREADS=1 $(YADE) -n -x yade_scripts/biaxial.py
 
@@ -37,7 +37,7 @@ setup:
 	fi
 
 test: setup
-	$(PY) -m pytest -q tests
+	$(PY) -m pytest -q -n 2 --dist loadfile tests
 
 theory-figures: setup
 	$(PY) -m analysis.theory_figures --out $(RESULTS)/theory
