@@ -121,3 +121,15 @@ $(ACC_DIR)/%/summary.json:
 accuracy: setup
 	@$(MAKE) --no-print-directory -k $(foreach r,$(ACC_RUNS),$(ACC_DIR)/$(r)/summary.json); status=$$?; \
 	$(PY) -m analysis.accuracy $(ACC_DIR) --doc docs/accuracy-speed.md || status=$$?; exit $$status
+
+# ---------------------------------------------------------------- benchmarks
+# Link-engine cost per step, side by side in one process (docs/benchmarks.md).
+.PHONY: bench bench-paper bench-native
+NATIVE_PRESET ?= tiny
+bench: setup
+	OMP_NUM_THREADS=1 $(YADE) -n -x yade_scripts/bench.py --preset fast --out $(RESULTS)/bench
+bench-paper: setup
+	OMP_NUM_THREADS=1 $(YADE) -n -x yade_scripts/bench.py --preset paper-counts --out $(RESULTS)/bench
+bench-native: setup
+	OMP_NUM_THREADS=1 $(YADE) -n -x yade_scripts/native_compare.py --preset $(NATIVE_PRESET) \
+	  --delta $(DELTA) --sigma3 $(SIGMA3) --out $(RESULTS)/bench

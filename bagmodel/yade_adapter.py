@@ -7,7 +7,10 @@ applies the bag-link kernel each step through a PyRunner.
 from __future__ import annotations
 
 import math
+import operator
 import sys
+from collections import deque
+from itertools import chain, repeat
 
 YADE_PY = "/usr/lib/x86_64-linux-gnu/yade-double/py"
 if YADE_PY not in sys.path:
@@ -147,15 +150,81 @@ class BagLinks:
         self.n_sum = 0
         return np.bincount(self.bag_of_link, weights=per_link) / np.asarray(self.n_per_bag)
 
+    # The hot path (docs/benchmarks.md).  Per bag particle and step it costs one
+    # State.pos read, one Vector3.__getinitargs__ (x, y, z in a single call instead
+    # of two indexings) and one O.forces.addF, each mapped from C (no Python loop);
+    # the arithmetic runs on 1-D arrays and is, operation for operation, that of
+    # bagmodel.links.link_forces (bitwise equal: tests/test_yade_links_fast.py).
+    _POS = staticmethod(operator.attrgetter("pos"))
+    _XYZ = staticmethod(Vector3.__getinitargs__)
+
     def read(self):
         """Positions (n, 2) of the bag particles, and the time step they belong to."""
-        return np.array([(p[0], p[1]) for p in [s.pos for s in self._states]])
+        n = len(self._states)
+        xyz = np.fromiter(chain.from_iterable(map(self._XYZ, map(self._POS, self._states))),
+                          float, 3 * n)
+        return xyz.reshape(n, 3)[:, :2].copy()
+
+    def _ring_forces(self, pos, vel):
+        """link_forces(pos, vel, first, second, rest, k, eta, strength, intact) on 1-D
+        arrays: the same floating-point operations in the same order, hence the same
+        bits.  BagLinks' rings have first = 0..n-1 and second a permutation of it, so
+        x[first] is x itself and the scatter force[second] -= f is the gather
+        f[prev] (prev the inverse of second); other layouts take the general route.
+        Returns (tension, fx, fy, newly_broken)."""
+        first, second = self.first, self.second
+        ring = self.__dict__.get("_ring")
+        if ring is None or ring[0] is not first or ring[1] is not second:
+            n = len(first)
+            ident = bool(np.array_equal(first, np.arange(n)) and
+                         np.array_equal(np.sort(second), np.arange(n)))
+            prev = np.empty(n, np.int64)
+            if ident:
+                prev[second] = np.arange(n)
+            ring = self._ring = (first, second, ident, prev)
+        ident, prev = ring[2], ring[3]
+        x, y = pos[:, 0], pos[:, 1]
+        vx, vy = vel[:, 0], vel[:, 1]
+        if ident:
+            xf, yf, vxf, vyf = x, y, vx, vy
+        else:
+            xf, yf, vxf, vyf = x[first], y[first], vx[first], vy[first]
+        dx = x[second] - xf
+        dy = y[second] - yf
+        length = np.sqrt(dx * dx + dy * dy)
+        ux = dx / length
+        uy = dy / length
+        rate = (vx[second] - vxf) * ux + (vy[second] - vyf) * uy
+        stretch = length - self.rest
+        tension = self.k * stretch + self.eta * rate
+        tension[(stretch <= 0.0) | (tension < 0.0) | ~self.intact] = 0.0
+        newly_broken = tension > self.strength
+        if newly_broken.any():
+            self.intact[newly_broken] = False
+            tension[newly_broken] = 0.0
+        flx = tension * ux
+        fly = tension * uy
+        if ident:
+            # kernel: force = 0; force[first] += f; force[second] -= f
+            fx = (flx + 0.0) - flx[prev]
+            fy = (fly + 0.0) - fly[prev]
+        else:
+            n = len(x)
+            fx = np.zeros(n)
+            fy = np.zeros(n)
+            fx[first] += flx
+            fy[first] += fly
+            fx[second] -= flx
+            fy[second] -= fly
+        return tension, fx, fy, newly_broken
 
     def step(self):
         """One application of the kernel: read positions, compute, add forces.
 
         Velocities are (x_n - x_{n-1})/dt, which in YADE's leapfrog scheme is the
         stored velocity v_{n-1/2} to round-off, and costs no second read.
+        Particles whose net link force is exactly zero get no addF call (adding ±0
+        changes no force).
         """
         if not self.active:
             return
@@ -165,15 +234,25 @@ class BagLinks:
         else:
             vel = (pos - self.prev_pos) / O.dt
         self.prev_pos = pos
-        tension, force, new = link_forces(pos, vel, self.first, self.second, self.rest,
-                                          self.k, self.eta, self.strength, self.intact)
+        tension, fx, fy, new = self._ring_forces(pos, vel)
         self.tension = tension
         self.tension_sum += tension
         self.n_sum += 1
-        self.new_breaks += int(new.sum())
-        addF = O.forces.addF
-        for i, f in zip(self._ids_list, force.tolist()):
-            addF(i, (f[0], f[1], 0.0))
+        if new.any():
+            self.new_breaks += int(new.sum())
+        self._add_forces(fx, fy)
+
+    def _add_forces(self, fx, fy):
+        """O.forces.addF(id, (fx, fy, 0)) for every bag particle with a nonzero force."""
+        nz = np.flatnonzero((fx != 0.0) | (fy != 0.0))
+        if nz.size:
+            ids = self.__dict__.get("_ids_array")
+            if ids is None:
+                ids = self._ids_array = np.asarray(self._ids_list, dtype=np.int64)
+            # zip makes the (fx, fy, 0.0) tuples (and may recycle them): no per-particle
+            # Python code runs, only the addF calls
+            deque(map(O.forces.addF, ids[nz].tolist(),
+                      zip(fx[nz].tolist(), fy[nz].tolist(), repeat(0.0))), 0)
 
     def mean_tension(self):
         """Mean link tension (N per m thickness) of each bag; broken/slack links count 0."""

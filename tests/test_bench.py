@@ -1,0 +1,39 @@
+"""`make bench` end to end on the tiny preset (a few turns only, ~20 s): the output contract
+of results/bench/step_cost.json, and that the optimised link engine and the reference
+engine it replaced leave identical scenes after the same steps."""
+import json
+import os
+import shutil
+import subprocess
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+YADE = shutil.which("yade")
+pytestmark = pytest.mark.skipif(YADE is None, reason="yade is not installed")
+
+KEYS = ("ms_per_step", "ratio_python_vs_native", "ratio_python_vs_nolinks", "breakdown_ms_per_step",
+        "preset", "n_bodies", "n_links", "machine", "yade_version", "git_rev", "cpu_ms_per_step",
+        "python_engine_pieces_us", "by_preset")
+
+
+def test_bench_tiny_writes_contract(tmp_path):
+    cmd = [YADE, "-n", "-x", os.path.join(ROOT, "yade_scripts", "bench.py"), "--preset", "tiny",
+           "--chunk", "20", "--rounds", "2", "--warmup", "5", "--out", str(tmp_path), "--no-docs"]
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=600, stdin=subprocess.DEVNULL,
+                       env=dict(os.environ, OMP_NUM_THREADS="1"))
+    assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
+    r = json.loads((tmp_path / "step_cost.json").read_text())
+    for k in KEYS:
+        assert k in r, k
+    assert set(r["ms_per_step"]) == {"nolinks", "python_reference", "python", "native"}
+    assert all(v > 0 for v in r["ms_per_step"].values())
+    assert r["ratio_python_vs_native"] == pytest.approx(r["ms_per_step"]["python"] /
+                                                        r["ms_per_step"]["native"])
+    assert r["breakdown_ms_per_step"]["native"]["bagLinkEngine"] == 0.0      # dead PyRunner
+    assert r["breakdown_ms_per_step"]["python"]["bagLinkEngine"] > 0.0
+    assert r["python_identical_to_reference"] is True
+    assert r["machine"]["nproc"] >= 1 and r["machine"]["cpu_model"]
+    assert r["by_preset"]["tiny"]["n_links"] == r["n_links"] > 0
+    # native links are real interactions: one per link more than the Python scene holds
+    assert r["real_interactions"]["native"] > r["real_interactions"]["python"]
