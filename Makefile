@@ -26,6 +26,8 @@ help:
 	@echo "make theory-figures               closed-form figures in results/theory/"
 	@echo "make analysis PRESET=fast         envelopes, lambda, theory comparison, figures -> results/<preset>/analysis/"
 	@echo "make paper PRESET=fast            matrix + calibration + analysis (make -j2 safe)"
+	@echo "make bench                        link cost per step, Python vs native vs none -> docs/benchmarks.md"
+	@echo "make accuracy                     one knob at a time around fast -> docs/accuracy-speed.md"
 
 # Installs only what is missing; silent no-op when everything is present.
 setup:
