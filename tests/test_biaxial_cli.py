@@ -167,3 +167,25 @@ def test_kill_and_resume_matches_uninterrupted(smoke_case, tmp_path):
     np.testing.assert_array_equal(A["deviator_kPa"], B["deviator_kPa"])
     np.testing.assert_array_equal(A["T_mid_N_per_m"], B["T_mid_N_per_m"])
     assert not (out / "checkpoint").exists()          # cleared after completion
+
+
+def test_second_run_on_same_folder_refuses(tmp_path):
+    """Two runs of one case folder would corrupt each other's checkpoints: the second exits 4."""
+    import signal
+    import time
+    out = tmp_path / "d0_s100"
+    args = ["--delta", "0", "--sigma3", "100", "--preset", "tiny", "--out", str(out)]
+    first = subprocess.Popen([YADE, "-n", "-x", SCRIPT] + args, stdout=subprocess.DEVNULL,
+                             stderr=subprocess.DEVNULL, start_new_session=True,
+                             env=dict(os.environ, OMP_NUM_THREADS="1"))
+    try:
+        for _ in range(120):
+            if (out / "run.log").exists():
+                break
+            time.sleep(0.5)
+        p = run(args, timeout=60)
+        assert p.returncode == 4, p.stderr
+        assert "is in use by another run" in p.stderr
+    finally:
+        os.killpg(first.pid, signal.SIGKILL)
+        first.wait()

@@ -124,7 +124,33 @@ class Checkpointer:
         shutil.rmtree(self.folder, ignore_errors=True)
 
 
+def lock_case(out):
+    """Hold an exclusive lock on <out>/.lock for the life of the process, or None if taken.
+
+    Two runs writing into one case folder would corrupt each other's checkpoints;
+    the second one refuses to start instead.
+    """
+    import fcntl
+    fh = open(os.path.join(out, ".lock"), "a+")
+    try:
+        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        fh.close()
+        return None
+    fh.seek(0)
+    fh.truncate()
+    fh.write(str(os.getpid()))
+    fh.flush()
+    return fh
+
+
 def run_case(args, preset):
+    lock = lock_case(args.out)
+    if lock is None:
+        print(f"biaxial.py: error: --out={args.out!r} is in use by another run of this case "
+              f"(lock {os.path.join(args.out, '.lock')}); wait for it or stop it", file=sys.stderr)
+        return 4
+    args._lock = lock
     from scene import BiaxialTest, BlowUp
     from bagmodel.yade_adapter import yade_version
     from yade import O
