@@ -6,7 +6,8 @@ Each sub-folder of results/accuracy/ is one run of the same case (δ, σ3) with
 one setting changed from the reference (folder ``ref``); seed_* folders repeat
 the reference with other packing seeds and give the statistical spread.  For
 every run: strength, T of the middle bag at failure, wall time and steps, and
-their relative differences from the reference; a plot of |error| against cost
+their relative differences from the reference; cost is counted in body-steps
+(steps × bodies), since wall time on a shared machine swings with the load; a plot of |error| against cost
 (the frontier) goes to <folder>/frontier.png.
 """
 from __future__ import annotations
@@ -46,7 +47,9 @@ def accuracy_table(runs):
             err_strength_pct=100 * (st - ref["strength_kPa"]) / ref["strength_kPa"] if ok else None,
             err_T_pct=100 * (T - ref["T_mid_at_failure_N_per_m"]) / ref["T_mid_at_failure_N_per_m"]
             if ok and ref["T_mid_at_failure_N_per_m"] else None,
-            cost_ratio=s["wall_s"] / ref["wall_s"] if s.get("wall_s") else None))
+            # cost = body-steps: wall time on this shared machine swings by 3x with the load
+            cost_ratio=(s["steps"] * s["n_bodies"]) / (ref["steps"] * ref["n_bodies"])
+            if s.get("steps") and s.get("n_bodies") else None))
     return rows
 
 
@@ -77,7 +80,7 @@ def frontier_plot(rows, path):
                     xytext=(4, 3), textcoords="offset points")
     ax.scatter([], [], color="C0", label="|Δ strength| (%)")
     ax.scatter([], [], color="C1", marker="s", label="|Δ T at failure| (%)")
-    ax.set_xlabel("wall time / wall time of the reference")
+    ax.set_xlabel("cost: body-steps / body-steps of the reference")
     ax.set_ylabel("difference from the reference (%)")
     ax.set_title("Accuracy against cost, one knob at a time")
     ax.grid(alpha=0.3)
@@ -89,7 +92,7 @@ def frontier_plot(rows, path):
 
 def markdown(rows, spread, ref):
     out = ["| run | overrides | status | strength (kPa) | Δ strength (%) | T at failure (N/m) | Δ T (%) "
-           "| wall (s) | cost / ref | steps | I | σ3 err max (%) |",
+           "| wall (s) | cost / ref (body-steps) | steps | I | σ3 err max (%) |",
            "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         f = lambda v, fmt: "–" if v is None else format(v, fmt)  # noqa: E731
