@@ -145,7 +145,7 @@ def parse(argv):
 
 
 def argv_from_batch_table():
-    """Under yade-batch (PARAM_TABLE set, no options given) read this job's table line."""
+    """Under yade-batch (YADE_BATCH set, no options given) read this job's table line."""
     from yade import utils
     utils.readParamsFromTable(delta=0.0, sigma3=100.0, preset="fast", bags=3, seed=1, noTableOk=False)
     from yade.params import table
@@ -154,7 +154,7 @@ def argv_from_batch_table():
 
 
 def main(argv):
-    if not argv and os.environ.get("PARAM_TABLE"):
+    if not argv and (os.environ.get("YADE_BATCH") or os.environ.get("PARAM_TABLE")):
         argv = argv_from_batch_table()
     try:
         args, preset = parse(argv)

@@ -69,7 +69,8 @@ for i, r in enumerate(data):
 n = int(sys.argv[2])
 if not 1 <= n <= len(data):
     sys.exit(f"slurm_matrix.sh: error: table {sys.argv[1]} has {len(data)} data lines; task {n} is outside 1-{len(data)}")
-row = dict(zip([h.rstrip("!") for h in head], data[n - 1]))
+# yade-batch evaluates table values as Python, so strings are quoted ('fast'): unquote
+row = dict(zip([h.rstrip("!") for h in head], [v.strip("'\"") for v in data[n - 1]]))
 missing = [k for k in ("delta", "sigma3") if k not in row]
 if missing:
     sys.exit(f"slurm_matrix.sh: error: table {sys.argv[1]}: no column {', '.join(missing)}")
