@@ -42,17 +42,8 @@ from yade.wrapper import (ViscElMat, ForceResetter, InsertionSortCollider,  # no
 from bagmodel import contacts as ct  # noqa: E402
 from bagmodel.geometry import bag_outline  # noqa: E402
 from bagmodel.links import chain_indices, link_forces  # noqa: E402
-from bagmodel.parameters import load_preset  # noqa: E402
 
-P = load_preset("paper")
-T = P.geometry.thickness_m
-K = P.bag.link_kn * T                       # N/m
-ETA = P.bag.link_eta_n * T                  # N s/m
-STRENGTH = P.bag.tensile_strength_N_per_m * T
-R = P.geometry.bag_particle_diameter_m / 2
-RHO = P.contacts.density_kg_per_m3 * P.numerics.bag_density_scale
-MASS = ct.disc_mass(R, RHO, T)
-DT = 0.3 * ct.stable_dt(K, ETA, MASS / 2)
+from link_law_constants import DT, ETA, K, MASS, P, R, RHO, STRENGTH, T  # noqa: E402,F401
 L0 = 5 * R                                  # rest length > 2R: no contact
 SLACK = 1.0                                 # rest length no link here ever reaches
 DIR = np.array([math.cos(math.radians(30)), math.sin(math.radians(30))])   # link direction

@@ -27,19 +27,10 @@ from yade.wrapper import (ViscElMat, ForceResetter, InsertionSortCollider,  # no
                           Ip2_ViscElMat_ViscElMat_ViscElPhys, Law2_ScGeom_ViscElPhys_Basic,
                           NewtonIntegrator, PyRunner)
 
-from bagmodel import contacts as ct  # noqa: E402
 from bagmodel.geometry import bag_outline  # noqa: E402
 from bagmodel.links import link_forces  # noqa: E402
-from bagmodel.parameters import load_preset  # noqa: E402
 
-P = load_preset("paper")
-T = P.geometry.thickness_m
-K = P.bag.link_kn * T
-ETA = P.bag.link_eta_n * T
-R = P.geometry.bag_particle_diameter_m / 2
-RHO = P.contacts.density_kg_per_m3 * P.numerics.bag_density_scale
-MASS = ct.disc_mass(R, RHO, T)
-DT = 0.3 * ct.stable_dt(K, ETA, MASS / 2)
+from link_law_constants import DT, ETA, K, MASS, P, R, RHO, STRENGTH, T  # noqa: E402,F401
 
 
 def pos(ids):
