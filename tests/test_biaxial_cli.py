@@ -189,3 +189,30 @@ def test_second_run_on_same_folder_refuses(tmp_path):
     finally:
         os.killpg(first.pid, signal.SIGKILL)
         first.wait()
+
+
+def test_finished_case_is_never_lost(smoke_case, tmp_path):
+    """A finished folder survives --estimate, the same command (nothing to do, exit 0) and
+    another case or other settings pointed at it (refused with exit 2, files untouched)."""
+    import hashlib
+    _, ref = smoke_case
+    out = tmp_path / "d30_s100"
+    shutil.copytree(ref, out)
+
+    def digest():
+        return {f.name: hashlib.sha256(f.read_bytes()).hexdigest() for f in sorted(out.iterdir())
+                if f.is_file()}
+    before = digest()
+    base = ["--sigma3", "100", "--preset", "smoke", "--out", str(out)]
+    p = run(["--delta", "30", "--estimate"] + base, timeout=120)
+    assert p.returncode == 0 and "estimated" in p.stdout, p.stderr[-2000:]
+    assert digest() == before
+    p = run(["--delta", "30"] + base, timeout=120)
+    assert p.returncode == 0 and "already holds this case, complete" in p.stdout, p.stdout[-2000:]
+    assert digest() == before
+    for other in (["--delta", "0"], ["--delta", "30", "--set", "dt_safety=0.3"], ["--delta", "30", "--seed", "2"]):
+        p = run(other + base, timeout=120)
+        assert p.returncode == 2, (other, p.stdout[-1000:])
+        line = p.stderr.strip().splitlines()[-1]
+        assert "holds a finished run of another case or other settings" in line and "--rerun" in line
+        assert digest() == before

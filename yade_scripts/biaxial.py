@@ -90,6 +90,10 @@ def make_parser():
                          "from the last checkpoint")
     ap.add_argument("--estimate", action="store_true",
                     help="build the scene, print the time step and the estimated steps and wall time, and exit")
+    ap.add_argument("--rerun", action="store_true",
+                    help="run again a case whose --out already holds a finished run (replaces it); "
+                         "without it the same command on a finished case does nothing, and another "
+                         "case or other settings into that folder are refused")
     ap.add_argument("--vtk", action="store_true",
                     help="also write VTK files (spheres, contacts, walls) to <out>/vtk/ every 5 records, "
                          "for ParaView")
@@ -133,6 +137,8 @@ def parse(argv):
     preset = load_preset(args.preset, overrides=args.overrides)
     if args.out is None:
         args.out = default_out(args.preset, args.delta, args.sigma3, args.bags)
+    if args.estimate:
+        return args, preset          # --estimate reads and writes nothing in --out
     try:
         os.makedirs(args.out, exist_ok=True)
         probe = os.path.join(args.out, ".write-test")

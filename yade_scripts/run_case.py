@@ -12,19 +12,21 @@ import numpy as np
 from bagmodel import contacts as ct
 from bagmodel.records import git_revision, write_csv, write_json
 
-EXIT_OK, EXIT_FAIL, EXIT_BLOWUP = 0, 1, 3
+EXIT_OK, EXIT_FAIL, EXIT_BAD_INPUT, EXIT_BLOWUP = 0, 1, 2, 3
 
 
 class Logger:
     """Prints timestamped lines to stdout and appends them to <out>/run.log."""
 
     def __init__(self, out):
-        self.path = os.path.join(out, "run.log")
+        self.path = os.path.join(out, "run.log") if out else None   # None: stdout only
         self.t0 = time.time()
 
     def __call__(self, msg):
         line = f"[{time.time() - self.t0:8.1f} s] {msg}"
         print(line, flush=True)
+        if self.path is None:
+            return
         with open(self.path, "a") as fh:
             fh.write(line + "\n")
 
@@ -144,7 +146,56 @@ def lock_case(out):
     return fh
 
 
+def _same_case(summary, args, preset):
+    """Does a finished summary.json describe the case (δ, σ3, bags, seed, parameters) asked for?"""
+    def canon(x):
+        return json.dumps(json.loads(json.dumps(x, default=str)), sort_keys=True)
+    try:
+        return (abs(float(summary["delta_deg"]) - float(args.delta)) < 1e-12
+                and abs(float(summary["sigma3_kPa"]) - float(args.sigma3)) < 1e-12
+                and int(summary["n_bags"]) == int(args.bags) and int(summary["seed"]) == int(args.seed)
+                and canon(summary["parameters"]) == canon(preset.as_dict()))
+    except (KeyError, TypeError, ValueError):
+        return False
+
+
+def finished_summary(out):
+    """The parsed summary.json of a finished (complete) run in <out>, else None."""
+    path = os.path.join(out, "summary.json")
+    try:
+        with open(path) as fh:
+            s = json.load(fh)
+    except (OSError, ValueError):
+        return None
+    return s if isinstance(s, dict) and s.get("status") == "complete" else None
+
+
+def estimate_only(args, preset):
+    """--estimate: build the scene and print the time step and cost; the folder is not touched."""
+    from scene import BiaxialTest
+    log = Logger(None)
+    test = BiaxialTest(preset, args.delta, args.sigma3, n_bags=args.bags, seed=args.seed, log=log)
+    test.build()
+    dtc, limiting = ct.critical_dt(preset)
+    steps_est, wall_est = estimate_cost(test, preset)
+    log(f"preset {preset.name}: dt={test.dt:.3e} s (critical {dtc:.3e} s, limited by {limiting}); "
+        f"estimated {steps_est:.3g} steps, {wall_est / 3600:.3g} h of wall time at one thread")
+    return EXIT_OK
+
+
 def run_case(args, preset):
+    if getattr(args, "estimate", False):
+        return estimate_only(args, preset)
+    done = finished_summary(args.out)
+    if done is not None and not getattr(args, "rerun", False):
+        if _same_case(done, args, preset):
+            print(f"biaxial.py: --out={args.out!r} already holds this case, complete "
+                  f"(strength {done.get('strength_kPa')} kPa); nothing to do (--rerun runs it again)",
+                  flush=True)
+            return EXIT_OK
+        print(f"biaxial.py: error: --out={args.out!r} holds a finished run of another case or other "
+              f"settings; choose another --out, or pass --rerun to replace it", file=sys.stderr)
+        return EXIT_BAD_INPUT
     lock = lock_case(args.out)
     if lock is None:
         print(f"biaxial.py: error: --out={args.out!r} is in use by another run of this case "
@@ -184,8 +235,6 @@ def run_case(args, preset):
             steps_est, wall_est = estimate_cost(test, preset)
             log(f"preset {preset.name}: dt={test.dt:.3e} s (critical {dtc:.3e} s, limited by {limiting}); "
                 f"estimated {steps_est:.3g} steps, {wall_est / 3600:.3g} h of wall time at one thread")
-            if getattr(args, "estimate", False):
-                return EXIT_OK
             test.grow()
             test.consolidate()
             test.start_shear()
