@@ -98,30 +98,64 @@ paper: setup
 	$(PY) -m analysis.run $(RESULTS)/$(PRESET) || status=$$?; exit $$status
 
 # ---------------------------------------------------------------- accuracy map
-# One knob at a time around the reference (ACC_PRESET at δ = ACC_DELTA, σ3 = ACC_SIGMA3);
-# seeds 2 and 3 give the statistical spread.  make -j2 safe; finished runs are kept.
+# One knob at a time around the reference (docs/accuracy-speed.md): ACC_PRESET with
+# ACC_REF_SET, i.e. `fast` at half its loading rate.  Each setting is a folder
+# $(ACC_DIR)/<setting>/ holding the cases it needs at σ3 = ACC_SIGMA3: calib_s<σ3>
+# (the fill alone, which gives φ of that setting), d<δ>_s<σ3> (bagged).  c(δ) follows
+# from the bagged and the fill strengths (analysis/accuracy.py).  Settings that
+# do not change the fill (bag particles, bag density) borrow the reference's
+# calibration.  Runs are listed by priority; finished ones are skipped.
 ACC_PRESET ?= fast
-ACC_DELTA  ?= 0
 ACC_SIGMA3 ?= 100
 ACC_DIR    := $(RESULTS)/accuracy
-ACC_RUNS   := ref seed_2 seed_3 rate_half dt_0.25 damping_0.10 bag_particles_x1.5 bag_density_1
+ACC_REF_SET := --set loading_rate_m_per_s=0.25
+ACC_SETTINGS := ref rate_half rate_x2 seed_2 seed_3 dt_0.25 damping_0.10 bag_particles_x1.5 bag_density_1
 ACC_SET_ref :=
-ACC_SET_dt_0.25 := --set dt_safety=0.25
-ACC_SET_rate_half := --set loading_rate_m_per_s=0.25
-ACC_SET_bag_density_1 := --set bag_density_scale=1.0
-ACC_SET_damping_0.10 := --set damping_scale=0.10
-ACC_SET_bag_particles_x1.5 := --set geometry.bag_particles=480
+ACC_SET_rate_half := --set loading_rate_m_per_s=0.125
+ACC_SET_rate_x2 := --set loading_rate_m_per_s=0.5
 ACC_SET_seed_2 := --seed 2
 ACC_SET_seed_3 := --seed 3
+ACC_SET_dt_0.25 := --set dt_safety=0.25
+ACC_SET_damping_0.10 := --set damping_scale=0.10
+ACC_SET_bag_particles_x1.5 := --set geometry.bag_particles=480
+ACC_SET_bag_density_1 := --set bag_density_scale=1.0
+C := calib_s$(ACC_SIGMA3)
+D = d$(1)_s$(ACC_SIGMA3)
+ACC_CASES_ref := $(C) $(call D,0) $(call D,30) $(call D,45)
+ACC_CASES_rate_x2 := $(C) $(call D,0) $(call D,30) $(call D,45)
+ACC_CASES_rate_half := $(call D,0) $(C) $(call D,45)
+ACC_CASES_seed_2 := $(call D,0) $(C) $(call D,30) $(call D,45)
+ACC_CASES_seed_3 := $(call D,0) $(C) $(call D,30) $(call D,45)
+ACC_CASES_dt_0.25 := $(call D,0) $(C)
+ACC_CASES_damping_0.10 := $(call D,0) $(C)
+ACC_CASES_bag_particles_x1.5 := $(call D,0)
+ACC_CASES_bag_density_1 := $(call D,0)
+ACC_TARGETS := $(foreach s,$(ACC_SETTINGS),$(foreach c,$(ACC_CASES_$(s)),$(ACC_DIR)/$(s)/$(c)/summary.json))
 
+acc_setting = $(word 1,$(subst /, ,$(1)))
+acc_case    = $(word 2,$(subst /, ,$(1)))
+acc_args    = $(if $(filter calib_%,$(2)),--delta 0 --bags 0 --sigma3 $(patsubst calib_s%,%,$(2)),\
+  --delta $(patsubst d%,%,$(word 1,$(subst _s, ,$(2)))) --sigma3 $(word 2,$(subst _s, ,$(2))))
 $(ACC_DIR)/%/summary.json:
 	@mkdir -p $(@D)
-	$(RUN) --delta $(ACC_DELTA) --sigma3 $(ACC_SIGMA3) --preset $(ACC_PRESET) $(ACC_SET_$*) --out $(@D) \
+	$(RUN) $(call acc_args,$(call acc_setting,$*),$(call acc_case,$*)) --preset $(ACC_PRESET) $(ACC_REF_SET) \
+	  $(ACC_SET_$(call acc_setting,$*)) --out $(@D) \
 	  > $(@D)/stdout.log 2>&1 || { echo "run $(@D) failed: see $(@D)/run.log"; exit 1; }
 
-.PHONY: accuracy
+# The link backend: the Python engine, the same with a 1e-9 m perturbation (the
+# chaotic spread of one packing) and native WirePM links, each sheared from the
+# reference's consolidated state at δ = 0 in one process (native_compare.py).
+ACC_LINKS := $(ACC_DIR)/link_backend/native_vs_python_$(ACC_PRESET)_d0_s$(ACC_SIGMA3).json
+$(ACC_LINKS):
+	@mkdir -p $(@D)
+	OMP_NUM_THREADS=1 $(YADE) -n -x yade_scripts/native_compare.py --preset $(ACC_PRESET) $(ACC_REF_SET) \
+	  --delta 0 --sigma3 $(ACC_SIGMA3) --variants python_perturbed,native --no-docs --out $(@D) \
+	  > $(@D)/stdout.log 2>&1 || { echo "link-backend comparison failed: see $(@D)/stdout.log"; exit 1; }
+
+.PHONY: accuracy accuracy-runs
+accuracy-runs: $(ACC_TARGETS) $(ACC_LINKS)
 accuracy: setup
-	@$(MAKE) --no-print-directory -k $(foreach r,$(ACC_RUNS),$(ACC_DIR)/$(r)/summary.json); status=$$?; \
+	@$(MAKE) --no-print-directory -k accuracy-runs; status=$$?; \
 	$(PY) -m analysis.accuracy $(ACC_DIR) --doc docs/accuracy-speed.md || status=$$?; exit $$status
 
 # ---------------------------------------------------------------- benchmarks

@@ -1,114 +1,391 @@
-"""The accuracy map: one knob at a time around a reference case (issue 5 §2).
+"""The accuracy map: one knob at a time around a reference setting (issue 5 §2).
 
     /usr/bin/python3 -m analysis.accuracy results/accuracy [--doc docs/accuracy-speed.md]
 
-Each sub-folder of results/accuracy/ is one run of the same case (δ, σ3) with
-one setting changed from the reference (folder ``ref``); seed_* folders repeat
-the reference with other packing seeds and give the statistical spread.  For
-every run: strength, T of the middle bag at failure, wall time and steps, and
-their relative differences from the reference; cost is counted in body-steps
-(steps × bodies), since wall time on a shared machine swings with the load; a plot of |error| against cost
-(the frontier) goes to <folder>/frontier.png.
+Layout (``make accuracy``): one folder per setting, ``results/accuracy/<setting>/``,
+holding the cases that setting needs at one confining stress σ3 (normally 100 kPa):
+
+* ``calib_s<σ3>``  the fill alone (no bags), which gives the fill's friction angle;
+* ``d<δ>_s<σ3>``   three bags inclined at δ.
+
+``ref`` is the reference setting; ``seed_*`` repeat it with other packing seeds and
+give the statistical spread; every other folder moves one knob.  A setting without its
+own calibration (a knob that does not touch the fill: bag particles, bag density)
+borrows the reference's.
+
+Quantities per setting (SI inside, kPa and N/m in the outputs):
+
+* strength and T of the middle bag at failure, δ = 0;
+* c(δ) at one σ3 from the bagged and the fill strengths (:func:`single_stress_cohesion`);
+* λ(30°), the stabilised T(30°)/T(0°) of ``analysis/tension.py`` (paper Eq. 15), and
+  λ_f, the same ratio at failure;
+* cost: body-steps of the δ = 0 case over the reference's (wall time on this shared
+  machine swings with the load), and its wall time.
+
+The choice of ``fast`` (:func:`choose`): the cheapest setting, at most as costly as the
+reference, whose c(0°) and c(45°) stay within ``TOL_C_FRACTION`` × c_ref(0°) of the
+reference's and whose λ(30°) stays within ``TOL_LAMBDA``.  Rate convergence
+(:func:`rate_convergence`): halving the loading rate at the reference changes the
+strength by less than ``TOL_RATE_STRENGTH_PCT``.
+
+Writes <folder>/accuracy.json, <folder>/accuracy.md and <folder>/frontier.png, and
+with ``--doc`` the table into the markdown file between the accuracy-table markers.
 """
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 
 import numpy as np
 
+from analysis.load import load_results
+from analysis.tension import lambda_table
 
-def load_runs(root):
-    runs = {}
+TOL_C_FRACTION = 0.10          # |Δc| ≤ 10 % of the reference c(0°)   (issue 5)
+TOL_LAMBDA = 0.05              # |Δλ(30°)| ≤ 0.05                     (issue 5)
+TOL_RATE_STRENGTH_PCT = 5.0    # halving the rate moves strength < 5 % (our statement)
+REFERENCE = "ref"
+RATE_HALF = "rate_half"
+DELTAS_C = (0.0, 30.0, 45.0)
+
+
+def fill_passive_coefficient(sigma1_fill, sigma3_fill):
+    """K_p of the fill from one unbagged test, K_p = σ1f/σ3f (the strength expression under
+    Eq. 2 with c = 0: the discs are cohesionless).  Stresses in Pa; returns (K_p, φ in degrees)."""
+    s1, s3 = float(sigma1_fill), float(sigma3_fill)
+    if not (s3 > 0 and s1 > s3):
+        raise ValueError(f"fill strength sigma1={s1!r} Pa, sigma3={s3!r} Pa: need sigma1 > sigma3 > 0")
+    kp = s1 / s3
+    phi = math.degrees(math.asin((kp - 1.0) / (kp + 1.0)))
+    return kp, phi
+
+
+def single_stress_cohesion(sigma1_bag, sigma3_bag, kp):
+    """Apparent cohesion of the bagged specimen at one σ3, from σ1f = σ3f K_p + 2c √K_p
+    (paper, under Eq. 2): c = (σ1f − K_p σ3f)/(2 √K_p), with K_p of the fill at the same σ3
+    (:func:`fill_passive_coefficient`), so c = (σ1f,bagged − σ1f,fill)/(2 √K_p) when the two σ3
+    agree.  Stresses in Pa; returns c in Pa."""
+    if not kp > 1.0:
+        raise ValueError(f"K_p={kp!r} must be > 1")
+    return (float(sigma1_bag) - kp * float(sigma3_bag)) / (2.0 * math.sqrt(kp))
+
+
+def flat_parameters(summary):
+    """The run's settings as one flat dict: ``numerics.*``, ``bag.*``, ``geometry.*`` and ``seed``."""
+    out = {}
+    p = (summary or {}).get("parameters") or {}
+    for part in ("numerics", "bag", "geometry"):
+        for k, v in (p.get(part) or {}).items():
+            if not isinstance(v, (dict, list)):
+                out[f"{part}.{k}"] = v
+    if summary and "seed" in summary:
+        out["seed"] = summary["seed"]
+    return out
+
+
+def differences(params, ref_params):
+    """Settings whose value differs from the reference's: dict key -> value."""
+    return {k: v for k, v in sorted(params.items()) if k in ref_params and ref_params[k] != v}
+
+
+def _case_summary(rs, delta, sigma3):
+    c = rs.case(delta, sigma3) if delta is not None else rs.case(0, sigma3, bags=0)
+    return c if (c is not None and c.ok) else None
+
+
+def load_settings(root):
+    """dict setting name -> ResultSet of its folder (only folders holding at least one case)."""
+    out = {}
     for name in sorted(os.listdir(root)):
-        path = os.path.join(root, name, "summary.json")
-        if os.path.exists(path):
-            with open(path) as fh:
-                runs[name] = json.load(fh)
-    return runs
+        folder = os.path.join(root, name)
+        if not os.path.isdir(folder):
+            continue
+        rs = load_results(folder, deltas="present", sigma3s=(), include_present=True)
+        if rs.cases:
+            out[name] = rs
+    return out
 
 
-def accuracy_table(runs):
-    """Rows: knob, strength_kPa, T_N_per_m, wall_s, steps, err_strength_pct, err_T_pct, cost ratio."""
-    if "ref" not in runs:
-        raise ValueError("no reference run (folder 'ref') in the accuracy results")
-    ref = runs["ref"]
-    rows = []
-    for name, s in runs.items():
-        ok = s.get("status") == "complete"
-        st, T = s.get("strength_kPa"), s.get("T_mid_at_failure_N_per_m")
-        rows.append(dict(
-            knob=name, status=s.get("status"), overrides=s.get("overrides", {}), seed=s.get("seed"),
-            strength_kPa=st, T_N_per_m=T, wall_s=s.get("wall_s"), steps=s.get("steps"),
-            dt_s=s.get("dt_s"), inertial_number=s.get("inertial_number"),
-            sigma3_error_max_pct=s.get("sigma3_error_max_pct"),
-            err_strength_pct=100 * (st - ref["strength_kPa"]) / ref["strength_kPa"] if ok else None,
-            err_T_pct=100 * (T - ref["T_mid_at_failure_N_per_m"]) / ref["T_mid_at_failure_N_per_m"]
-            if ok and ref["T_mid_at_failure_N_per_m"] else None,
-            # cost = body-steps: wall time on this shared machine swings by 3x with the load
-            cost_ratio=(s["steps"] * s["n_bodies"]) / (ref["steps"] * ref["n_bodies"])
-            if s.get("steps") and s.get("n_bodies") else None))
-    return rows
+def setting_metrics(rs, ref_rs=None):
+    """Measured quantities of one setting (module docstring); None where a case is missing.
+
+    ref_rs: the reference's ResultSet, whose calibration is borrowed when ``rs`` has none."""
+    sig = sorted(rs.sigma3s)
+    s3 = sig[0] if sig else math.nan
+    d0 = _case_summary(rs, 0.0, s3)
+    calib = _case_summary(rs, None, s3)
+    calib_from = "own"
+    if calib is None and ref_rs is not None:
+        calib, calib_from = _case_summary(ref_rs, None, s3), "ref"
+    if calib is None:
+        calib_from = None
+    m = dict(sigma3_kPa=s3, calib_from=calib_from, phi_fill_deg=None,
+             strength_kPa=None, T_N_per_m=None, failure=None, wall_s=None, steps=None, n_bodies=None,
+             dt_s=None, inertial_number=None, sigma3_error_max_pct=None, overrides=None, seed=None,
+             c_kPa={}, lambda30=None, lambda30_stabilised=None, lambda30_f=None,
+             cases=sorted(c.name for c in rs.complete()),
+             params=flat_parameters(next((c.summary for c in rs.complete()), None)))
+    if d0 is not None:
+        s = d0.summary
+        m.update(strength_kPa=s.get("strength_kPa"), T_N_per_m=s.get("T_mid_at_failure_N_per_m"),
+                 failure=s.get("failure"), wall_s=s.get("wall_s"), steps=s.get("steps"),
+                 n_bodies=s.get("n_bodies"), dt_s=s.get("dt_s"), inertial_number=s.get("inertial_number"),
+                 sigma3_error_max_pct=s.get("sigma3_error_max_pct"), overrides=s.get("overrides"),
+                 seed=s.get("seed"))
+    if calib is not None:
+        kp, phi = fill_passive_coefficient(1e3 * calib.get("sigma1_at_failure_kPa"),
+                                           1e3 * calib.get("sigma3_at_failure_kPa"))
+        m["phi_fill_deg"] = phi
+        for d in DELTAS_C:
+            c = _case_summary(rs, d, s3)
+            if c is not None:
+                m["c_kPa"][d] = 1e-3 * single_stress_cohesion(1e3 * c.get("sigma1_at_failure_kPa"),
+                                                              1e3 * c.get("sigma3_at_failure_kPa"), kp)
+    c30 = _case_summary(rs, 30.0, s3)
+    if d0 is not None and c30 is not None:
+        table, _ = lambda_table(rs)
+        if (30.0, s3) in table:
+            _, pl = table[(30.0, s3)]
+            m["lambda30"], m["lambda30_stabilised"] = pl.value, pl.stabilised
+        T0 = d0.get("T_mid_at_failure_N_per_m")
+        if T0:
+            m["lambda30_f"] = c30.get("T_mid_at_failure_N_per_m") / T0
+    return m
 
 
-def seed_spread(runs):
-    """Mean and sample std of strength and T over the reference and its seed_* repeats."""
-    keys = ["ref"] + [k for k in runs if k.startswith("seed_")]
-    st = np.array([runs[k]["strength_kPa"] for k in keys if runs[k].get("status") == "complete"])
-    T = np.array([runs[k]["T_mid_at_failure_N_per_m"] for k in keys if runs[k].get("status") == "complete"])
-    if st.size < 2:
+def _pct(a, b):
+    return None if a is None or b is None or not b else 100.0 * (a - b) / b
+
+
+def compare(metrics, ref="ref"):
+    """Add differences from the reference and the cost ratio to every setting's metrics (in place)."""
+    r = metrics[ref]
+    c_ref0 = r["c_kPa"].get(0.0)
+    for m in metrics.values():
+        m["d_strength_pct"] = _pct(m["strength_kPa"], r["strength_kPa"])
+        m["d_T_pct"] = _pct(m["T_N_per_m"], r["T_N_per_m"])
+        m["d_c_kPa"] = {d: m["c_kPa"][d] - r["c_kPa"][d] for d in m["c_kPa"] if d in r["c_kPa"]}
+        m["d_c0_pct"] = _pct(m["c_kPa"].get(0.0), c_ref0)
+        m["d_lambda30"] = (m["lambda30"] - r["lambda30"]
+                           if m["lambda30"] is not None and r["lambda30"] is not None else None)
+        ok = m["steps"] and m["n_bodies"] and r["steps"] and r["n_bodies"]
+        m["cost_ratio"] = (m["steps"] * m["n_bodies"]) / (r["steps"] * r["n_bodies"]) if ok else None
+    return metrics
+
+
+def seed_spread(metrics, ref="ref"):
+    """Sample mean and std over the reference and its seed_* repeats of strength, T at failure
+    and c(0°); None with fewer than two complete repeats."""
+    keys = [ref] + sorted(k for k in metrics if k.startswith("seed_"))
+    out = {}
+    for q, get in (("strength_kPa", lambda m: m["strength_kPa"]), ("T_N_per_m", lambda m: m["T_N_per_m"]),
+                   ("c0_kPa", lambda m: m["c_kPa"].get(0.0))):
+        v = np.array([get(metrics[k]) for k in keys if k in metrics and get(metrics[k]) is not None], float)
+        if v.size >= 2:
+            out[q] = dict(n=int(v.size), mean=float(v.mean()), std=float(v.std(ddof=1)),
+                          cv_pct=float(100 * v.std(ddof=1) / abs(v.mean())) if v.mean() else None)
+    return out or None
+
+
+def rate_convergence(metrics, tol_pct=TOL_RATE_STRENGTH_PCT, ref="ref", half=RATE_HALF):
+    """Halving the loading rate at the reference: Δ strength (%) at δ = 0 against tol_pct, and
+    Δc(δ) (kPa) where both have it.  None when either run is missing."""
+    if half not in metrics or metrics[half]["strength_kPa"] is None or metrics[ref]["strength_kPa"] is None:
         return None
-    return dict(n=int(st.size), strength_mean_kPa=float(st.mean()), strength_std_kPa=float(st.std(ddof=1)),
-                strength_cv_pct=float(100 * st.std(ddof=1) / st.mean()),
-                T_mean_N_per_m=float(T.mean()), T_std_N_per_m=float(T.std(ddof=1)),
-                T_cv_pct=float(100 * T.std(ddof=1) / T.mean()))
+    h = metrics[half]
+    d = h["d_strength_pct"]
+    return dict(d_strength_pct=d, tol_pct=tol_pct, converged=bool(abs(d) < tol_pct),
+                d_c_kPa=h["d_c_kPa"], inertial_number_ref=metrics[ref]["inertial_number"],
+                inertial_number_half=h["inertial_number"])
 
 
-def frontier_plot(rows, path):
+def passes(m, c_ref0, tol_c=TOL_C_FRACTION, tol_lambda=TOL_LAMBDA):
+    """(passes, reasons): does a setting keep c(0°), c(45°) within tol_c·c_ref(0°) and λ(30°)
+    within tol_lambda of the reference?  A quantity not measured fails with its reason."""
+    why = []
+    lim = tol_c * abs(c_ref0)
+    for d in (0.0, 45.0):
+        dc = m["d_c_kPa"].get(d)
+        if dc is None:
+            why.append(f"c({d:g}°) not measured")
+        elif abs(dc) > lim:
+            why.append(f"Δc({d:g}°) = {dc:+.1f} kPa, beyond ±{lim:.1f}")
+    if m["d_lambda30"] is None:
+        why.append("λ(30°) not measured")
+    elif abs(m["d_lambda30"]) > tol_lambda:
+        why.append(f"Δλ(30°) = {m['d_lambda30']:+.2f}, beyond ±{tol_lambda:.2f}")
+    return (not why), why
+
+
+def choose(metrics, ref="ref", tol_c=TOL_C_FRACTION, tol_lambda=TOL_LAMBDA):
+    """The cheapest setting no costlier than the reference that passes (:func:`passes`);
+    the reference itself when no cheaper one does.  Returns (name, verdicts) where verdicts
+    maps every candidate with a cost to (passes, reasons, cost_ratio)."""
+    c_ref0 = metrics[ref]["c_kPa"].get(0.0)
+    if c_ref0 is None:
+        raise ValueError("the reference has no c(0°): it needs calib and d0 cases")
+    verdicts = {}
+    for k, m in metrics.items():
+        if k == ref or k.startswith("seed_") or m["cost_ratio"] is None:
+            continue
+        ok, why = passes(m, c_ref0, tol_c, tol_lambda)
+        verdicts[k] = (ok, why, m["cost_ratio"])
+    cheaper = sorted((v[2], k) for k, v in verdicts.items() if v[0] and v[2] < 1.0)
+    return (cheaper[0][1] if cheaper else ref), verdicts
+
+
+LINK_VARIANTS = (("python", "Python engine (the law)"),
+                 ("python_perturbed", "Python engine, one disc moved 1e-9 m (chaotic spread)"),
+                 ("python_eta0", "Python engine without dashpot"),
+                 ("native", "native WirePM links"))
+
+
+def link_backend(root):
+    """The paired link-backend comparison (yade_scripts/native_compare.py) in <root>/link_backend/,
+    or None: list of rows (variant, label, strength_kPa, d_strength_pct, T_N_per_m, d_T_pct,
+    d_mean_deviator_pct, d_mean_T_pct, shear_wall_ratio) with differences from the Python engine."""
+    folder = os.path.join(root, "link_backend")
+    if not os.path.isdir(folder):
+        return None
+    files = sorted(f for f in os.listdir(folder) if f.startswith("native_vs_python_") and f.endswith(".json"))
+    if not files:
+        return None
+    with open(os.path.join(folder, files[0])) as fh:
+        res = json.load(fh)
+    p = res["python"]
+    rows = []
+    for v, label in LINK_VARIANTS:
+        if v not in res:
+            continue
+        r, d = res[v], res.get("difference_vs_python", {}).get(v, {})
+        rows.append(dict(variant=v, label=label, strength_kPa=r["strength_kPa"], failure=r.get("failure"),
+                         d_strength_pct=d.get("strength_pct", 0.0), T_N_per_m=r["T_mid_at_failure_N_per_m"],
+                         d_T_pct=d.get("T_mid_at_failure_pct", 0.0),
+                         d_mean_deviator_pct=d.get("mean_deviator_window_pct", 0.0),
+                         d_mean_T_pct=d.get("mean_T_mid_window_pct", 0.0),
+                         shear_wall_ratio=r["shear_wall_s"] / p["shear_wall_s"] if p.get("shear_wall_s") else None))
+    return dict(file=os.path.join(folder, files[0]), window_eps1=res.get("window_eps1"),
+                overrides=res.get("overrides", {}), rows=rows)
+
+
+def link_markdown(lb):
+    w = lb["window_eps1"] or ("?", "?")
+    out = [f"Link backend, paired: each variant sheared from the same consolidated reference state, δ = 0, "
+           f"in one process (`{os.path.basename(lb['file'])}`; window means over ε1 {w[0]}–{w[1]}).", "",
+           "| links | strength (kPa) | Δ (%) | failure | T at failure (N/m) | Δ (%) | Δ mean deviator (%) "
+           "| Δ mean T (%) | shear wall / Python |",
+           "|---|---|---|---|---|---|---|---|---|"]
+    for r in lb["rows"]:
+        out.append(f"| {r['label']} | {r['strength_kPa']:.1f} | {r['d_strength_pct']:+.1f} | {r['failure']} | "
+                   f"{r['T_N_per_m']:.0f} | {r['d_T_pct']:+.1f} | {r['d_mean_deviator_pct']:+.1f} | "
+                   f"{r['d_mean_T_pct']:+.1f} | {_f(r['shear_wall_ratio'], '.2f')} |")
+    return "\n".join(out)
+
+
+def frontier_plot(metrics, spread, path, ref="ref"):
+    """Error against cost: |Δ strength|, |Δc(0°)| (% of the reference) and |Δλ(30°)|."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(6.5, 4.5))
-    for r in rows:
-        if r["err_strength_pct"] is None or r["knob"] == "ref":
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.5))
+    for k, m in metrics.items():
+        x = m["cost_ratio"]
+        if x is None or k == ref:
             continue
-        ax.scatter(r["cost_ratio"], abs(r["err_strength_pct"]), color="C0")
-        ax.scatter(r["cost_ratio"], abs(r["err_T_pct"]), color="C1", marker="s")
-        ax.annotate(r["knob"], (r["cost_ratio"], abs(r["err_strength_pct"])), fontsize=8,
-                    xytext=(4, 3), textcoords="offset points")
-    ax.scatter([], [], color="C0", label="|Δ strength| (%)")
-    ax.scatter([], [], color="C1", marker="s", label="|Δ T at failure| (%)")
-    ax.set_xlabel("cost: body-steps / body-steps of the reference")
-    ax.set_ylabel("difference from the reference (%)")
-    ax.set_title("Accuracy against cost, one knob at a time")
-    ax.grid(alpha=0.3)
-    ax.legend()
+        mk = "x" if k.startswith("seed_") else "o"
+        if m["d_strength_pct"] is not None:
+            a1.scatter(x, abs(m["d_strength_pct"]), color="C0", marker=mk)
+        if m["d_c0_pct"] is not None:
+            a1.scatter(x, abs(m["d_c0_pct"]), color="C1", marker=mk)
+            a1.annotate(k, (x, abs(m["d_c0_pct"])), fontsize=7, xytext=(4, 3), textcoords="offset points")
+        if m["d_lambda30"] is not None:
+            a2.scatter(x, abs(m["d_lambda30"]), color="C2", marker=mk)
+            a2.annotate(k, (x, abs(m["d_lambda30"])), fontsize=7, xytext=(4, 3), textcoords="offset points")
+    a1.scatter([], [], color="C0", label="|Δ strength| δ=0 (%)")
+    a1.scatter([], [], color="C1", label="|Δ c(0°)| (%)")
+    a1.axhline(100 * TOL_C_FRACTION, color="C1", ls="--", lw=0.8, label="c tolerance")
+    if spread and "c0_kPa" in spread:
+        a1.axhspan(0, spread["c0_kPa"]["cv_pct"], color="0.85", label="seed spread of c(0°) (1 CV)")
+    a1.set_xlabel("cost: body-steps / reference")
+    a1.set_ylabel("difference from the reference (%)")
+    a1.legend(fontsize=8)
+    a1.grid(alpha=0.3)
+    a2.axhline(TOL_LAMBDA, color="C2", ls="--", lw=0.8, label="λ tolerance")
+    a2.set_xlabel("cost: body-steps / reference")
+    a2.set_ylabel("|Δ λ(30°)|")
+    a2.legend(fontsize=8)
+    a2.grid(alpha=0.3)
+    fig.suptitle("Accuracy against cost, one knob at a time (x: seed repeats)")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
 
-def markdown(rows, spread, ref):
-    out = ["| run | overrides | status | strength (kPa) | Δ strength (%) | T at failure (N/m) | Δ T (%) "
-           "| wall (s) | cost / ref (body-steps) | steps | I | σ3 err max (%) |",
-           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    for r in rows:
-        f = lambda v, fmt: "–" if v is None else format(v, fmt)  # noqa: E731
-        ov = ", ".join(f"{k}={v}" for k, v in (r["overrides"] or {}).items()) or \
-            ("seed " + str(r["seed"]) if r["knob"].startswith("seed") else "–")
-        out.append(f"| {r['knob']} | {ov} | {r['status']} | {f(r['strength_kPa'], '.1f')} | "
-                   f"{f(r['err_strength_pct'], '+.1f')} | {f(r['T_N_per_m'], '.0f')} | {f(r['err_T_pct'], '+.1f')} | "
-                   f"{f(r['wall_s'], '.0f')} | {f(r['cost_ratio'], '.2f')} | {r['steps']} | "
-                   f"{f(r['inertial_number'], '.2g')} | {f(r['sigma3_error_max_pct'], '.2f')} |")
+def _f(v, fmt):
+    return "–" if v is None else format(v, fmt)
+
+
+def markdown(metrics, spread, rate, chosen, verdicts, ref="ref"):
+    r = metrics[ref]
+    head = ("| setting | overrides vs reference | cases | strength δ=0 (kPa) | Δ (%) | T at failure (N/m) | Δ (%) "
+            "| φ fill (°) | c(0°) (kPa) | Δc(0°) | c(30°) | c(45°) | Δc(45°) | λ(30°) | Δλ(30°) | λ_f(30°) "
+            "| cost / ref | wall δ=0 (s) | I | fast? |")
+    out = [head, "|" + "---|" * (head.count("|") - 1)]
+    order = [ref] + sorted(k for k in metrics if k.startswith("seed_")) + \
+        sorted(k for k in metrics if k != ref and not k.startswith("seed_"))
+    for k in order:
+        m = metrics[k]
+        ov = ", ".join(f"{a}={b}" for a, b in differences(m["params"], r["params"]).items()) or "–"
+        c = m["c_kPa"]
+        dc = m["d_c_kPa"]
+        lam = _f(m["lambda30"], ".2f") + ("" if m["lambda30_stabilised"] in (None, True) else "*")
+        verdict = "reference" if k == ref else (
+            "–" if k not in verdicts else ("**pass**" if verdicts[k][0] else "no: " + "; ".join(verdicts[k][1])))
+        calib = "" if m["calib_from"] in ("own", None) else " (ref calib)"
+        out.append(
+            f"| {k} | {ov} | {len(m['cases'])}{calib} | {_f(m['strength_kPa'], '.1f')} | "
+            f"{_f(m['d_strength_pct'], '+.1f')} | {_f(m['T_N_per_m'], '.0f')} | {_f(m['d_T_pct'], '+.1f')} | "
+            f"{_f(m['phi_fill_deg'], '.1f')} | {_f(c.get(0.0), '.1f')} | {_f(dc.get(0.0), '+.1f')} | "
+            f"{_f(c.get(30.0), '.1f')} | {_f(c.get(45.0), '.1f')} | {_f(dc.get(45.0), '+.1f')} | {lam} | "
+            f"{_f(m['d_lambda30'], '+.2f')} | {_f(m['lambda30_f'], '.2f')} | {_f(m['cost_ratio'], '.2f')} | "
+            f"{_f(m['wall_s'], '.0f')} | {_f(m['inertial_number'], '.2g')} | {verdict} |")
+    out.append("")
+    out.append(f"σ3 = {r['sigma3_kPa']:g} kPa. c from the bagged and the fill strength at that σ3 "
+               "(`single_stress_cohesion`); Δc in kPa. * λ still drifting at the end of the run. "
+               f"Tolerances: |Δc| ≤ {100 * TOL_C_FRACTION:.0f} % of c_ref(0°) = "
+               f"{_f(None if r['c_kPa'].get(0.0) is None else TOL_C_FRACTION * abs(r['c_kPa'][0.0]), '.1f')} kPa "
+               f"for c(0°) and c(45°); |Δλ(30°)| ≤ {TOL_LAMBDA}.")
     if spread:
-        out.append("")
-        out.append(f"Seed spread over {spread['n']} packings (reference settings): strength "
-                   f"{spread['strength_mean_kPa']:.1f} ± {spread['strength_std_kPa']:.1f} kPa "
-                   f"(CV {spread['strength_cv_pct']:.1f} %), T at failure {spread['T_mean_N_per_m']:.0f} ± "
-                   f"{spread['T_std_N_per_m']:.0f} N/m (CV {spread['T_cv_pct']:.1f} %).")
+        parts = []
+        for q, lab, fmt in (("strength_kPa", "strength", ".1f"), ("T_N_per_m", "T at failure", ".0f"),
+                            ("c0_kPa", "c(0°)", ".1f")):
+            if q in spread:
+                s = spread[q]
+                parts.append(f"{lab} {s['mean']:{fmt}} ± {s['std']:{fmt}} (CV {_f(s['cv_pct'], '.1f')} %)")
+        n = max(s["n"] for s in spread.values())
+        out.append(f"Seed spread over {n} packings at the reference settings (mean ± sample std): "
+                   + "; ".join(parts) + ".")
+    if rate:
+        out.append(f"Rate convergence: halving the loading rate at the reference (I {_f(rate['inertial_number_ref'], '.2g')}"
+                   f" → {_f(rate['inertial_number_half'], '.2g')}) changes the strength at δ = 0 by "
+                   f"{rate['d_strength_pct']:+.1f} % against a tolerance of {rate['tol_pct']:g} %: "
+                   + ("**converged**." if rate["converged"] else "**not converged**.")
+                   + "".join(f" Δc({d:g}°) = {v:+.1f} kPa." for d, v in sorted(rate["d_c_kPa"].items())))
+    out.append(f"Choice of `fast`: **{chosen}**" + (" (no cheaper setting passes)." if chosen == ref else "."))
     return "\n".join(out)
+
+
+def _jsonable(metrics):
+    def fix(v):
+        if isinstance(v, dict):
+            return {(f"{k:g}" if isinstance(k, float) else k): fix(x) for k, x in v.items()}
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        return v
+    return fix(metrics)
 
 
 def main(argv=None):
@@ -119,19 +396,38 @@ def main(argv=None):
     if not os.path.isdir(args.folder):
         print(f"error: {args.folder!r} is not a folder", file=sys.stderr)
         return 2
-    runs = load_runs(args.folder)
+    settings = load_settings(args.folder)
+    if REFERENCE not in settings:
+        print(f"error: no reference setting (folder {REFERENCE!r}) in {args.folder!r}", file=sys.stderr)
+        return 2
     try:
-        rows = accuracy_table(runs)
+        pending = sorted(k for k, rs in settings.items() if not rs.complete())
+        metrics = {k: setting_metrics(rs, settings[REFERENCE]) for k, rs in settings.items()
+                   if k not in pending}
+        compare(metrics)
+        chosen, verdicts = choose(metrics)
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    spread = seed_spread(runs)
-    frontier_plot(rows, os.path.join(args.folder, "frontier.png"))
-    table = markdown(rows, spread, runs["ref"])
+    spread = seed_spread(metrics)
+    rate = rate_convergence(metrics)
+    frontier_plot(metrics, spread, os.path.join(args.folder, "frontier.png"))
+    table = markdown(metrics, spread, rate, chosen, verdicts)
+    if pending:
+        table += "\n\nNo complete case yet (not run, running or failed): " + ", ".join(pending) + "."
+    lb = link_backend(args.folder)
+    if lb:
+        table += "\n\n" + link_markdown(lb)
     with open(os.path.join(args.folder, "accuracy.md"), "w") as fh:
         fh.write(table + "\n")
     with open(os.path.join(args.folder, "accuracy.json"), "w") as fh:
-        json.dump(dict(rows=rows, seed_spread=spread), fh, indent=2)
+        json.dump(_jsonable(dict(settings=metrics, seed_spread=spread, rate_convergence=rate, chosen=chosen,
+                                 verdicts={k: dict(passes=v[0], reasons=v[1], cost_ratio=v[2])
+                                           for k, v in verdicts.items()},
+                                 link_backend=link_backend(args.folder),
+                                 tolerances=dict(c_fraction_of_ref_c0=TOL_C_FRACTION, lambda30=TOL_LAMBDA,
+                                                 rate_strength_pct=TOL_RATE_STRENGTH_PCT))),
+                  fh, indent=2)
     print(table)
     print(f"frontier: {os.path.join(args.folder, 'frontier.png')}")
     if args.doc and os.path.exists(args.doc):

@@ -41,6 +41,7 @@ import numpy as np
 
 from bagmodel.cases import DELTAS, SIGMA3S, case_name
 from bagmodel.records import read_csv
+from bagmodel.strength import STRAIN_WINDOW, failure_state
 
 __all__ = ["Case", "ResultSet", "load_results", "parse_case_name", "COMPLETE"]
 
@@ -231,7 +232,16 @@ def _read_case(root, name, kind, delta, sigma3):
                 status = "failed"
     elif not msg:
         msg = f"summary status {status!r}"
-    return Case(status=status, message=msg, summary=summary, **base)
+    case = Case(status=status, message=msg, summary=summary, **base)
+    if case.ok and summary.get("strength_window_eps1") != STRAIN_WINDOW:
+        # a run recorded under another strength definition (older runs: the raw largest
+        # record): its failure point is recomputed from series.csv, so that every run is
+        # read with the one definition of bagmodel/strength.py
+        f = failure_state(case.series, STRAIN_WINDOW) if case.series is not None else {}
+        if f:
+            f.pop("failure_index")
+            case.summary = dict(summary, **f, strength_recomputed_from_series=True)
+    return case
 
 
 def load_results(root, deltas=None, sigma3s=None, include_present=True):

@@ -33,14 +33,15 @@ def write_case(root, delta, sigma3, strength_kPa, T_of_eps, bags=3, status="comp
                eps_max=0.15, n=61, noise=0.0, seed=0):
     """One synthetic case folder with series.csv and summary.json (contract columns/keys).
 
-    T_of_eps : function eps1 -> T_mid (N/m); deviator rises linearly to the strength at eps_max.
+    T_of_eps : function eps1 -> T_mid (N/m); deviator rises linearly to the strength at
+    0.6 eps_max and holds it (so its 1 %-window mean, bagmodel/strength.py, peaks at the strength).
     """
     name = f"calib_s{sigma3:g}" if bags == 0 else f"d{delta:g}_s{sigma3:g}"
     folder = os.path.join(root, name)
     os.makedirs(folder, exist_ok=True)
     eps = np.linspace(0.0, eps_max, n)
     rng = np.random.default_rng(seed)
-    dev = strength_kPa * eps / eps_max
+    dev = strength_kPa * np.minimum(eps / (0.6 * eps_max), 1.0)   # rises, then holds its strength
     T = np.array([T_of_eps(e) for e in eps]) if bags else np.zeros(n)
     T = T * (1 + noise * rng.standard_normal(n))
     cols = {"step": np.arange(n) * 100, "time_s": eps, "eps1": eps, "eps_v": 0.1 * eps,
@@ -150,7 +151,9 @@ def test_synthetic_lambda_recovered(synthetic):
             ls, p = st.lambda_table[(d, s3)]
             assert p.stabilised
             assert p.value == pytest.approx(lam, abs=2e-3)
-            assert ls.eps_start == pytest.approx(0.10 * 0.15, abs=0.15 / 300)  # T0 reaches 10 % of max
+            ef = st.results.case(0, s3).get("eps1_at_failure")       # the grid ends there
+            assert 0.6 * 0.15 + 0.005 - 0.15 / 60 <= ef <= 0.15        # window on the plateau
+            assert ls.eps_start == pytest.approx(0.10 * ef, abs=ef / 300)  # T0 reaches 10 % of max
         summ = st.lambda_summary[d]
         assert summ.mean == pytest.approx(lam, abs=2e-3) and summ.n == 3
     # least squares a over delta > 0: only 30 deg has cos 2delta != 0
@@ -221,8 +224,11 @@ def test_synthetic_report_values(synthetic, tmp_path):
     assert data["deltas"]["30"]["lambda"] == pytest.approx(0.4, abs=2e-3)
     # Eq. (14) with T(30) and Eq. (19) with T_v, phi = calibration phi
     from bagmodel import theory
-    Tv = T0(0.15)
-    T30 = T_delta(0.4)(0.15)
+    # T_v and T(30): means over sigma3 of T at each case's failure strain (T is linear in eps1
+    # there, so its 1 % window mean is T at that strain)
+    rs = load.load_results(synthetic)
+    Tv = np.mean([T0(rs.case(0, s3).get("eps1_at_failure")) for s3 in (100, 200, 300)])
+    T30 = np.mean([T_delta(0.4)(rs.case(30, s3).get("eps1_at_failure")) for s3 in (100, 200, 300)])
     assert data["deltas"]["30"]["cT_eq14_kPa"] == pytest.approx(
         theory.apparent_cohesion(30, T30, B, H, PHI_FILL) / 1e3, rel=1e-9)
     assert data["deltas"]["30"]["cT_eq19_kPa"] == pytest.approx(

@@ -46,6 +46,7 @@ def shear_from(test, path, state, variant):
     from yade import O, Vector3
     from bagmodel import yade_adapter as ya
     import native_links as nl
+    from bagmodel.strength import failure_state
     O.load(path)
     test.restore_state(copy.deepcopy(state))
     if variant == "python_perturbed":
@@ -63,17 +64,18 @@ def shear_from(test, path, state, variant):
     t0 = time.time()
     test.shear()
     wall = time.time() - t0
-    i, kind = test.failure()
     R = {k: np.asarray(v, float) for k, v in test.records.items()}
+    f = failure_state(R)                      # the quasi-static failure point (bagmodel/strength.py)
     w = (R["eps1"] >= WINDOW[0]) & (R["eps1"] <= WINDOW[1])
-    return dict(strength_kPa=R["deviator_kPa"][i], eps1_at_failure=R["eps1"][i], failure=kind,
+    return dict(strength_kPa=f["strength_kPa"], eps1_at_failure=f["eps1_at_failure"], failure=f["failure"],
+                strength_peak_raw_kPa=f["strength_peak_raw_kPa"],
                 mean_deviator_window_kPa=R["deviator_kPa"][w].mean(),
                 mean_T_mid_window_N_per_m=R["T_mid_N_per_m"][w].mean(),
-                T_mid_at_failure_N_per_m=R["T_mid_N_per_m"][i],
-                T_bags_at_failure_N_per_m=[R[f"T_bag{k}_N_per_m"][i] for k in range(test.n_bags)],
+                T_mid_at_failure_N_per_m=f["T_mid_at_failure_N_per_m"],
+                T_bags_at_failure_N_per_m=f["T_bags_at_failure_N_per_m"],
                 broken_links_final=int(R["broken_links"][-1]), shear_wall_s=wall,
                 shear_steps=int(test.shear_done),
-                series=dict(eps1=R["eps1"], deviator_kPa=R["deviator_kPa"],
+                series=dict(eps1=R["eps1"], deviator_kPa=R["deviator_kPa"], broken_links=R["broken_links"],
                             T_mid_N_per_m=R["T_mid_N_per_m"]))
 
 
@@ -90,6 +92,8 @@ def main(argv):
     ap.add_argument("--out", default=os.path.join(ROOT, "results", "bench"))
     ap.add_argument("--variants", default=",".join(VARIANTS),
                     help="comma-separated subset of " + ",".join(VARIANTS) + " (python is always run)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="override one key of the preset, as for biaxial.py (repeatable)")
     ap.add_argument("--no-docs", dest="docs", action="store_false",
                     help="do not rewrite docs/benchmarks.md")
     args = ap.parse_args(argv)
@@ -98,6 +102,14 @@ def main(argv):
     if bad:
         ap.error(f"unknown variants {bad}")
     from bench import prepare, machine_info
+    from biaxial import ArgError, parse_overrides
+    from bagmodel.parameters import ParameterError, load_preset
+    try:
+        overrides = parse_overrides(args.set)
+        load_preset(args.preset, overrides=overrides)      # bad keys or values: one line, exit 2
+    except (ArgError, ParameterError) as exc:
+        print(f"native_compare.py: error: {exc}", file=sys.stderr)
+        return 2
     from bagmodel.records import git_revision, write_json
     from bagmodel.yade_adapter import yade_version
     t_start = time.time()
@@ -105,8 +117,9 @@ def main(argv):
     def log(msg):
         print(f"[compare {time.time() - t_start:7.1f} s] {msg}", flush=True)
 
-    test, path, state, prep_s = prepare(args.preset, args.delta, args.sigma3, {}, log)
-    res = dict(preset=args.preset, delta_deg=args.delta, sigma3_kPa=args.sigma3, prep_wall_s=prep_s,
+    test, path, state, prep_s = prepare(args.preset, args.delta, args.sigma3, overrides, log)
+    res = dict(preset=args.preset, overrides=overrides, parameters=test.p.as_dict(),
+               delta_deg=args.delta, sigma3_kPa=args.sigma3, prep_wall_s=prep_s,
                window_eps1=WINDOW, variants=list(args.variants))
     for name in args.variants:
         log(f"shear with the {name} links")

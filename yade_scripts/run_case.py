@@ -11,6 +11,7 @@ import numpy as np
 
 from bagmodel import contacts as ct
 from bagmodel.records import git_revision, write_csv, write_json
+from bagmodel.strength import failure_state
 
 EXIT_OK, EXIT_FAIL, EXIT_BAD_INPUT, EXIT_BLOWUP = 0, 1, 2, 3
 
@@ -283,15 +284,10 @@ def summarise(test, preset, args, status, message, wall):
         s["dt_critical_s"], s["dt_limited_by"] = dtc, limiting
         s["contact_pairs_used"] = ct.pair_table(preset.contacts, preset.geometry.thickness_m)
     if R["eps1"].size:
-        i, kind = test.failure()
-        s["strength_kPa"] = R["deviator_kPa"][i]
-        s["eps1_at_failure"] = R["eps1"][i]
-        s["failure"] = kind if status == "complete" else "blowup"
-        s["T_mid_at_failure_N_per_m"] = R["T_mid_N_per_m"][i]
-        s["T_bags_at_failure_N_per_m"] = [R[f"T_bag{k}_N_per_m"][i] for k in range(test.n_bags)]
-        s["sigma1_at_failure_kPa"] = R["sigma1_kPa"][i]
-        s["sigma3_at_failure_kPa"] = R["sigma3_kPa"][i]
-        s["eps_v_at_failure"] = R["eps_v"][i]
+        f = failure_state(R)                # quasi-static failure point, bagmodel/strength.py
+        i = f.pop("failure_index")
+        s.update(f)
+        s["failure"] = f["failure"] if status == "complete" else "blowup"
         s["broken_links_final"] = int(R["broken_links"][-1])
         s["eps1_final"] = R["eps1"][-1]
         s["inertial_number"] = R["inertial_number"][i]

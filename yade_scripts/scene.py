@@ -24,7 +24,7 @@ from matplotlib.path import Path  # noqa: E402
 from bagmodel import contacts as ct  # noqa: E402
 from bagmodel import geometry  # noqa: E402
 from bagmodel import yade_adapter as ya  # noqa: E402
-from bagmodel.records import failure_point  # noqa: E402
+from bagmodel.strength import failure_state  # noqa: E402
 
 from yade import O, Vector3, utils  # noqa: E402
 from yade.wrapper import (ForceResetter, InsertionSortCollider, Bo1_Sphere_Aabb,  # noqa: E402
@@ -588,9 +588,9 @@ class BiaxialTest:
 
     # ------------------------------------------------------------------ results
     def failure(self):
-        R = self.records
-        i, kind = failure_point(R["deviator_kPa"], R["broken_links"])
-        return i, kind
+        """(index, kind) of the quasi-static failure point (bagmodel/strength.py)."""
+        f = failure_state({k: np.asarray(v, float) for k, v in self.records.items()})
+        return f["failure_index"], f["failure"]
 
     def contact_snapshot(self):
         """Bodies and contact forces at the current state (for the force-network figure)."""
