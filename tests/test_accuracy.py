@@ -1,0 +1,114 @@
+"""The accuracy map (analysis/accuracy.py) on constructed setting folders, no YADE."""
+import json
+import math
+import os
+
+import numpy as np
+import pytest
+
+from analysis import accuracy as A
+from bagmodel.records import write_csv, write_json
+
+PHI = 24.0
+KP = (1 + math.sin(math.radians(PHI))) / (1 - math.sin(math.radians(PHI)))
+
+
+def write_case(root, name, sigma3, strength, T_end, steps=1000, n_bodies=100, params=None):
+    """A case whose deviator rises to ``strength`` (kPa) at 6 % and holds it; T rises linearly."""
+    folder = os.path.join(root, name)
+    os.makedirs(folder, exist_ok=True)
+    e = np.linspace(0, 0.15, 151)
+    dev = strength * np.minimum(e / 0.06, 1.0)
+    T = T_end * e / 0.15
+    cols = dict(eps1=e, eps_v=0 * e, deviator_kPa=dev, sigma1_kPa=sigma3 + dev, sigma3_kPa=np.full_like(e, sigma3),
+                T_mid_N_per_m=T, broken_links=0 * e)
+    write_csv(os.path.join(folder, "series.csv"), cols)
+    bagged = not name.startswith("calib")
+    d = float(name[1:].split("_")[0]) if bagged else 0.0
+    write_json(os.path.join(folder, "summary.json"), dict(
+        status="complete", delta_deg=d, sigma3_kPa=sigma3, n_bags=3 if bagged else 0, seed=1,
+        strength_kPa=strength, steps=steps, n_bodies=n_bodies, wall_s=10.0, inertial_number=1e-3,
+        parameters=params or {"numerics": {"loading_rate_m_per_s": 0.25}}))
+
+
+def write_setting(root, setting, c_by_delta, T_by_delta, steps=1000, rate=0.25, sigma3=100.0):
+    """Fill strength from K_p (cohesionless), bagged strengths from c(δ) by σ1 = K_p σ3 + 2c√K_p."""
+    params = {"numerics": {"loading_rate_m_per_s": rate}}
+    write_case(os.path.join(root, setting), f"calib_s{sigma3:g}", sigma3, (KP - 1) * sigma3, 0.0, steps, params=params)
+    for d, c in c_by_delta.items():
+        s1 = KP * sigma3 + 2 * c * math.sqrt(KP)
+        write_case(os.path.join(root, setting), f"d{d:g}_s{sigma3:g}", sigma3, s1 - sigma3, T_by_delta[d], steps,
+                   params=params)
+
+
+def test_cohesion_from_one_stress_recovers_c():
+    kp, phi = A.fill_passive_coefficient(KP * 100e3, 100e3)
+    assert phi == pytest.approx(PHI, abs=1e-12) and kp == pytest.approx(KP)
+    s1 = KP * 100e3 + 2 * 40e3 * math.sqrt(KP)
+    assert A.single_stress_cohesion(s1, 100e3, kp) == pytest.approx(40e3, rel=1e-12)
+
+
+@pytest.mark.parametrize("s1, s3, needle", [(50e3, 100e3, "sigma1 > sigma3 > 0"), (1e3, 0.0, "sigma1 > sigma3 > 0")])
+def test_fill_coefficient_bad_input(s1, s3, needle):
+    with pytest.raises(ValueError, match=needle):
+        A.fill_passive_coefficient(s1, s3)
+
+
+@pytest.fixture
+def study(tmp_path):
+    root = str(tmp_path / "accuracy")
+    T = {0: 10000.0, 30: 5000.0, 45: 2000.0}
+    write_setting(root, "ref", {0: 40.0, 30: 15.0, 45: 1.0}, T, steps=1000)
+    # twice the rate, half the steps: c(0) 3 kPa lower (within 4 kPa), c(45) 2 lower, same lambda
+    write_setting(root, "rate_x2", {0: 37.0, 30: 14.0, 45: -1.0}, T, steps=500, rate=0.5)
+    # half the rate: strength within 5 %
+    write_setting(root, "rate_half", {0: 39.0}, T, steps=2000, rate=0.125)
+    # a cheap setting that is off in c(45)
+    write_setting(root, "dt_0.8", {0: 40.0, 30: 15.0, 45: 8.0}, T, steps=600)
+    return root
+
+
+def test_choice_is_the_cheapest_within_tolerance(study):
+    settings = A.load_settings(study)
+    m = A.compare({k: A.setting_metrics(rs, settings["ref"]) for k, rs in settings.items()})
+    assert m["ref"]["c_kPa"][0.0] == pytest.approx(40.0, rel=1e-9)
+    assert m["rate_x2"]["d_c_kPa"][0.0] == pytest.approx(-3.0, rel=1e-9)
+    assert m["rate_x2"]["cost_ratio"] == pytest.approx(0.5)
+    assert m["ref"]["lambda30"] == pytest.approx(0.5, abs=1e-9)      # T(30)/T(0) = 5000/10000
+    chosen, verdicts = A.choose(m)
+    assert chosen == "rate_x2"
+    assert verdicts["dt_0.8"][0] is False and "Δc(45°) = +7.0 kPa" in verdicts["dt_0.8"][1][0]
+    assert verdicts["rate_half"][0] is False        # not measured at 30/45: cannot pass
+    assert m["rate_x2"]["params"]["numerics.loading_rate_m_per_s"] == 0.5
+    assert A.differences(m["rate_x2"]["params"], m["ref"]["params"]) == {"numerics.loading_rate_m_per_s": 0.5}
+
+
+def test_no_cheaper_setting_passing_keeps_the_reference(study):
+    write_setting(study, "rate_x2", {0: 30.0, 30: 14.0, 45: -1.0}, {0: 1e4, 30: 5e3, 45: 2e3}, steps=500)
+    settings = A.load_settings(study)
+    m = A.compare({k: A.setting_metrics(rs, settings["ref"]) for k, rs in settings.items()})
+    chosen, verdicts = A.choose(m)
+    assert chosen == "ref" and "Δc(0°) = -10.0 kPa, beyond ±4.0" in verdicts["rate_x2"][1][0]
+
+
+def test_rate_convergence_against_tolerance(study):
+    settings = A.load_settings(study)
+    m = A.compare({k: A.setting_metrics(rs, settings["ref"]) for k, rs in settings.items()})
+    r = A.rate_convergence(m)
+    s_ref = (KP - 1) * 100 + 2 * 40 * math.sqrt(KP)
+    s_half = (KP - 1) * 100 + 2 * 39 * math.sqrt(KP)
+    assert r["d_strength_pct"] == pytest.approx(100 * (s_half - s_ref) / s_ref, rel=1e-9)
+    assert r["converged"] is True
+    assert A.rate_convergence(m, tol_pct=0.5)["converged"] is False
+
+
+def test_main_writes_outputs_and_refuses_without_reference(study, tmp_path, capsys):
+    assert A.main([study]) == 0
+    data = json.load(open(os.path.join(study, "accuracy.json")))
+    assert data["chosen"] == "rate_x2" and data["rate_convergence"]["converged"] is True
+    assert os.path.exists(os.path.join(study, "frontier.png"))
+    empty = tmp_path / "none"
+    empty.mkdir()
+    assert A.main([str(empty)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no reference setting (folder 'ref')" in err[0]
