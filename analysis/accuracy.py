@@ -123,7 +123,7 @@ def setting_metrics(rs, ref_rs=None):
     if calib is None:
         calib_from = None
     m = dict(sigma3_kPa=s3, calib_from=calib_from, phi_fill_deg=None,
-             strength_kPa=None, T_N_per_m=None, failure=None, wall_s=None, steps=None, n_bodies=None,
+             strength_kPa=None, strength_peak_raw_kPa=None, T_N_per_m=None, failure=None, wall_s=None, steps=None, n_bodies=None,
              dt_s=None, inertial_number=None, sigma3_error_max_pct=None, overrides=None, seed=None,
              c_kPa={}, lambda30=None, lambda30_stabilised=None, lambda30_f=None,
              cases=sorted(c.name for c in rs.complete()),
@@ -131,6 +131,7 @@ def setting_metrics(rs, ref_rs=None):
     if d0 is not None:
         s = d0.summary
         m.update(strength_kPa=s.get("strength_kPa"), T_N_per_m=s.get("T_mid_at_failure_N_per_m"),
+                 strength_peak_raw_kPa=s.get("strength_peak_raw_kPa"),
                  failure=s.get("failure"), wall_s=s.get("wall_s"), steps=s.get("steps"),
                  n_bodies=s.get("n_bodies"), dt_s=s.get("dt_s"), inertial_number=s.get("inertial_number"),
                  sigma3_error_max_pct=s.get("sigma3_error_max_pct"), overrides=s.get("overrides"),
@@ -166,6 +167,7 @@ def compare(metrics, ref="ref"):
     c_ref0 = r["c_kPa"].get(0.0)
     for m in metrics.values():
         m["d_strength_pct"] = _pct(m["strength_kPa"], r["strength_kPa"])
+        m["d_strength_raw_pct"] = _pct(m["strength_peak_raw_kPa"], r["strength_peak_raw_kPa"])
         m["d_T_pct"] = _pct(m["T_N_per_m"], r["T_N_per_m"])
         m["d_c_kPa"] = {d: m["c_kPa"][d] - r["c_kPa"][d] for d in m["c_kPa"] if d in r["c_kPa"]}
         m["d_c0_pct"] = _pct(m["c_kPa"].get(0.0), c_ref0)
@@ -177,12 +179,13 @@ def compare(metrics, ref="ref"):
 
 
 def seed_spread(metrics, ref="ref"):
-    """Sample mean and std over the reference and its seed_* repeats of strength, T at failure
-    and c(0°); None with fewer than two complete repeats."""
+    """Sample mean and std over the reference and its seed_* repeats of strength, T at failure,
+    c(0°), c(45°) and λ(30°), each where at least two repeats have it; None if none has."""
     keys = [ref] + sorted(k for k in metrics if k.startswith("seed_"))
     out = {}
     for q, get in (("strength_kPa", lambda m: m["strength_kPa"]), ("T_N_per_m", lambda m: m["T_N_per_m"]),
-                   ("c0_kPa", lambda m: m["c_kPa"].get(0.0))):
+                   ("c0_kPa", lambda m: m["c_kPa"].get(0.0)), ("c45_kPa", lambda m: m["c_kPa"].get(45.0)),
+                   ("lambda30", lambda m: m["lambda30"])):
         v = np.array([get(metrics[k]) for k in keys if k in metrics and get(metrics[k]) is not None], float)
         if v.size >= 2:
             out[q] = dict(n=int(v.size), mean=float(v.mean()), std=float(v.std(ddof=1)),
@@ -198,6 +201,7 @@ def rate_convergence(metrics, tol_pct=TOL_RATE_STRENGTH_PCT, ref="ref", half=RAT
     h = metrics[half]
     d = h["d_strength_pct"]
     return dict(d_strength_pct=d, tol_pct=tol_pct, converged=bool(abs(d) < tol_pct),
+                d_strength_raw_pct=h["d_strength_raw_pct"],
                 d_c_kPa=h["d_c_kPa"], inertial_number_ref=metrics[ref]["inertial_number"],
                 inertial_number_half=h["inertial_number"])
 
@@ -291,32 +295,45 @@ def frontier_plot(metrics, spread, path, ref="ref"):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.5))
+    c_ref0 = abs(metrics[ref]["c_kPa"].get(0.0) or math.nan)
     for k, m in metrics.items():
         x = m["cost_ratio"]
         if x is None or k == ref:
             continue
         mk = "x" if k.startswith("seed_") else "o"
-        if m["d_strength_pct"] is not None:
-            a1.scatter(x, abs(m["d_strength_pct"]), color="C0", marker=mk)
-        if m["d_c0_pct"] is not None:
-            a1.scatter(x, abs(m["d_c0_pct"]), color="C1", marker=mk)
-            a1.annotate(k, (x, abs(m["d_c0_pct"])), fontsize=7, xytext=(4, 3), textcoords="offset points")
+        pts = [(m["d_strength_pct"], "C0"),
+               (None if m["d_c_kPa"].get(0.0) is None else 100 * m["d_c_kPa"][0.0] / c_ref0, "C1"),
+               (None if m["d_c_kPa"].get(45.0) is None else 100 * m["d_c_kPa"][45.0] / c_ref0, "C3")]
+        for y, col in pts:
+            if y is not None:
+                a1.scatter(x, abs(y), color=col, marker=mk)
+        top = max(abs(y) for y, _ in pts if y is not None) if any(y is not None for y, _ in pts) else None
+        if top is not None:
+            a1.annotate(k, (x, top), fontsize=7, xytext=(4, 3), textcoords="offset points")
         if m["d_lambda30"] is not None:
             a2.scatter(x, abs(m["d_lambda30"]), color="C2", marker=mk)
             a2.annotate(k, (x, abs(m["d_lambda30"])), fontsize=7, xytext=(4, 3), textcoords="offset points")
-    a1.scatter([], [], color="C0", label="|Δ strength| δ=0 (%)")
-    a1.scatter([], [], color="C1", label="|Δ c(0°)| (%)")
-    a1.axhline(100 * TOL_C_FRACTION, color="C1", ls="--", lw=0.8, label="c tolerance")
+    a1.scatter([], [], color="C0", label="|Δ strength| at δ = 0 (%)")
+    a1.scatter([], [], color="C1", label="|Δc(0°)| (% of c_ref(0°))")
+    a1.scatter([], [], color="C3", label="|Δc(45°)| (% of c_ref(0°))")
+    a1.axhline(100 * TOL_C_FRACTION, color="k", ls="--", lw=0.8, label="c tolerance")
     if spread and "c0_kPa" in spread:
-        a1.axhspan(0, spread["c0_kPa"]["cv_pct"], color="0.85", label="seed spread of c(0°) (1 CV)")
-    a1.set_xlabel("cost: body-steps / reference")
+        a1.axhspan(0, 100 * spread["c0_kPa"]["std"] / c_ref0, color="0.88",
+                   label="seed sd of c(0°)", zorder=0)
+    a1.set_xlabel("cost: body-steps of the δ = 0 case / reference")
     a1.set_ylabel("difference from the reference (%)")
-    a1.legend(fontsize=8)
+    a1.set_xscale("log")
+    a1.set_ylim(bottom=0)
+    a1.legend(fontsize=7)
     a1.grid(alpha=0.3)
-    a2.axhline(TOL_LAMBDA, color="C2", ls="--", lw=0.8, label="λ tolerance")
-    a2.set_xlabel("cost: body-steps / reference")
-    a2.set_ylabel("|Δ λ(30°)|")
-    a2.legend(fontsize=8)
+    a2.axhline(TOL_LAMBDA, color="k", ls="--", lw=0.8, label="λ tolerance")
+    if spread and "lambda30" in spread:
+        a2.axhspan(0, spread["lambda30"]["std"], color="0.88", label="seed sd of λ(30°)", zorder=0)
+    a2.set_xlabel("cost: body-steps of the δ = 0 case / reference")
+    a2.set_ylabel("|Δλ(30°)|")
+    a2.set_xscale("log")
+    a2.set_ylim(bottom=0)
+    a2.legend(fontsize=7)
     a2.grid(alpha=0.3)
     fig.suptitle("Accuracy against cost, one knob at a time (x: seed repeats)")
     fig.tight_layout()
@@ -330,7 +347,8 @@ def _f(v, fmt):
 
 def markdown(metrics, spread, rate, chosen, verdicts, ref="ref"):
     r = metrics[ref]
-    head = ("| setting | overrides vs reference | cases | strength δ=0 (kPa) | Δ (%) | T at failure (N/m) | Δ (%) "
+    head = ("| setting | overrides vs reference | cases | strength δ=0 (kPa) | Δ (%) | raw peak (kPa) | Δ raw (%) "
+            "| T at failure (N/m) | Δ (%) "
             "| φ fill (°) | c(0°) (kPa) | Δc(0°) | c(30°) | c(45°) | Δc(45°) | λ(30°) | Δλ(30°) | λ_f(30°) "
             "| cost / ref | wall δ=0 (s) | I | fast? |")
     out = [head, "|" + "---|" * (head.count("|") - 1)]
@@ -347,7 +365,8 @@ def markdown(metrics, spread, rate, chosen, verdicts, ref="ref"):
         calib = "" if m["calib_from"] in ("own", None) else " (ref calib)"
         out.append(
             f"| {k} | {ov} | {len(m['cases'])}{calib} | {_f(m['strength_kPa'], '.1f')} | "
-            f"{_f(m['d_strength_pct'], '+.1f')} | {_f(m['T_N_per_m'], '.0f')} | {_f(m['d_T_pct'], '+.1f')} | "
+            f"{_f(m['d_strength_pct'], '+.1f')} | {_f(m['strength_peak_raw_kPa'], '.1f')} | "
+            f"{_f(m['d_strength_raw_pct'], '+.1f')} | {_f(m['T_N_per_m'], '.0f')} | {_f(m['d_T_pct'], '+.1f')} | "
             f"{_f(m['phi_fill_deg'], '.1f')} | {_f(c.get(0.0), '.1f')} | {_f(dc.get(0.0), '+.1f')} | "
             f"{_f(c.get(30.0), '.1f')} | {_f(c.get(45.0), '.1f')} | {_f(dc.get(45.0), '+.1f')} | {lam} | "
             f"{_f(m['d_lambda30'], '+.2f')} | {_f(m['lambda30_f'], '.2f')} | {_f(m['cost_ratio'], '.2f')} | "
@@ -361,10 +380,11 @@ def markdown(metrics, spread, rate, chosen, verdicts, ref="ref"):
     if spread:
         parts = []
         for q, lab, fmt in (("strength_kPa", "strength", ".1f"), ("T_N_per_m", "T at failure", ".0f"),
-                            ("c0_kPa", "c(0°)", ".1f")):
+                            ("c0_kPa", "c(0°)", ".1f"), ("c45_kPa", "c(45°)", ".1f"), ("lambda30", "λ(30°)", ".2f")):
             if q in spread:
                 s = spread[q]
-                parts.append(f"{lab} {s['mean']:{fmt}} ± {s['std']:{fmt}} (CV {_f(s['cv_pct'], '.1f')} %)")
+                cv = "" if q in ("c45_kPa", "lambda30") else f" (CV {_f(s['cv_pct'], '.1f')} %)"
+                parts.append(f"{lab} {s['mean']:{fmt}} ± {s['std']:{fmt}}{cv} [n = {s['n']}]")
         n = max(s["n"] for s in spread.values())
         out.append(f"Seed spread over {n} packings at the reference settings (mean ± sample std): "
                    + "; ".join(parts) + ".")
@@ -372,7 +392,8 @@ def markdown(metrics, spread, rate, chosen, verdicts, ref="ref"):
         out.append(f"Rate convergence: halving the loading rate at the reference (I {_f(rate['inertial_number_ref'], '.2g')}"
                    f" → {_f(rate['inertial_number_half'], '.2g')}) changes the strength at δ = 0 by "
                    f"{rate['d_strength_pct']:+.1f} % against a tolerance of {rate['tol_pct']:g} %: "
-                   + ("**converged**." if rate["converged"] else "**not converged**.")
+                   + ("**converged**" if rate["converged"] else "**not converged**")
+                   + f" (the raw largest record: {_f(rate['d_strength_raw_pct'], '+.1f')} %)."
                    + "".join(f" Δc({d:g}°) = {v:+.1f} kPa." for d, v in sorted(rate["d_c_kPa"].items())))
     out.append(f"Choice of `fast`: **{chosen}**" + (" (no cheaper setting passes)." if chosen == ref else "."))
     return "\n".join(out)
