@@ -224,19 +224,81 @@ def passes(m, c_ref0, tol_c=TOL_C_FRACTION, tol_lambda=TOL_LAMBDA):
     return (not why), why
 
 
+def _seed_of(name):
+    """('ref', N) for seed_N, (knob, N) for <knob>_seed_N, (name, 1) otherwise."""
+    if name.startswith("seed_") and name[5:].isdigit():
+        return REFERENCE, int(name[5:])
+    head, sep, tail = name.rpartition("_seed_")
+    if sep and tail.isdigit():
+        return head, int(tail)
+    return name, 1
+
+
+def paired(metrics, ref="ref"):
+    """Paired differences knob − reference over the seeds both have: <knob>_seed_N is paired with
+    seed_N (same packing and consolidated state), <knob> with ref.  dict knob -> dict(n, seeds,
+    d_c_kPa {δ: mean}, d_c_sd_kPa {δ: sd}, d_lambda30, d_lambda30_sd, d_strength_pct,
+    d_strength_sd_pct, cost_ratio); sd is the sample std of the paired differences (None with n=1)."""
+    refs = {}
+    groups = {}
+    for k in metrics:
+        base, seed = _seed_of(k)
+        (refs if base == ref else groups.setdefault(base, {}))[seed] = k
+    out = {}
+    for base, by_seed in groups.items():
+        seeds = sorted(sd for sd in by_seed if sd in refs)
+        if not seeds:
+            continue
+
+        def diffs(get):
+            v = [get(metrics[by_seed[sd]]) - get(metrics[refs[sd]]) for sd in seeds
+                 if get(metrics[by_seed[sd]]) is not None and get(metrics[refs[sd]]) is not None]
+            return v
+
+        def stats(v):
+            if not v:
+                return None, None
+            return float(np.mean(v)), (float(np.std(v, ddof=1)) if len(v) > 1 else None)
+        dc, dcs = {}, {}
+        for d in DELTAS_C:
+            mu, sd = stats(diffs(lambda m, d=d: m["c_kPa"].get(d)))
+            if mu is not None:
+                dc[d], dcs[d] = mu, sd
+        lam, lam_sd = stats(diffs(lambda m: m["lambda30"]))
+        st = [100 * (metrics[by_seed[sd]]["strength_kPa"] - metrics[refs[sd]]["strength_kPa"])
+              / metrics[refs[sd]]["strength_kPa"] for sd in seeds
+              if metrics[by_seed[sd]]["strength_kPa"] is not None and metrics[refs[sd]]["strength_kPa"]]
+        stm, sts = stats(st)
+        costs = [metrics[by_seed[sd]]["cost_ratio"] for sd in seeds if metrics[by_seed[sd]]["cost_ratio"]]
+        out[base] = dict(n=len(seeds), seeds=seeds, d_c_kPa=dc, d_c_sd_kPa=dcs, d_lambda30=lam,
+                         d_lambda30_sd=lam_sd, d_strength_pct=stm, d_strength_sd_pct=sts,
+                         cost_ratio=float(np.mean(costs)) if costs else None)
+    return out
+
+
+def reference_c0(metrics, ref="ref"):
+    """c(0°) of the reference: the mean over ref and its seed_* repeats where they have it, kPa."""
+    v = [m["c_kPa"][0.0] for k, m in metrics.items() if _seed_of(k)[0] == ref and 0.0 in m["c_kPa"]]
+    return float(np.mean(v)) if v else None
+
+
 def choose(metrics, ref="ref", tol_c=TOL_C_FRACTION, tol_lambda=TOL_LAMBDA):
     """The cheapest setting no costlier than the reference that passes (:func:`passes`);
-    the reference itself when no cheaper one does.  Returns (name, verdicts) where verdicts
-    maps every candidate with a cost to (passes, reasons, cost_ratio)."""
-    c_ref0 = metrics[ref]["c_kPa"].get(0.0)
+    the reference itself when no cheaper one does.  A knob run with several seeds is judged on
+    its paired differences averaged over the seeds (:func:`paired`), a knob with one seed on
+    its single difference.  The c tolerance is tol_c × the reference's c(0°) averaged over its
+    seeds.  Returns (name, verdicts) where verdicts maps every candidate knob with a cost to
+    (passes, reasons, cost_ratio, n_seeds)."""
+    c_ref0 = reference_c0(metrics, ref)
     if c_ref0 is None:
         raise ValueError("the reference has no c(0°): it needs calib and d0 cases")
+    pairs = paired(metrics, ref)
     verdicts = {}
-    for k, m in metrics.items():
-        if k == ref or k.startswith("seed_") or m["cost_ratio"] is None:
+    for k, p in pairs.items():
+        if p["cost_ratio"] is None:
             continue
-        ok, why = passes(m, c_ref0, tol_c, tol_lambda)
-        verdicts[k] = (ok, why, m["cost_ratio"])
+        ok, why = passes(p, c_ref0, tol_c, tol_lambda)
+        verdicts[k] = (ok, why, p["cost_ratio"], p["n"])
     cheaper = sorted((v[2], k) for k, v in verdicts.items() if v[0] and v[2] < 1.0)
     return (cheaper[0][1] if cheaper else ref), verdicts
 
@@ -361,7 +423,8 @@ def markdown(metrics, spread, rate, chosen, verdicts, ref="ref"):
         dc = m["d_c_kPa"]
         lam = _f(m["lambda30"], ".2f") + ("" if m["lambda30_stabilised"] in (None, True) else "*")
         verdict = "reference" if k == ref else (
-            "–" if k not in verdicts else ("**pass**" if verdicts[k][0] else "no: " + "; ".join(verdicts[k][1])))
+            "–" if k not in verdicts else ("**pass**" if verdicts[k][0] else "no: " + "; ".join(verdicts[k][1]))
+            + ("" if verdicts[k][3] == 1 else f" (paired, {verdicts[k][3]} seeds)"))
         calib = "" if m["calib_from"] in ("own", None) else " (ref calib)"
         out.append(
             f"| {k} | {ov} | {len(m['cases'])}{calib} | {_f(m['strength_kPa'], '.1f')} | "
@@ -375,7 +438,7 @@ def markdown(metrics, spread, rate, chosen, verdicts, ref="ref"):
     out.append(f"σ3 = {r['sigma3_kPa']:g} kPa. c from the bagged and the fill strength at that σ3 "
                "(`single_stress_cohesion`); Δc in kPa. * λ still drifting at the end of the run. "
                f"Tolerances: |Δc| ≤ {100 * TOL_C_FRACTION:.0f} % of c_ref(0°) = "
-               f"{_f(None if r['c_kPa'].get(0.0) is None else TOL_C_FRACTION * abs(r['c_kPa'][0.0]), '.1f')} kPa "
+               f"{_f(None if reference_c0(metrics, ref) is None else TOL_C_FRACTION * abs(reference_c0(metrics, ref)), '.1f')} kPa "
                f"for c(0°) and c(45°); |Δλ(30°)| ≤ {TOL_LAMBDA}.")
     if spread:
         parts = []
@@ -395,6 +458,21 @@ def markdown(metrics, spread, rate, chosen, verdicts, ref="ref"):
                    + ("**converged**" if rate["converged"] else "**not converged**")
                    + f" (the raw largest record: {_f(rate['d_strength_raw_pct'], '+.1f')} %)."
                    + "".join(f" Δc({d:g}°) = {v:+.1f} kPa." for d, v in sorted(rate["d_c_kPa"].items())))
+    pairs = paired(metrics, ref)
+    multi = {k: p for k, p in pairs.items() if p["n"] > 1}
+    if multi:
+        out += ["", "Paired differences over seeds (knob at seed N minus the reference at seed N: the same "
+                "packing and consolidated state), mean ± sample std:", "",
+                "| knob | seeds | Δ strength (%) | Δc(0°) (kPa) | Δc(30°) (kPa) | Δc(45°) (kPa) | Δλ(30°) | cost / ref |",
+                "|---|---|---|---|---|---|---|---|"]
+
+        def pm(mu, sd, fmt):
+            return "–" if mu is None else (format(mu, fmt) + ("" if sd is None else " ± " + format(sd, fmt.lstrip("+"))))
+        for k, p in sorted(multi.items()):
+            out.append(f"| {k} | {', '.join(map(str, p['seeds']))} | {pm(p['d_strength_pct'], p['d_strength_sd_pct'], '+.1f')} | "
+                       + " | ".join(pm(p["d_c_kPa"].get(d), p["d_c_sd_kPa"].get(d), "+.1f") for d in DELTAS_C)
+                       + f" | {pm(p['d_lambda30'], p['d_lambda30_sd'], '+.2f')} | {_f(p['cost_ratio'], '.2f')} |")
+    out.append("")
     out.append(f"Choice of `fast`: **{chosen}**" + (" (no cheaper setting passes)." if chosen == ref else "."))
     return "\n".join(out)
 
@@ -443,7 +521,8 @@ def main(argv=None):
         fh.write(table + "\n")
     with open(os.path.join(args.folder, "accuracy.json"), "w") as fh:
         json.dump(_jsonable(dict(settings=metrics, seed_spread=spread, rate_convergence=rate, chosen=chosen,
-                                 verdicts={k: dict(passes=v[0], reasons=v[1], cost_ratio=v[2])
+                                 paired=paired(metrics),
+                                 verdicts={k: dict(passes=v[0], reasons=v[1], cost_ratio=v[2], n_seeds=v[3])
                                            for k, v in verdicts.items()},
                                  link_backend=link_backend(args.folder),
                                  tolerances=dict(c_fraction_of_ref_c0=TOL_C_FRACTION, lambda30=TOL_LAMBDA,

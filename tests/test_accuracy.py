@@ -112,3 +112,22 @@ def test_main_writes_outputs_and_refuses_without_reference(study, tmp_path, caps
     assert A.main([str(empty)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "no reference setting (folder 'ref')" in err[0]
+
+
+def test_seed_repeats_are_paired_with_the_reference_seed(study):
+    """seed_2 is a stronger packing (+6 kPa in every c); rate_x2_seed_2 keeps the same -3 kPa
+    offset from it as rate_x2 from ref in c(0): the paired mean is -3 with zero spread, although
+    the unpaired difference rate_x2_seed_2 - ref would be +3."""
+    T = {0: 10000.0, 30: 5000.0, 45: 2000.0}
+    write_setting(study, "seed_2", {0: 46.0, 30: 21.0, 45: 7.0}, T, steps=1000)
+    write_setting(study, "rate_x2_seed_2", {0: 43.0, 30: 20.0, 45: 5.0}, T, steps=500, rate=0.5)
+    settings = A.load_settings(study)
+    m = A.compare({k: A.setting_metrics(rs, settings["ref"]) for k, rs in settings.items()})
+    p = A.paired(m)["rate_x2"]
+    assert p["n"] == 2 and p["seeds"] == [1, 2]
+    assert p["d_c_kPa"][0.0] == pytest.approx(-3.0, abs=1e-9) and p["d_c_sd_kPa"][0.0] == pytest.approx(0, abs=1e-9)
+    assert p["d_c_kPa"][45.0] == pytest.approx(-2.0, abs=1e-9)
+    assert A.reference_c0(m) == pytest.approx(43.0)
+    chosen, verdicts = A.choose(m)
+    assert chosen == "rate_x2" and verdicts["rate_x2"][3] == 2
+    assert "rate_x2_seed_2" not in verdicts and "seed_2" not in verdicts
