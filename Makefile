@@ -153,7 +153,7 @@ $(ACC_DIR)/%/summary.json:
 	@mkdir -p $(@D)
 	$(RUN) $(call acc_args,$(call acc_setting,$*),$(call acc_case,$*)) --preset $(ACC_PRESET) $(ACC_REF_SET) \
 	  $(ACC_SET_$(call acc_setting,$*)) --out $(@D) \
-	  > $(@D)/stdout.log 2>&1 || { echo "run $(@D) failed: see $(@D)/run.log"; exit 1; }
+	  > $(@D)/stdout.log 2>&1 || { echo "run $(@D) failed: see $(@D)/stdout.log and $(@D)/run.log"; exit 1; }
 
 # The link backend: the Python engine, the same with a 1e-9 m perturbation (the
 # chaotic spread of one packing) and native WirePM links, each sheared from the

@@ -22,8 +22,7 @@ Quantities per setting (SI inside, kPa and N/m in the outputs):
 * cost: body-steps of the δ = 0 case over the reference's (wall time on this shared
   machine swings with the load), and its wall time.
 
-The choice of ``fast`` (:func:`choose`): the cheapest setting, at most as costly as the
-reference, whose c(0°) and c(45°) stay within ``TOL_C_FRACTION`` × c_ref(0°) of the
+The choice of ``fast`` (:func:`choose`): the cheapest setting cheaper than the reference, whose c(0°) and c(45°) stay within ``TOL_C_FRACTION`` × c_ref(0°) of the
 reference's and whose λ(30°) stays within ``TOL_LAMBDA``.  Rate convergence
 (:func:`rate_convergence`): halving the loading rate at the reference changes the
 strength by less than ``TOL_RATE_STRENGTH_PCT``.
@@ -91,6 +90,19 @@ def differences(params, ref_params):
     return {k: v for k, v in sorted(params.items()) if k in ref_params and ref_params[k] != v}
 
 
+def _num(x):
+    """x as a float, or None when it is missing or not finite (a NaN is never a measurement)."""
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        return None
+    return v if math.isfinite(v) else None
+
+
+# knobs that do not touch the fill: they may borrow the reference's calibration
+FILL_NEUTRAL = ("bag_particles", "bag_density")
+
+
 def _case_summary(rs, delta, sigma3):
     c = rs.case(delta, sigma3) if delta is not None else rs.case(0, sigma3, bags=0)
     return c if (c is not None and c.ok) else None
@@ -110,9 +122,11 @@ def load_settings(root):
 
 
 def setting_metrics(rs, ref_rs=None):
-    """Measured quantities of one setting (module docstring); None where a case is missing.
+    """Measured quantities of one setting (module docstring); None where a case is missing
+    or a value is not a finite number.
 
-    ref_rs: the reference's ResultSet, whose calibration is borrowed when ``rs`` has none."""
+    ref_rs: the reference's ResultSet, whose calibration is borrowed when ``rs`` has none
+    (pass it only for knobs that leave the fill unchanged, FILL_NEUTRAL)."""
     sig = sorted(rs.sigma3s)
     s3 = sig[0] if sig else math.nan
     d0 = _case_summary(rs, 0.0, s3)
@@ -130,30 +144,36 @@ def setting_metrics(rs, ref_rs=None):
              params=flat_parameters(next((c.summary for c in rs.complete()), None)))
     if d0 is not None:
         s = d0.summary
-        m.update(strength_kPa=s.get("strength_kPa"), T_N_per_m=s.get("T_mid_at_failure_N_per_m"),
-                 strength_peak_raw_kPa=s.get("strength_peak_raw_kPa"),
+        m.update(strength_kPa=_num(s.get("strength_kPa")), T_N_per_m=_num(s.get("T_mid_at_failure_N_per_m")),
+                 strength_peak_raw_kPa=_num(s.get("strength_peak_raw_kPa")),
                  failure=s.get("failure"), wall_s=s.get("wall_s"), steps=s.get("steps"),
                  n_bodies=s.get("n_bodies"), dt_s=s.get("dt_s"), inertial_number=s.get("inertial_number"),
                  sigma3_error_max_pct=s.get("sigma3_error_max_pct"), overrides=s.get("overrides"),
                  seed=s.get("seed"))
-    if calib is not None:
-        kp, phi = fill_passive_coefficient(1e3 * calib.get("sigma1_at_failure_kPa"),
-                                           1e3 * calib.get("sigma3_at_failure_kPa"))
+    s1f, s3f = (_num(calib.get("sigma1_at_failure_kPa")), _num(calib.get("sigma3_at_failure_kPa"))) \
+        if calib is not None else (None, None)
+    if s1f is not None and s3f is not None:
+        try:
+            kp, phi = fill_passive_coefficient(1e3 * s1f, 1e3 * s3f)
+        except ValueError as exc:
+            raise ValueError(f"{calib.folder}: {exc}") from None
         m["phi_fill_deg"] = phi
         for d in DELTAS_C:
             c = _case_summary(rs, d, s3)
-            if c is not None:
-                m["c_kPa"][d] = 1e-3 * single_stress_cohesion(1e3 * c.get("sigma1_at_failure_kPa"),
-                                                              1e3 * c.get("sigma3_at_failure_kPa"), kp)
+            s1, s3b = (_num(c.get("sigma1_at_failure_kPa")), _num(c.get("sigma3_at_failure_kPa"))) \
+                if c is not None else (None, None)
+            if s1 is not None and s3b is not None:
+                m["c_kPa"][d] = 1e-3 * single_stress_cohesion(1e3 * s1, 1e3 * s3b, kp)
     c30 = _case_summary(rs, 30.0, s3)
     if d0 is not None and c30 is not None:
         table, _ = lambda_table(rs)
         if (30.0, s3) in table:
             _, pl = table[(30.0, s3)]
-            m["lambda30"], m["lambda30_stabilised"] = pl.value, pl.stabilised
-        T0 = d0.get("T_mid_at_failure_N_per_m")
-        if T0:
-            m["lambda30_f"] = c30.get("T_mid_at_failure_N_per_m") / T0
+            m["lambda30"] = _num(pl.value)
+            m["lambda30_stabilised"] = pl.stabilised if m["lambda30"] is not None else None
+        T0, T30 = _num(d0.get("T_mid_at_failure_N_per_m")), _num(c30.get("T_mid_at_failure_N_per_m"))
+        if T0 and T30 is not None:
+            m["lambda30_f"] = T30 / T0
     return m
 
 
@@ -212,15 +232,16 @@ def passes(m, c_ref0, tol_c=TOL_C_FRACTION, tol_lambda=TOL_LAMBDA):
     why = []
     lim = tol_c * abs(c_ref0)
     for d in (0.0, 45.0):
-        dc = m["d_c_kPa"].get(d)
+        dc = _num(m["d_c_kPa"].get(d))
         if dc is None:
             why.append(f"c({d:g}°) not measured")
         elif abs(dc) > lim:
             why.append(f"Δc({d:g}°) = {dc:+.1f} kPa, beyond ±{lim:.1f}")
-    if m["d_lambda30"] is None:
+    dl = _num(m["d_lambda30"])
+    if dl is None:
         why.append("λ(30°) not measured")
-    elif abs(m["d_lambda30"]) > tol_lambda:
-        why.append(f"Δλ(30°) = {m['d_lambda30']:+.2f}, beyond ±{tol_lambda:.2f}")
+    elif abs(dl) > tol_lambda:
+        why.append(f"Δλ(30°) = {dl:+.2f}, beyond ±{tol_lambda:.2f}")
     return (not why), why
 
 
@@ -237,8 +258,9 @@ def _seed_of(name):
 def paired(metrics, ref="ref"):
     """Paired differences knob − reference over the seeds both have: <knob>_seed_N is paired with
     seed_N (same packing and consolidated state), <knob> with ref.  dict knob -> dict(n, seeds,
-    d_c_kPa {δ: mean}, d_c_sd_kPa {δ: sd}, d_lambda30, d_lambda30_sd, d_strength_pct,
-    d_strength_sd_pct, cost_ratio); sd is the sample std of the paired differences (None with n=1)."""
+    d_c_kPa {δ: mean}, d_c_sd_kPa {δ: sd}, d_c_n {δ: seeds averaged}, d_lambda30, d_lambda30_sd,
+    d_lambda30_n, d_strength_pct, d_strength_sd_pct, cost_ratio); each mean is over the seeds
+    that measured that quantity; sd is the sample std of the paired differences (None with one)."""
     refs = {}
     groups = {}
     for k in metrics:
@@ -259,19 +281,21 @@ def paired(metrics, ref="ref"):
             if not v:
                 return None, None
             return float(np.mean(v)), (float(np.std(v, ddof=1)) if len(v) > 1 else None)
-        dc, dcs = {}, {}
+        dc, dcs, nc = {}, {}, {}
         for d in DELTAS_C:
-            mu, sd = stats(diffs(lambda m, d=d: m["c_kPa"].get(d)))
+            v = diffs(lambda m, d=d: m["c_kPa"].get(d))
+            mu, sd = stats(v)
             if mu is not None:
-                dc[d], dcs[d] = mu, sd
-        lam, lam_sd = stats(diffs(lambda m: m["lambda30"]))
+                dc[d], dcs[d], nc[d] = mu, sd, len(v)
+        vl = diffs(lambda m: m["lambda30"])
+        lam, lam_sd = stats(vl)
         st = [100 * (metrics[by_seed[sd]]["strength_kPa"] - metrics[refs[sd]]["strength_kPa"])
               / metrics[refs[sd]]["strength_kPa"] for sd in seeds
               if metrics[by_seed[sd]]["strength_kPa"] is not None and metrics[refs[sd]]["strength_kPa"]]
         stm, sts = stats(st)
         costs = [metrics[by_seed[sd]]["cost_ratio"] for sd in seeds if metrics[by_seed[sd]]["cost_ratio"]]
-        out[base] = dict(n=len(seeds), seeds=seeds, d_c_kPa=dc, d_c_sd_kPa=dcs, d_lambda30=lam,
-                         d_lambda30_sd=lam_sd, d_strength_pct=stm, d_strength_sd_pct=sts,
+        out[base] = dict(n=len(seeds), seeds=seeds, d_c_kPa=dc, d_c_sd_kPa=dcs, d_c_n=nc, d_lambda30=lam,
+                         d_lambda30_sd=lam_sd, d_lambda30_n=len(vl), d_strength_pct=stm, d_strength_sd_pct=sts,
                          cost_ratio=float(np.mean(costs)) if costs else None)
     return out
 
@@ -283,12 +307,14 @@ def reference_c0(metrics, ref="ref"):
 
 
 def choose(metrics, ref="ref", tol_c=TOL_C_FRACTION, tol_lambda=TOL_LAMBDA):
-    """The cheapest setting no costlier than the reference that passes (:func:`passes`);
-    the reference itself when no cheaper one does.  A knob run with several seeds is judged on
+    """The cheapest setting cheaper than the reference (cost ratio < 1) that passes (:func:`passes`);
+    the reference itself when none does.  A knob run with several seeds is judged on
     its paired differences averaged over the seeds (:func:`paired`), a knob with one seed on
     its single difference.  The c tolerance is tol_c × the reference's c(0°) averaged over its
     seeds.  Returns (name, verdicts) where verdicts maps every candidate knob with a cost to
-    (passes, reasons, cost_ratio, n_seeds)."""
+    (passes, reasons, cost_ratio, n_seeds), n_seeds being the fewest seeds behind any judged
+    quantity.  λ(30°) enters whether or not its plateau was flagged stabilised (the table
+    marks a drifting one with *)."""
     c_ref0 = reference_c0(metrics, ref)
     if c_ref0 is None:
         raise ValueError("the reference has no c(0°): it needs calib and d0 cases")
@@ -298,7 +324,8 @@ def choose(metrics, ref="ref", tol_c=TOL_C_FRACTION, tol_lambda=TOL_LAMBDA):
         if p["cost_ratio"] is None:
             continue
         ok, why = passes(p, c_ref0, tol_c, tol_lambda)
-        verdicts[k] = (ok, why, p["cost_ratio"], p["n"])
+        n_judged = min([p["d_c_n"].get(0.0, 0), p["d_c_n"].get(45.0, 0), p["d_lambda30_n"]])
+        verdicts[k] = (ok, why, p["cost_ratio"], n_judged)
     cheaper = sorted((v[2], k) for k, v in verdicts.items() if v[0] and v[2] < 1.0)
     return (cheaper[0][1] if cheaper else ref), verdicts
 
@@ -357,7 +384,7 @@ def frontier_plot(metrics, spread, path, ref="ref"):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.5))
-    c_ref0 = abs(metrics[ref]["c_kPa"].get(0.0) or math.nan)
+    c_ref0 = abs(reference_c0(metrics, ref) or math.nan)
     for k, m in metrics.items():
         x = m["cost_ratio"]
         if x is None or k == ref:
@@ -424,7 +451,7 @@ def markdown(metrics, spread, rate, chosen, verdicts, ref="ref"):
         lam = _f(m["lambda30"], ".2f") + ("" if m["lambda30_stabilised"] in (None, True) else "*")
         verdict = "reference" if k == ref else (
             "–" if k not in verdicts else ("**pass**" if verdicts[k][0] else "no: " + "; ".join(verdicts[k][1]))
-            + ("" if verdicts[k][3] == 1 else f" (paired, {verdicts[k][3]} seeds)"))
+            + ("" if verdicts[k][3] <= 1 else f" (paired means over {verdicts[k][3]} seeds)"))
         calib = "" if m["calib_from"] in ("own", None) else " (ref calib)"
         out.append(
             f"| {k} | {ov} | {len(m['cases'])}{calib} | {_f(m['strength_kPa'], '.1f')} | "
@@ -499,10 +526,24 @@ def main(argv=None):
     if REFERENCE not in settings:
         print(f"error: no reference setting (folder {REFERENCE!r}) in {args.folder!r}", file=sys.stderr)
         return 2
+    pending = sorted(k for k, rs in settings.items() if not rs.complete())
+    if REFERENCE in pending:
+        print(f"error: the reference setting {os.path.join(args.folder, REFERENCE)!r} has no complete case yet",
+              file=sys.stderr)
+        return 2
+    metrics, unusable = {}, []
+    for k, rs in settings.items():
+        if k in pending:
+            continue
+        borrow = k != REFERENCE and _seed_of(k)[0].startswith(FILL_NEUTRAL)
+        try:
+            metrics[k] = setting_metrics(rs, settings[REFERENCE] if borrow else None)
+        except ValueError as exc:
+            unusable.append(f"{k} ({exc})")
+    if REFERENCE not in metrics:
+        print(f"error: the reference setting is unusable: {'; '.join(unusable)}", file=sys.stderr)
+        return 2
     try:
-        pending = sorted(k for k, rs in settings.items() if not rs.complete())
-        metrics = {k: setting_metrics(rs, settings[REFERENCE]) for k, rs in settings.items()
-                   if k not in pending}
         compare(metrics)
         chosen, verdicts = choose(metrics)
     except ValueError as exc:
@@ -514,6 +555,8 @@ def main(argv=None):
     table = markdown(metrics, spread, rate, chosen, verdicts)
     if pending:
         table += "\n\nNo complete case yet (not run, running or failed): " + ", ".join(pending) + "."
+    if unusable:
+        table += "\n\nLeft out, their outputs cannot be read: " + "; ".join(unusable) + "."
     lb = link_backend(args.folder)
     if lb:
         table += "\n\n" + link_markdown(lb)

@@ -237,7 +237,11 @@ def _read_case(root, name, kind, delta, sigma3):
         # a run recorded under another strength definition (older runs: the raw largest
         # record): its failure point is recomputed from series.csv, so that every run is
         # read with the one definition of bagmodel/strength.py
-        f = failure_state(case.series, STRAIN_WINDOW) if case.series is not None else {}
+        try:
+            f = failure_state(case.series, STRAIN_WINDOW) if case.series is not None else {}
+        except (KeyError, ValueError) as exc:
+            return Case(status="failed", message=f"series.csv cannot give the failure point: {exc}",
+                        summary=summary, **base)
         if f:
             f.pop("failure_index")
             case.summary = dict(summary, **f, strength_recomputed_from_series=True)

@@ -20,7 +20,11 @@ it on are averaged separately; next to the break the window is one-sided).  The
 failure record i and its kind follow the rule of
 :func:`bagmodel.records.failure_point` applied to q̄: "bag_break" at the largest q̄
 before the first break when q̄ never exceeds it from the break on, otherwise "peak"
-at the largest q̄.  Every quantity at failure (σ1, σ3, T of each bag, ε_v)
+at the largest q̄.  (``failure_point`` counts the record of the first break with the
+pre-break records; here it opens the post-break segment, since its interval mean
+already holds the break.)  At a segment's ends the window is one-sided, half as
+wide, so a curve still rising into a break or at the end of the run is averaged
+over 0.5 % there.  Every quantity at failure (σ1, σ3, T of each bag, ε_v)
 is the running mean over the same window at ε_i, so they belong to one state.
 The raw largest deviator is kept beside it (``strength_peak_raw_kPa``).
 

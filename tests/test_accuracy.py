@@ -131,3 +131,30 @@ def test_seed_repeats_are_paired_with_the_reference_seed(study):
     chosen, verdicts = A.choose(m)
     assert chosen == "rate_x2" and verdicts["rate_x2"][3] == 2
     assert "rate_x2_seed_2" not in verdicts and "seed_2" not in verdicts
+
+
+def test_a_nan_is_never_a_measurement():
+    ok, why = A.passes(dict(d_c_kPa={0.0: 1.0, 45.0: float("nan")}, d_lambda30=float("nan")), 40.0)
+    assert not ok and why == ["c(45°) not measured", "λ(30°) not measured"]
+
+
+def test_reference_without_a_complete_case_is_one_line_exit_2(tmp_path, capsys):
+    (tmp_path / "ref" / "d0_s100").mkdir(parents=True)          # running: no summary yet
+    assert A.main([str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "has no complete case yet" in err[0]
+
+
+def test_only_fill_neutral_knobs_borrow_the_reference_calibration(study, capsys):
+    import shutil
+    T = {0: 10000.0, 30: 5000.0, 45: 2000.0}
+    shutil.rmtree(os.path.join(study, "dt_0.8", "calib_s100"))        # changes the fill: no c
+    write_setting(study, "bag_particles_x1.5", {0: 41.0}, T, steps=1100)
+    shutil.rmtree(os.path.join(study, "bag_particles_x1.5", "calib_s100"))   # borrows ref's
+    assert A.main([study]) == 0
+    data = json.load(open(os.path.join(study, "accuracy.json")))
+    s = data["settings"]
+    assert s["dt_0.8"]["c_kPa"] == {} and s["dt_0.8"]["calib_from"] is None
+    assert "c(0°) not measured" in data["verdicts"]["dt_0.8"]["reasons"]
+    assert s["bag_particles_x1.5"]["calib_from"] == "ref"
+    assert s["bag_particles_x1.5"]["c_kPa"]["0"] == pytest.approx(41.0, rel=1e-9)
