@@ -110,9 +110,9 @@ ACC_SIGMA3 ?= 100
 ACC_DIR    := $(RESULTS)/accuracy
 ACC_REF_SET := --set loading_rate_m_per_s=0.25
 ACC_SETTINGS := ref rate_half rate_x2 seed_2 seed_3 dt_0.25 damping_0.10 bag_particles_x1.5 bag_density_1 \
-                rate_x2_seed_2 rate_x2_seed_3
-# cheaper candidates for `fast`, run after the link-backend comparison
-ACC_CANDIDATES := size_2 dt_0.7
+                rate_x2_seed_2 rate_x2_seed_3 rate_half_seed_2 rate_half_seed_3 size_2
+# run after the link-backend comparison
+ACC_LAST := dt_0.7
 ACC_SET_ref :=
 ACC_SET_rate_half := --set loading_rate_m_per_s=0.125
 ACC_SET_rate_x2 := --set loading_rate_m_per_s=0.5
@@ -124,6 +124,8 @@ ACC_SET_bag_particles_x1.5 := --set geometry.bag_particles=480
 ACC_SET_bag_density_1 := --set bag_density_scale=1.0
 ACC_SET_rate_x2_seed_2 := --set loading_rate_m_per_s=0.5 --seed 2
 ACC_SET_rate_x2_seed_3 := --set loading_rate_m_per_s=0.5 --seed 3
+ACC_SET_rate_half_seed_2 := --set loading_rate_m_per_s=0.125 --seed 2
+ACC_SET_rate_half_seed_3 := --set loading_rate_m_per_s=0.125 --seed 3
 ACC_SET_size_2 := --set size_scale=2.0
 ACC_SET_dt_0.7 := --set dt_safety=0.7
 C := calib_s$(ACC_SIGMA3)
@@ -139,11 +141,13 @@ ACC_CASES_bag_particles_x1.5 := $(call D,0)
 ACC_CASES_bag_density_1 := $(call D,0)
 ACC_CASES_rate_x2_seed_2 := $(ACC_CASES_rate_x2)
 ACC_CASES_rate_x2_seed_3 := $(ACC_CASES_rate_x2)
+ACC_CASES_rate_half_seed_2 := $(call D,0) $(C)
+ACC_CASES_rate_half_seed_3 := $(call D,0) $(C)
 ACC_CASES_size_2 := $(C) $(call D,0) $(call D,30) $(call D,45)
 ACC_CASES_dt_0.7 := $(C) $(call D,0) $(call D,30) $(call D,45)
 acc_targets = $(foreach s,$(1),$(foreach c,$(ACC_CASES_$(s)),$(ACC_DIR)/$(s)/$(c)/summary.json))
 ACC_TARGETS := $(call acc_targets,$(ACC_SETTINGS))
-ACC_CAND_TARGETS := $(call acc_targets,$(ACC_CANDIDATES))
+ACC_LAST_TARGETS := $(call acc_targets,$(ACC_LAST))
 
 acc_setting = $(word 1,$(subst /, ,$(1)))
 acc_case    = $(word 2,$(subst /, ,$(1)))
@@ -166,7 +170,7 @@ $(ACC_LINKS):
 	  > $(@D)/stdout.log 2>&1 || { echo "link-backend comparison failed: see $(@D)/stdout.log"; exit 1; }
 
 .PHONY: accuracy accuracy-runs
-accuracy-runs: $(ACC_TARGETS) $(ACC_LINKS) $(ACC_CAND_TARGETS)
+accuracy-runs: $(ACC_TARGETS) $(ACC_LINKS) $(ACC_LAST_TARGETS)
 accuracy: setup
 	@$(MAKE) --no-print-directory -k accuracy-runs; status=$$?; \
 	$(PY) -m analysis.accuracy $(ACC_DIR) --doc docs/accuracy-speed.md || status=$$?; exit $$status

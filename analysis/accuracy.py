@@ -215,14 +215,19 @@ def seed_spread(metrics, ref="ref"):
 
 def rate_convergence(metrics, tol_pct=TOL_RATE_STRENGTH_PCT, ref="ref", half=RATE_HALF):
     """Halving the loading rate at the reference: Δ strength (%) at δ = 0 against tol_pct, and
-    Δc(δ) (kPa) where both have it.  None when either run is missing."""
+    Δc(δ) (kPa) where both have it.  With seed repeats (rate_half_seed_N) the differences are the
+    paired means over the seeds (:func:`paired`), with their sample std.  None when either run
+    is missing."""
     if half not in metrics or metrics[half]["strength_kPa"] is None or metrics[ref]["strength_kPa"] is None:
         return None
     h = metrics[half]
-    d = h["d_strength_pct"]
-    return dict(d_strength_pct=d, tol_pct=tol_pct, converged=bool(abs(d) < tol_pct),
+    p = paired(metrics, ref).get(half)
+    d = p["d_strength_pct"] if p and p["d_strength_pct"] is not None else h["d_strength_pct"]
+    return dict(d_strength_pct=d, d_strength_sd_pct=p["d_strength_sd_pct"] if p else None,
+                n_seeds=p["n"] if p else 1, tol_pct=tol_pct, converged=bool(abs(d) < tol_pct),
                 d_strength_raw_pct=h["d_strength_raw_pct"],
-                d_c_kPa=h["d_c_kPa"], inertial_number_ref=metrics[ref]["inertial_number"],
+                d_c_kPa=p["d_c_kPa"] if p else h["d_c_kPa"], d_c_sd_kPa=p["d_c_sd_kPa"] if p else {},
+                inertial_number_ref=metrics[ref]["inertial_number"],
                 inertial_number_half=h["inertial_number"])
 
 
@@ -479,12 +484,17 @@ def markdown(metrics, spread, rate, chosen, verdicts, ref="ref"):
         out.append(f"Seed spread over {n} packings at the reference settings (mean ± sample std): "
                    + "; ".join(parts) + ".")
     if rate:
+        sd = rate.get("d_strength_sd_pct")
+        dcs = rate.get("d_c_sd_kPa") or {}
         out.append(f"Rate convergence: halving the loading rate at the reference (I {_f(rate['inertial_number_ref'], '.2g')}"
                    f" → {_f(rate['inertial_number_half'], '.2g')}) changes the strength at δ = 0 by "
-                   f"{rate['d_strength_pct']:+.1f} % against a tolerance of {rate['tol_pct']:g} %: "
+                   f"{rate['d_strength_pct']:+.1f} %" + ("" if sd is None else f" ± {sd:.1f} %")
+                   + (f" (paired mean over {rate['n_seeds']} seeds)" if rate["n_seeds"] > 1 else " (one seed)")
+                   + f" against a tolerance of {rate['tol_pct']:g} %: "
                    + ("**converged**" if rate["converged"] else "**not converged**")
-                   + f" (the raw largest record: {_f(rate['d_strength_raw_pct'], '+.1f')} %)."
-                   + "".join(f" Δc({d:g}°) = {v:+.1f} kPa." for d, v in sorted(rate["d_c_kPa"].items())))
+                   + f" (the raw largest record, seed 1: {_f(rate['d_strength_raw_pct'], '+.1f')} %)."
+                   + "".join(f" Δc({d:g}°) = {v:+.1f}" + ("" if dcs.get(d) is None else f" ± {dcs[d]:.1f}") + " kPa."
+                             for d, v in sorted(rate["d_c_kPa"].items())))
     pairs = paired(metrics, ref)
     multi = {k: p for k, p in pairs.items() if p["n"] > 1}
     if multi:
