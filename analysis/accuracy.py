@@ -414,21 +414,16 @@ def frontier_plot(metrics, spread, path, ref="ref"):
     if spread and "c0_kPa" in spread:
         a1.axhspan(0, 100 * spread["c0_kPa"]["std"] / c_ref0, color="0.88",
                    label="seed sd of c(0°)", zorder=0)
-    a1.set_xlabel("cost: body-steps of the δ = 0 case / reference")
-    a1.set_ylabel("difference from the reference (%)")
-    a1.set_xscale("log")
-    a1.set_ylim(bottom=0)
-    a1.legend(fontsize=7)
-    a1.grid(alpha=0.3)
     a2.axhline(TOL_LAMBDA, color="k", ls="--", lw=0.8, label="λ tolerance")
     if spread and "lambda30" in spread:
         a2.axhspan(0, spread["lambda30"]["std"], color="0.88", label="seed sd of λ(30°)", zorder=0)
-    a2.set_xlabel("cost: body-steps of the δ = 0 case / reference")
-    a2.set_ylabel("|Δλ(30°)|")
-    a2.set_xscale("log")
-    a2.set_ylim(bottom=0)
-    a2.legend(fontsize=7)
-    a2.grid(alpha=0.3)
+    for ax, ylabel in ((a1, "difference from the reference (%)"), (a2, "|Δλ(30°)|")):
+        ax.set_xlabel("cost: body-steps of the δ = 0 case / reference")
+        ax.set_ylabel(ylabel)
+        ax.set_xscale("log")
+        ax.set_ylim(bottom=0)
+        ax.legend(fontsize=7)
+        ax.grid(alpha=0.3)
     fig.suptitle("Accuracy against cost, one knob at a time (x: seed repeats)")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
