@@ -110,7 +110,8 @@ ACC_SIGMA3 ?= 100
 ACC_DIR    := $(RESULTS)/accuracy
 ACC_REF_SET := --set loading_rate_m_per_s=0.25
 ACC_SETTINGS := ref rate_half rate_x2 seed_2 seed_3 dt_0.25 damping_0.10 bag_particles_x1.5 bag_density_1 \
-                rate_x2_seed_2 rate_x2_seed_3 rate_half_seed_2 rate_half_seed_3 size_2
+                rate_x2_seed_2 rate_x2_seed_3 rate_half_seed_2 rate_half_seed_3 \
+                bag_density_1_seed_2 bag_density_1_seed_3 size_2
 # run after the link-backend comparison
 ACC_LAST := dt_0.7
 ACC_SET_ref :=
@@ -126,6 +127,8 @@ ACC_SET_rate_x2_seed_2 := --set loading_rate_m_per_s=0.5 --seed 2
 ACC_SET_rate_x2_seed_3 := --set loading_rate_m_per_s=0.5 --seed 3
 ACC_SET_rate_half_seed_2 := --set loading_rate_m_per_s=0.125 --seed 2
 ACC_SET_rate_half_seed_3 := --set loading_rate_m_per_s=0.125 --seed 3
+ACC_SET_bag_density_1_seed_2 := --set bag_density_scale=1.0 --seed 2
+ACC_SET_bag_density_1_seed_3 := --set bag_density_scale=1.0 --seed 3
 ACC_SET_size_2 := --set size_scale=2.0
 ACC_SET_dt_0.7 := --set dt_safety=0.7
 C := calib_s$(ACC_SIGMA3)
@@ -138,7 +141,9 @@ ACC_CASES_seed_3 := $(call D,0) $(C) $(call D,30) $(call D,45)
 ACC_CASES_dt_0.25 := $(call D,0) $(C)
 ACC_CASES_damping_0.10 := $(call D,0) $(C)
 ACC_CASES_bag_particles_x1.5 := $(call D,0)
-ACC_CASES_bag_density_1 := $(call D,0)
+ACC_CASES_bag_density_1 := $(call D,0) $(call D,30) $(call D,45)
+ACC_CASES_bag_density_1_seed_2 := $(call D,0)
+ACC_CASES_bag_density_1_seed_3 := $(call D,0)
 ACC_CASES_rate_x2_seed_2 := $(ACC_CASES_rate_x2)
 ACC_CASES_rate_x2_seed_3 := $(ACC_CASES_rate_x2)
 ACC_CASES_rate_half_seed_2 := $(call D,0) $(C)

@@ -11,7 +11,7 @@ holding the cases that setting needs at one confining stress σ3 (normally 100 k
 ``ref`` is the reference setting; ``seed_*`` repeat it with other packing seeds and
 give the statistical spread; every other folder moves one knob.  A setting without its
 own calibration (a knob that does not touch the fill: bag particles, bag density)
-borrows the reference's.
+borrows that of the reference run with the same seed (``ref`` or ``seed_N``).
 
 Quantities per setting (SI inside, kPa and N/m in the outputs):
 
@@ -133,7 +133,7 @@ def setting_metrics(rs, ref_rs=None):
     calib = _case_summary(rs, None, s3)
     calib_from = "own"
     if calib is None and ref_rs is not None:
-        calib, calib_from = _case_summary(ref_rs, None, s3), "ref"
+        calib, calib_from = _case_summary(ref_rs, None, s3), os.path.basename(os.path.normpath(ref_rs.root))
     if calib is None:
         calib_from = None
     m = dict(sigma3_kPa=s3, calib_from=calib_from, phi_fill_deg=None,
@@ -452,7 +452,7 @@ def markdown(metrics, spread, rate, chosen, verdicts, ref="ref"):
         verdict = "reference" if k == ref else (
             "–" if k not in verdicts else ("**pass**" if verdicts[k][0] else "no: " + "; ".join(verdicts[k][1]))
             + ("" if verdicts[k][3] <= 1 else f" (paired means over {verdicts[k][3]} seeds)"))
-        calib = "" if m["calib_from"] in ("own", None) else " (ref calib)"
+        calib = "" if m["calib_from"] in ("own", None) else f" ({m['calib_from']} calib)"
         out.append(
             f"| {k} | {ov} | {len(m['cases'])}{calib} | {_f(m['strength_kPa'], '.1f')} | "
             f"{_f(m['d_strength_pct'], '+.1f')} | {_f(m['strength_peak_raw_kPa'], '.1f')} | "
@@ -540,9 +540,12 @@ def main(argv=None):
     for k, rs in settings.items():
         if k in pending:
             continue
-        borrow = k != REFERENCE and _seed_of(k)[0].startswith(FILL_NEUTRAL)
+        base, seed = _seed_of(k)
+        # a fill-neutral knob borrows the calibration of the reference run with its own seed
+        lender = REFERENCE if seed == 1 else f"seed_{seed}"
+        borrow = base != REFERENCE and base.startswith(FILL_NEUTRAL) and lender in settings
         try:
-            metrics[k] = setting_metrics(rs, settings[REFERENCE] if borrow else None)
+            metrics[k] = setting_metrics(rs, settings[lender] if borrow else None)
         except ValueError as exc:
             unusable.append(f"{k} ({exc})")
     if REFERENCE not in metrics:

@@ -158,3 +158,20 @@ def test_only_fill_neutral_knobs_borrow_the_reference_calibration(study, capsys)
     assert "c(0°) not measured" in data["verdicts"]["dt_0.8"]["reasons"]
     assert s["bag_particles_x1.5"]["calib_from"] == "ref"
     assert s["bag_particles_x1.5"]["c_kPa"]["0"] == pytest.approx(41.0, rel=1e-9)
+
+
+def test_fill_neutral_seed_repeat_borrows_the_same_seed_calibration(study):
+    """bag_density_1_seed_2 has no calib: it takes seed_2's (a weaker fill here), not ref's."""
+    import shutil
+    T = {0: 10000.0, 30: 5000.0, 45: 2000.0}
+    write_setting(study, "seed_2", {0: 46.0, 30: 21.0, 45: 7.0}, T, steps=1000)
+    s1f = 0.9 * KP * 100.0                             # seed 2's fill: 10 % weaker in sigma1
+    write_case(os.path.join(study, "seed_2"), "calib_s100", 100.0, s1f - 100.0, 0.0)
+    write_setting(study, "bag_density_1_seed_2", {0: 46.0}, T, steps=1300)
+    shutil.rmtree(os.path.join(study, "bag_density_1_seed_2", "calib_s100"))
+    assert A.main([study]) == 0
+    s = json.load(open(os.path.join(study, "accuracy.json")))["settings"]
+    assert s["bag_density_1_seed_2"]["calib_from"] == "seed_2"
+    assert s["bag_density_1_seed_2"]["c_kPa"]["0"] == pytest.approx(s["seed_2"]["c_kPa"]["0"], rel=1e-9)
+    assert s["seed_2"]["phi_fill_deg"] == pytest.approx(s["bag_density_1_seed_2"]["phi_fill_deg"])
+    assert s["seed_2"]["phi_fill_deg"] < s["ref"]["phi_fill_deg"] - 1.0   # ... from seed_2, not ref
