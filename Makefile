@@ -99,7 +99,8 @@ paper: setup
 
 # ---------------------------------------------------------------- accuracy map
 # One knob at a time around the reference (docs/accuracy-speed.md): ACC_PRESET with
-# ACC_REF_SET, i.e. `fast` at half its loading rate.  Each setting is a folder
+# ACC_REF_SET, i.e. `fast` (0.25 m/s; the map was run when `fast` was at 0.5 m/s, with
+# ACC_REF_SET = --set loading_rate_m_per_s=0.25, the same parameters).  Each setting is a folder
 # $(ACC_DIR)/<setting>/ holding the cases it needs at σ3 = ACC_SIGMA3: calib_s<σ3>
 # (the fill alone, which gives φ of that setting), d<δ>_s<σ3> (bagged).  c(δ) follows
 # from the bagged and the fill strengths (analysis/accuracy.py).  Settings that
@@ -108,7 +109,7 @@ paper: setup
 ACC_PRESET ?= fast
 ACC_SIGMA3 ?= 100
 ACC_DIR    := $(RESULTS)/accuracy
-ACC_REF_SET := --set loading_rate_m_per_s=0.25
+ACC_REF_SET :=
 ACC_SETTINGS := ref rate_half rate_x2 seed_2 seed_3 dt_0.25 damping_0.10 bag_particles_x1.5 bag_density_1 \
                 rate_x2_seed_2 rate_x2_seed_3 rate_half_seed_2 rate_half_seed_3 \
                 bag_density_1_seed_2 bag_density_1_seed_3 size_2

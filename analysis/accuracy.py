@@ -73,12 +73,13 @@ def single_stress_cohesion(sigma1_bag, sigma3_bag, kp):
 
 
 def flat_parameters(summary):
-    """The run's settings as one flat dict: ``numerics.*``, ``bag.*``, ``geometry.*`` and ``seed``."""
+    """The run's settings as one flat dict: ``numerics.*``, ``bag.*``, ``geometry.*`` and ``seed``
+    (a preset's free-text description is left out: it is not a setting)."""
     out = {}
     p = (summary or {}).get("parameters") or {}
     for part in ("numerics", "bag", "geometry"):
         for k, v in (p.get(part) or {}).items():
-            if not isinstance(v, (dict, list)):
+            if not isinstance(v, (dict, list)) and k != "description":
                 out[f"{part}.{k}"] = v
     if summary and "seed" in summary:
         out["seed"] = summary["seed"]
