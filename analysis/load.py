@@ -233,10 +233,10 @@ def _read_case(root, name, kind, delta, sigma3):
     elif not msg:
         msg = f"summary status {status!r}"
     case = Case(status=status, message=msg, summary=summary, **base)
-    if case.ok and summary.get("strength_window_eps1") != STRAIN_WINDOW:
-        # a run recorded under another strength definition (older runs: the raw largest
-        # record): its failure point is recomputed from series.csv, so that every run is
-        # read with the one definition of bagmodel/strength.py
+    if case.ok:
+        # the failure point is always recomputed from series.csv, so that every run, also one
+        # recorded under an older definition (the raw largest record, or an earlier version
+        # of bagmodel/strength.py), is read with the one definition of bagmodel/strength.py
         try:
             f = failure_state(case.series, STRAIN_WINDOW) if case.series is not None else {}
         except (KeyError, ValueError) as exc:
@@ -244,7 +244,9 @@ def _read_case(root, name, kind, delta, sigma3):
                         summary=summary, **base)
         if f:
             f.pop("failure_index")
-            case.summary = dict(summary, **f, strength_recomputed_from_series=True)
+            changed = not math.isclose(float(summary.get("strength_kPa") or math.nan), f["strength_kPa"],
+                                       rel_tol=1e-12)
+            case.summary = dict(summary, **f, strength_recomputed_from_series=changed)
     return case
 
 

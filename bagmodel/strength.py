@@ -24,7 +24,10 @@ at the largest q̄.  (``failure_point`` counts the record of the first break wit
 pre-break records; here it opens the post-break segment, since its interval mean
 already holds the break.)  At a segment's ends the window is one-sided, half as
 wide, so a curve still rising into a break or at the end of the run is averaged
-over 0.5 % there.  Every quantity at failure (σ1, σ3, T of each bag, ε_v)
+over 0.5 % there.  A record whose window holds fewer than half the records of a
+full window (the median count) cannot be the failure point: a link that breaks
+at the last record or two leaves a post-break segment too short to average, and
+the failure is then the bag break.  Every quantity at failure (σ1, σ3, T of each bag, ε_v)
 is the running mean over the same window at ε_i, so they belong to one state.
 The raw largest deviator is kept beside it (``strength_peak_raw_kPa``).
 
@@ -59,11 +62,29 @@ def running_mean(eps1, values, window=STRAIN_WINDOW):
         raise ValueError("eps1 must be non-decreasing")
     if window == 0 or e.size == 0:
         return v.copy()
-    half = 0.5 * window + 1e-12           # strains that round-off puts on the window's edge are in
-    lo = np.searchsorted(e, e - half, side="left")
-    hi = np.searchsorted(e, e + half, side="right")
+    lo, hi = _window_bounds(e, window)
     c = np.concatenate([[0.0], np.cumsum(v)])
     return (c[hi] - c[lo]) / (hi - lo)
+
+
+def _window_bounds(e, window):
+    half = 0.5 * window + 1e-12           # strains that round-off puts on the window's edge are in
+    return np.searchsorted(e, e - half, side="left"), np.searchsorted(e, e + half, side="right")
+
+
+def _eligible(e, window, split):
+    """Records whose window, clipped to its segment, holds at least half the records of a full
+    window (the median count): a post-break segment of one or two records, or the first records
+    after a break, cannot set the strength with an unsmoothed value."""
+    n = e.size
+    segs = [(0, n)] if split is None or split <= 0 or split >= n else [(0, split), (split, n)]
+    counts = np.empty(n, int)
+    for a, b in segs:
+        lo, hi = _window_bounds(e[a:b], window)
+        counts[a:b] = hi - lo
+    if window == 0:
+        return np.ones(n, bool)
+    return counts >= max(1, int(np.median(counts)) // 2)
 
 
 def _segment_mean(eps1, values, window, split):
@@ -95,10 +116,15 @@ def failure_state(series, window=STRAIN_WINDOW):
     first = np.flatnonzero(brk > brk[0])
     split = int(first[0]) if first.size else None
     qs = _segment_mean(e, q, window, split)
-    i, kind = int(np.argmax(qs)), "peak"
+    ok = _eligible(e, window, split)
+    if not ok.any():
+        ok[:] = True
+    qe = np.where(ok, qs, -np.inf)
+    i, kind = int(np.argmax(qe)), "peak"
     if split is not None:
-        ipre = int(np.argmax(qs[:split]))
-        if qs[split:].max() <= qs[ipre]:
+        pre = qe[:split] if np.isfinite(qe[:split]).any() else qs[:split]
+        ipre = int(np.argmax(pre))
+        if qe[split:].max() <= pre[ipre]:
             i, kind = ipre, "bag_break"
     j, _ = failure_point(q, brk)
     out = dict(strength_kPa=float(qs[i]), failure=kind, eps1_at_failure=float(e[i]), failure_index=int(i),

@@ -111,3 +111,17 @@ def test_older_runs_are_read_with_the_same_definition(tmp_path):
     assert c.summary["strength_kPa"] == pytest.approx(S.failure_state(cols)["strength_kPa"])
     assert c.summary["strength_peak_raw_kPa"] == pytest.approx(q.max())
     assert c.summary["sigma1_at_failure_kPa"] == pytest.approx(c.summary["strength_kPa"] + 100.0)
+
+
+def test_a_break_at_the_last_record_is_a_bag_break_not_an_unsmoothed_peak():
+    """A link breaks at the last record, on a spike: the one-record post-break segment cannot
+    set the strength; failure is the bag break at the pre-break running-mean peak."""
+    e = np.arange(0, 0.15 + 1e-12, 0.0005)
+    q = smooth_curve(e)
+    q[-1] += 150.0
+    brk = np.zeros_like(e)
+    brk[-1] = 1
+    f = S.failure_state(series(e, q, brk))
+    assert f["failure"] == "bag_break"
+    assert f["strength_kPa"] == pytest.approx(200.0 - 2.0e4 * 0.01 ** 2 / 12, abs=0.05)
+    assert f["eps1_at_failure"] == pytest.approx(0.08, abs=0.001)
