@@ -385,15 +385,27 @@ def link_markdown(lb):
 
 
 def frontier_plot(metrics, spread, path, ref="ref"):
-    """Error against cost: |Δ strength|, |Δc(0°)| (% of the reference) and |Δλ(30°)|."""
+    """Error against cost: |Δ strength|, |Δc(0°)|, |Δc(45°)| (% of the reference c(0°)) and
+    |Δλ(30°)|; a knob with seed repeats is drawn at its paired means, the reference's own seed
+    repeats (x) show the packing spread."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.5))
     c_ref0 = abs(reference_c0(metrics, ref) or math.nan)
+    pairs = paired(metrics, ref)
+    points = {}
     for k, m in metrics.items():
+        base, seed = _seed_of(k)
+        if base == ref and seed != 1:
+            points[k] = m                    # a packing repeat of the reference: the spread
+        elif base != ref and seed == 1:      # a knob: its paired seed means where it has seeds
+            p = pairs.get(base)
+            points[k] = dict(m, **{q: p[q] for q in ("d_strength_pct", "d_c_kPa", "d_lambda30")}) \
+                if p and p["n"] > 1 else m
+    for k, m in points.items():
         x = m["cost_ratio"]
-        if x is None or k == ref:
+        if x is None:
             continue
         mk = "x" if k.startswith("seed_") else "o"
         pts = [(m["d_strength_pct"], "C0"),
