@@ -463,7 +463,8 @@ def markdown(metrics, spread, rate, chosen, verdicts, ref="ref"):
         dc = m["d_c_kPa"]
         lam = _f(m["lambda30"], ".2f") + ("" if m["lambda30_stabilised"] in (None, True) else "*")
         verdict = "reference" if k == ref else (
-            "–" if k not in verdicts else ("**pass**" if verdicts[k][0] else "no: " + "; ".join(verdicts[k][1]))
+            "–" if k not in verdicts else (("**pass**" if verdicts[k][2] < 1.0 else "within tolerance, but costlier")
+                                           if verdicts[k][0] else "no: " + "; ".join(verdicts[k][1]))
             + ("" if verdicts[k][3] <= 1 else f" (paired means over {verdicts[k][3]} seeds)"))
         calib = "" if m["calib_from"] in ("own", None) else f" ({m['calib_from']} calib)"
         out.append(
