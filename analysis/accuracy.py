@@ -373,14 +373,15 @@ def link_backend(root):
 def link_markdown(lb):
     w = lb["window_eps1"] or ("?", "?")
     out = [f"Link backend, paired: each variant sheared from the same consolidated reference state, δ = 0, "
-           f"in one process (`{os.path.basename(lb['file'])}`; window means over ε1 {w[0]}–{w[1]}).", "",
+           f"in one process (`{os.path.basename(lb['file'])}`; window means over ε1 {w[0]}–{w[1]}). "
+           "Step cost: `make bench` (docs/benchmarks.md).", "",
            "| links | strength (kPa) | Δ (%) | failure | T at failure (N/m) | Δ (%) | Δ mean deviator (%) "
-           "| Δ mean T (%) | shear wall / Python |",
-           "|---|---|---|---|---|---|---|---|---|"]
+           "| Δ mean T (%) |",
+           "|---|---|---|---|---|---|---|---|"]
     for r in lb["rows"]:
         out.append(f"| {r['label']} | {r['strength_kPa']:.1f} | {r['d_strength_pct']:+.1f} | {r['failure']} | "
                    f"{r['T_N_per_m']:.0f} | {r['d_T_pct']:+.1f} | {r['d_mean_deviator_pct']:+.1f} | "
-                   f"{r['d_mean_T_pct']:+.1f} | {_f(r['shear_wall_ratio'], '.2f')} |")
+                   f"{r['d_mean_T_pct']:+.1f} |")
     return "\n".join(out)
 
 

@@ -8,7 +8,9 @@ soil's response.  Measured on the ``fast`` scene at δ = 0°, σ3 = 100 kPa
 (docs/accuracy-speed.md): two shears of one consolidated state that differ by a
 1e-9 m shift of one disc differ by 3.4 % in the raw peak but by 1.0 % in the peak
 of the running mean over 1 % of ε1; halving the loading rate moved the raw peak by
-−9.5 % and the smoothed one by +1 %.
+−9.5 % and the smoothed one by +1.5 %.  (Smoothing does not remove the chaotic
+divergence of the failure path itself: at 0.25 m/s the same 1e-9 m test differs by
+9 %, the two shears breaking a link at different strains.)
 
 So the strength is taken on the running mean over a window of axial strain
 (``STRAIN_WINDOW``, a fraction; 0.01 = 1 %), centred on each record:
