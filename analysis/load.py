@@ -243,7 +243,11 @@ def _read_case(root, name, kind, delta, sigma3):
             return Case(status="failed", message=f"series.csv cannot give the failure point: {exc}",
                         summary=summary, **base)
         if f:
-            f.pop("failure_index")
+            i = f.pop("failure_index")
+            for key, col in (("inertial_number", "inertial_number"),
+                             ("unbalanced_force_at_failure", "unbalanced_force")):
+                if col in case.series:                   # raw values at the failure record
+                    f[key] = float(case.series[col][i])
             changed = not math.isclose(float(summary.get("strength_kPa") or math.nan), f["strength_kPa"],
                                        rel_tol=1e-12)
             case.summary = dict(summary, **f, strength_recomputed_from_series=changed)

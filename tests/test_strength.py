@@ -100,7 +100,8 @@ def test_older_runs_are_read_with_the_same_definition(tmp_path):
     q = smooth_curve(e)
     q[50] += 60.0
     cols = dict(eps1=e, deviator_kPa=q, broken_links=np.zeros_like(e), sigma1_kPa=q + 100,
-                sigma3_kPa=np.full_like(e, 100.0), T_mid_N_per_m=np.full_like(e, 5000.0))
+                sigma3_kPa=np.full_like(e, 100.0), T_mid_N_per_m=np.full_like(e, 5000.0),
+                inertial_number=1e-4 * (1 + e))
     write_csv(os.path.join(folder, "series.csv"), cols)
     old = dict(status="complete", delta_deg=0, sigma3_kPa=100, strength_kPa=float(q.max()),
                eps1_at_failure=0.05, failure="peak")
@@ -111,6 +112,8 @@ def test_older_runs_are_read_with_the_same_definition(tmp_path):
     assert c.summary["strength_kPa"] == pytest.approx(S.failure_state(cols)["strength_kPa"])
     assert c.summary["strength_peak_raw_kPa"] == pytest.approx(q.max())
     assert c.summary["sigma1_at_failure_kPa"] == pytest.approx(c.summary["strength_kPa"] + 100.0)
+    i = S.failure_state(cols)["failure_index"]
+    assert c.summary["inertial_number"] == pytest.approx(1e-4 * (1 + e[i]))   # at the new failure record
 
 
 def test_a_break_at_the_last_record_is_a_bag_break_not_an_unsmoothed_peak():
