@@ -26,14 +26,12 @@ sys.path.insert(0, os.path.join(ROOT, "yade_scripts"))
 
 import native_links as nl  # noqa: E402
 from yade import O, Vector3  # noqa: E402
-from yade.wrapper import (ViscElMat, ForceResetter, InsertionSortCollider,  # noqa: E402
-                          Bo1_Sphere_Aabb, InteractionLoop, Ig2_Sphere_Sphere_ScGeom,
-                          Ip2_ViscElMat_ViscElMat_ViscElPhys, Law2_ScGeom_ViscElPhys_Basic,
-                          NewtonIntegrator, PyRunner, WirePhys)
+from yade.wrapper import ViscElMat, WirePhys  # noqa: E402
 
 from bagmodel.geometry import bag_outline  # noqa: E402
 from bagmodel.links import link_forces  # noqa: E402
 
+from link_scene import link_engines  # noqa: E402
 from link_law_constants import DT, ETA, K, MASS, P, R, RHO, STRENGTH, T  # noqa: E402,F401
 L0 = 5 * R
 DIR = np.array([math.cos(math.radians(30)), math.sin(math.radians(30))])
@@ -51,15 +49,7 @@ def build(points, rests, dynamic=False, vel=None, bags=None, eta=ETA):
     bags = bags or [list(range(len(ids)))]
     links = ya.BagLinks([[ids[j] for j in b] for b in bags], rests, K, eta, STRENGTH)
     ya.register("bag_links", links)
-    O.engines = [
-        ForceResetter(),
-        InsertionSortCollider([Bo1_Sphere_Aabb()]),
-        InteractionLoop([Ig2_Sphere_Sphere_ScGeom()], [Ip2_ViscElMat_ViscElMat_ViscElPhys()],
-                        [Law2_ScGeom_ViscElPhys_Basic()]),
-        PyRunner(command="_soilbag_objects['bag_links'].step()", iterPeriod=1, initRun=True,
-                 label="bagLinkEngine"),
-        NewtonIntegrator(damping=0.0, gravity=(0, 0, 0)),
-    ]
+    O.engines = link_engines(label="bagLinkEngine")
     O.dt = DT
     return ids, links
 

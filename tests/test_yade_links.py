@@ -34,15 +34,13 @@ ya = pytest.importorskip(
     reason="YADE cannot be imported (needs the Debian yade package and /usr/bin/python3)")
 
 from yade import O, Vector3  # noqa: E402
-from yade.wrapper import (ViscElMat, ForceResetter, InsertionSortCollider,  # noqa: E402
-                          Bo1_Sphere_Aabb, InteractionLoop, Ig2_Sphere_Sphere_ScGeom,
-                          Ip2_ViscElMat_ViscElMat_ViscElPhys, Law2_ScGeom_ViscElPhys_Basic,
-                          NewtonIntegrator, PyRunner)
+from yade.wrapper import ViscElMat, PyRunner  # noqa: E402
 
 from bagmodel import contacts as ct  # noqa: E402
 from bagmodel.geometry import bag_outline  # noqa: E402
 from bagmodel.links import chain_indices, link_forces  # noqa: E402
 
+from link_scene import link_engines  # noqa: E402
 from link_law_constants import DT, ETA, K, MASS, P, R, RHO, STRENGTH, T  # noqa: E402,F401
 L0 = 5 * R                                  # rest length > 2R: no contact
 SLACK = 1.0                                 # rest length no link here ever reaches
@@ -69,14 +67,7 @@ def build(points, rest, dynamic=True, vel=None, k=K, eta=ETA, strength=STRENGTH,
         bags, rest = [list(range(len(ids)))], [np.asarray(rest, float)]
     links = ya.BagLinks([[ids[j] for j in b] for b in bags], rest, k, eta, strength)
     ya.register("bag_links", links)
-    O.engines = [
-        ForceResetter(),
-        InsertionSortCollider([Bo1_Sphere_Aabb()]),
-        InteractionLoop([Ig2_Sphere_Sphere_ScGeom()], [Ip2_ViscElMat_ViscElMat_ViscElPhys()],
-                        [Law2_ScGeom_ViscElPhys_Basic()]),
-        PyRunner(command="_soilbag_objects['bag_links'].step()", iterPeriod=1, initRun=True),
-        NewtonIntegrator(damping=0.0, gravity=(0, 0, 0)),
-    ]
+    O.engines = link_engines()
     O.dt = dt
     return ids, links
 

@@ -22,14 +22,12 @@ ya = pytest.importorskip(
     reason="YADE cannot be imported (needs the Debian yade package and /usr/bin/python3)")
 
 from yade import O, Vector3  # noqa: E402
-from yade.wrapper import (ViscElMat, ForceResetter, InsertionSortCollider,  # noqa: E402
-                          Bo1_Sphere_Aabb, InteractionLoop, Ig2_Sphere_Sphere_ScGeom,
-                          Ip2_ViscElMat_ViscElMat_ViscElPhys, Law2_ScGeom_ViscElPhys_Basic,
-                          NewtonIntegrator, PyRunner)
+from yade.wrapper import ViscElMat  # noqa: E402
 
 from bagmodel.geometry import bag_outline  # noqa: E402
 from bagmodel.links import link_forces  # noqa: E402
 
+from link_scene import link_engines  # noqa: E402
 from link_law_constants import DT, ETA, K, MASS, P, R, RHO, STRENGTH, T  # noqa: E402,F401
 
 
@@ -67,14 +65,7 @@ def three_bags(seed=3):
     links = ya.BagLinks([[ids[j] for j in b] for b in bags], rests, K, ETA, 1.2e3)
     links.intact[[5, 6, 700, 1300]] = False
     ya.register("bag_links", links)
-    O.engines = [
-        ForceResetter(),
-        InsertionSortCollider([Bo1_Sphere_Aabb()]),
-        InteractionLoop([Ig2_Sphere_Sphere_ScGeom()], [Ip2_ViscElMat_ViscElMat_ViscElPhys()],
-                        [Law2_ScGeom_ViscElPhys_Basic()]),
-        PyRunner(command="_soilbag_objects['bag_links'].step()", iterPeriod=1, initRun=True),
-        NewtonIntegrator(damping=0.0, gravity=(0, 0, 0)),
-    ]
+    O.engines = link_engines()
     O.dt = DT
     return ids, links
 
