@@ -104,6 +104,11 @@ def bag_outline(n_points, width, height, corner_radius):
     return out, total / n_points
 
 
+def outline_perimeter(width, height, corner_radius):
+    """Length (m) of a rounded-rectangle outline: 2(B + H) − (8 − 2π) r_c."""
+    return 2.0 * (width + height) - (8.0 - 2.0 * np.pi) * corner_radius
+
+
 def rotation(delta_deg):
     """2x2 rotation matrix by delta (degrees, counter-clockwise)."""
     t = np.radians(delta_deg)
@@ -210,11 +215,47 @@ class SpecimenLayout:
     area_fraction_bag: float      # disc area / area enclosed by the outline
     area_fraction_fill: float     # fill disc area / fill region area
     rsa_failed: int
+    bag_area_fraction_of_specimen: float = 0.0   # area enclosed by the outlines / W H
 
 
 def stack_centres(n_bags, pitch):
     """Centres (stack frame, m) of n_bags bags stacked along y with a given pitch."""
     return np.array([[0.0, (k - (n_bags - 1) / 2.0) * pitch] for k in range(n_bags)]).reshape(-1, 2)
+
+
+STACK_BAGS = 3       # the paper's specimen: three bags (Fig. 7)
+
+
+def stack_pitch(geom):
+    """Distance (m) between the centres of neighbouring bags of the stack."""
+    return geom.bag_height + geom.bag_particle_diameter * 1.05
+
+
+def stack_outlines(geom, n_bags, delta_deg):
+    """Bag-particle centres (list of (n_bp, 2) arrays, m) of n_bags bags rotated by delta."""
+    R = rotation(delta_deg)
+    local, _ = bag_outline(geom.bag_particles, geom.bag_width, geom.bag_height, geom.corner_radius)
+    return [local @ R.T + c for c in stack_centres(n_bags, stack_pitch(geom)) @ R.T]
+
+
+def fitted_box(geom, delta_deg, n_bags=STACK_BAGS):
+    """(width, height) in m of the specimen of paper Fig. 7 at inclination delta.
+
+    The walls stand at the bounding box of the rotated stack of three bags (the
+    outer edges of its bag particles) plus ``geom.wall_clearance_m`` on every side.
+    The unbagged calibration (n_bags = 0) uses the box of the three-bag stack, so
+    fill and soilbags are tested in the same box.
+    """
+    pts = np.concatenate(stack_outlines(geom, n_bags or STACK_BAGS, delta_deg))
+    ext = np.abs(pts).max(axis=0) + geom.bag_particle_diameter / 2.0 + geom.wall_clearance
+    return 2.0 * float(ext[0]), 2.0 * float(ext[1])
+
+
+def specimen_box(geom, delta_deg, n_bags=STACK_BAGS):
+    """(width, height) in m between the walls: fitted (Fig. 7) or the fixed square."""
+    if geom.specimen == "square":
+        return geom.specimen_width, geom.specimen_height
+    return fitted_box(geom, delta_deg, n_bags)
 
 
 def build_specimen(geom, n_bags, delta_deg, seed, with_fill=True):
@@ -223,15 +264,16 @@ def build_specimen(geom, n_bags, delta_deg, seed, with_fill=True):
     geom: a :class:`bagmodel.parameters.Geometry`.  The stack of bags (touching
     along their long sides) is rotated by delta about the specimen centre, so the
     short axis of every bag makes the angle delta with the vertical σ1 (paper
-    Fig. 3).  Interior discs: ``geom.discs_per_bag`` per bag; fill: as many discs
-    as the fill region takes at ``geom.fill_area_fraction``.
+    Fig. 3).  The walls: :func:`specimen_box`.  Interior discs:
+    ``geom.discs_per_bag`` per bag; fill: as many discs as the fill region takes at
+    ``geom.fill_area_fraction``.
     """
     rng = np.random.default_rng(seed)
-    W, Hs = geom.specimen_width, geom.specimen_height
+    W, Hs = specimen_box(geom, delta_deg, n_bags)
     rb = geom.bag_particle_diameter / 2.0
     s = geom.growth_start
     R = rotation(delta_deg)
-    pitch = geom.bag_height + geom.bag_particle_diameter * 1.05
+    pitch = stack_pitch(geom)
     centres = stack_centres(n_bags, pitch) @ R.T
     local_outline, _ = bag_outline(geom.bag_particles, geom.bag_width, geom.bag_height,
                                    geom.corner_radius)
@@ -288,11 +330,12 @@ def build_specimen(geom, n_bags, delta_deg, seed, with_fill=True):
     return SpecimenLayout(width=W, height=Hs, bags=tuple(bags), fill=fill_xy, fill_radii=fill_r,
                           bag_particle_radius=rb, growth_start=s,
                           area_fraction_bag=(disc_area_bags / (enclosed * n_bags)) if n_bags else 0.0,
-                          area_fraction_fill=frac_fill, rsa_failed=failed)
+                          area_fraction_fill=frac_fill, rsa_failed=failed,
+                          bag_area_fraction_of_specimen=enclosed * n_bags / (W * Hs))
 
 
 def bags_fit(geom, n_bags, delta_deg):
-    """True if the rotated stack of bags fits inside the walls with geom.min_clearance."""
+    """True if the rotated stack of bags fits inside the square box with geom.min_clearance."""
     R = rotation(delta_deg)
     pitch = geom.bag_height + geom.bag_particle_diameter * 1.05
     corners = []

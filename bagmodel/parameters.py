@@ -15,6 +15,11 @@ import tomllib
 from dataclasses import dataclass, fields
 
 PRESETS_FILE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "presets.toml")
+SPECIMENS = ("fitted", "square")
+# keys of earlier presets files, and what replaced them
+_RENAMED = {
+    "loading_rate_m_per_s": "loading is an axial strain rate: set axial_strain_rate_per_s (1/s)",
+}
 PAIRS = ("particle_particle", "bag_bag", "particle_bag", "particle_wall", "bag_wall")
 
 
@@ -33,6 +38,8 @@ class Geometry:
     size_exponent: float
     bag_particles: int
     bag_particle_diameter_m: float
+    specimen: str
+    wall_clearance_m: float
     specimen_width_m: float
     specimen_height_m: float
     min_clearance_m: float
@@ -50,6 +57,7 @@ class Geometry:
     specimen_width = property(lambda s: s.specimen_width_m)
     specimen_height = property(lambda s: s.specimen_height_m)
     min_clearance = property(lambda s: s.min_clearance_m)
+    wall_clearance = property(lambda s: s.wall_clearance_m)
 
 
 @dataclass(frozen=True)
@@ -73,10 +81,32 @@ class Contacts:
 
 
 @dataclass(frozen=True)
+class BagMaterial:
+    """The bag as a material ([bag] of the presets file), per metre of thickness.
+
+    T = J ε + C dε/dt along the bag (tension only), breaking at the tensile strength.
+    """
+    axial_stiffness_N_per_m: float   # J: tension per unit strain (N/m per m thickness)
+    axial_damping_N_s_per_m: float   # C: tension per unit strain rate (N s/m per m thickness)
+    tensile_strength_N_per_m: float  # tension (N/m per m thickness) at which a link breaks
+    filling_pressure_Pa: float       # a bag is filled until its discs press on it this hard
+
+
+@dataclass(frozen=True)
 class BagLaw:
-    link_kn: float                   # N/m/m
-    link_eta_n: float                # N s/m/m
-    tensile_strength_N_per_m: float  # link force (per m thickness) at which a link breaks
+    """The bag law as the scene applies it, after the preset's numerics.
+
+    One link of rest length L0 is a spring k = J/L0 and a dashpot η = C/L0 (per
+    unit thickness): a chain of such links stretched uniformly carries
+    T = k ΔL = J ΔL/L0 whatever L0 the preset's bag-particle count gives.
+    """
+    axial_stiffness_N_per_m: float   # J as used = [bag] J x bag_stiffness_scale
+    axial_damping_N_s_per_m: float   # C as used = [bag] C x damping_scale
+    tensile_strength_N_per_m: float
+    filling_pressure_Pa: float
+    link_rest_length_m: float        # nominal L0 = outline perimeter / bag particles
+    link_kn: float                   # J / L0, N/m/m
+    link_eta_n: float                # C / L0, N s/m/m
 
 
 @dataclass(frozen=True)
@@ -86,9 +116,10 @@ class Numerics:
     bag_density_scale: float
     damping_scale: float
     stiffness_scale: float
+    bag_stiffness_scale: float
     dt_safety: float
     dt_s: float
-    loading_rate_m_per_s: float
+    axial_strain_rate_per_s: float
     eps1_max: float
     record_every: int
     checkpoint_every_records: int
@@ -110,9 +141,10 @@ class Preset:
     name: str
     geometry: Geometry        # after coarsening
     contacts: Contacts        # after stiffness/damping scaling
-    bag: BagLaw               # after stiffness/damping scaling
+    bag: BagLaw               # the link law as used (J/L0, C/L0 after the numerics)
     numerics: Numerics
     table1: Contacts          # the paper's values, unscaled, for the record
+    bag_material: BagMaterial  # [bag] as written, unscaled, for the record
 
     def as_dict(self):
         return dataclasses.asdict(self)
@@ -124,9 +156,12 @@ _RANGES = {
     "bag_density_scale": (0.0, 1e4, True, False),
     "damping_scale": (0.0, 10.0, False, False),
     "stiffness_scale": (0.0, 10.0, True, False),
+    "bag_stiffness_scale": (0.0, 1.0, True, False),
+    "axial_strain_rate_per_s": (0.0, 100.0, True, False),
+    "wall_clearance_m": (0.0, 1.0, False, False),
+    "filling_pressure_Pa": (0.0, 1e7, True, False),
     "dt_safety": (0.0, 1.5, True, False),
     "dt_s": (0.0, 1e-3, False, False),
-    "loading_rate_m_per_s": (0.0, 100.0, True, False),
     "eps1_max": (0.0, 0.5, True, False),
     "prep_local_damping": (0.0, 0.95, False, False),
     "unbalanced_tol": (0.0, 1.0, True, False),
@@ -162,7 +197,7 @@ def _check_value(where, key, value, typ):
             if bad:
                 lb, rb = ("(" if lo_open else "["), (")" if hi_open else "]")
                 raise ParameterError(f"{name}={value} is outside the accepted range {lb}{lo}, {hi}{rb}")
-        elif key in ("ks", "eta_n", "eta_s"):
+        elif key in ("ks", "eta_n", "eta_s", "axial_damping_N_s_per_m"):
             if value < 0:
                 raise ParameterError(f"{name}={value} must be >= 0")
         elif value <= 0:
@@ -216,8 +251,9 @@ def load_preset(name, path=PRESETS_FILE, overrides=None):
 
     Coarsening by ``size_scale`` k: disc and bag-particle diameters x k, discs per
     bag / k², bag particles / k (the gap between bag particles keeps its ratio to
-    the smallest disc).  ``stiffness_scale`` multiplies every k (contacts and links),
-    ``damping_scale`` every η.
+    the smallest disc).  ``stiffness_scale`` multiplies every contact k,
+    ``damping_scale`` every η.  The bag keeps its axial stiffness J and strength
+    (:func:`bag_law`).
     """
     raw = read_presets(path)
     presets = raw.get("presets", {})
@@ -243,18 +279,23 @@ def load_preset(name, path=PRESETS_FILE, overrides=None):
                                      f"(accepted: {', '.join('bag.' + b for b in sorted(bag_table))})")
             bag_table[key] = float(v) if isinstance(v, int) else v
             continue
+        if k in _RENAMED:
+            raise ParameterError(f"override {k}={v!r}: {k} is no longer a preset key; {_RENAMED[k]}")
         if k not in table:
             raise ParameterError(f"override {k}={v!r}: {k} is not a preset key "
                                  f"(accepted: {', '.join(sorted(table))})")
         if isinstance(table[k], float) and isinstance(v, int):
             v = float(v)
         table[k] = v
+    for k in table:
+        if k in _RENAMED:
+            raise ParameterError(f"presets.{name}.{k}: {k} is no longer a preset key; {_RENAMED[k]}")
     num = _build(Numerics, table, f"presets.{name}")
     if num.servo not in ("pi", "tsc"):
         raise ParameterError(f"presets.{name}.servo={num.servo!r} is not accepted (accepted: pi, tsc)")
     geom = _build(Geometry, raw["geometry"], "geometry")
     table1 = _build(Contacts, raw["contacts"], "contacts")
-    bag = _build(BagLaw, bag_table, "bag")
+    material = _build(BagMaterial, bag_table, "bag")
     k = num.size_scale
     geom = dataclasses.replace(
         geom,
@@ -267,11 +308,33 @@ def load_preset(name, path=PRESETS_FILE, overrides=None):
         table_g = dataclasses.asdict(geom)
         table_g.update(geom_overrides)
         geom = _build(Geometry, table_g, "geometry (with overrides)")
+    if geom.specimen not in SPECIMENS:
+        raise ParameterError(f"geometry.specimen={geom.specimen!r} is not accepted "
+                             f"(accepted: {', '.join(SPECIMENS)})")
     fs, fd = num.stiffness_scale, num.damping_scale
     scaled = {p: dataclasses.replace(getattr(table1, p), kn=getattr(table1, p).kn * fs,
                                      ks=getattr(table1, p).ks * fs,
                                      eta_n=getattr(table1, p).eta_n * fd,
                                      eta_s=getattr(table1, p).eta_s * fd) for p in PAIRS}
     contacts = Contacts(density_kg_per_m3=table1.density_kg_per_m3, **scaled)
-    bag = dataclasses.replace(bag, link_kn=bag.link_kn * fs, link_eta_n=bag.link_eta_n * fd)
-    return Preset(name=name, geometry=geom, contacts=contacts, bag=bag, numerics=num, table1=table1)
+    bag = bag_law(material, geom, num)
+    return Preset(name=name, geometry=geom, contacts=contacts, bag=bag, numerics=num, table1=table1,
+                  bag_material=material)
+
+
+def bag_law(material, geom, num):
+    """The link law of a preset: k = J/L0, η = C/L0 with L0 = outline perimeter / bag particles.
+
+    J and the strength are the bag's: ``stiffness_scale`` (contacts), ``size_scale``
+    (which sets L0) and density scaling leave them unchanged.  Only the separately
+    named ``bag_stiffness_scale`` softens J (a speed knob the accuracy map must
+    measure); ``damping_scale`` scales C as it scales every dashpot.
+    """
+    from .geometry import outline_perimeter
+    L0 = outline_perimeter(geom.bag_width_m, geom.bag_height_m, geom.corner_radius_m) / geom.bag_particles
+    J = material.axial_stiffness_N_per_m * num.bag_stiffness_scale
+    C = material.axial_damping_N_s_per_m * num.damping_scale
+    return BagLaw(axial_stiffness_N_per_m=J, axial_damping_N_s_per_m=C,
+                  tensile_strength_N_per_m=material.tensile_strength_N_per_m,
+                  filling_pressure_Pa=material.filling_pressure_Pa,
+                  link_rest_length_m=L0, link_kn=J / L0, link_eta_n=C / L0)

@@ -140,6 +140,20 @@ class BagLinks:
         self.prev_pos = None
         self.tension_sum = np.zeros(len(self.rest))
         self.n_sum = 0
+        self.tension_max = 0.0
+
+    def take_max_tension(self):
+        """Largest link tension (N/m) of any link at any step since the last call (then reset).
+
+        A link breaks when its tension passes the strength, so a run whose largest
+        tension stays below S would run identically with any strength above S."""
+        m = self.tension_max
+        self.tension_max = 0.0
+        return float(m)
+
+    def slack(self):
+        """Number of intact links that carry no tension (slack or compressed) at this step."""
+        return int(((self.tension <= 0.0) & self.intact).sum())
 
     def take_mean_tension(self):
         """Mean link tension of each bag (N/m) averaged over the steps since the last call."""
@@ -238,8 +252,13 @@ class BagLinks:
         self.tension = tension
         self.tension_sum += tension
         self.n_sum += 1
+        if tension.size:
+            mx = tension.max()
+            if mx > self.tension_max:
+                self.tension_max = mx
         if new.any():
             self.new_breaks += int(new.sum())
+            self.tension_max = max(self.tension_max, float(np.max(self.strength)))
         self._add_forces(fx, fy)
 
     def _add_forces(self, fx, fy):
@@ -265,7 +284,7 @@ class BagLinks:
         return {"intact": self.intact.copy(), "active": self.active,
                 "prev_pos": None if self.prev_pos is None else self.prev_pos.copy(),
                 "tension": self.tension.copy(), "tension_sum": self.tension_sum.copy(),
-                "n_sum": self.n_sum, "new_breaks": self.new_breaks}
+                "n_sum": self.n_sum, "new_breaks": self.new_breaks, "tension_max": self.tension_max}
 
     def restore(self, state):
         self.intact = np.asarray(state["intact"], bool).copy()
@@ -275,6 +294,7 @@ class BagLinks:
         self.tension_sum = np.asarray(state["tension_sum"]).copy()
         self.n_sum = int(state["n_sum"])
         self.new_breaks = int(state["new_breaks"])
+        self.tension_max = float(state.get("tension_max", 0.0))
 
 
 def register(name, obj):

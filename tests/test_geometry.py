@@ -236,7 +236,7 @@ def test_specimen_fill_and_no_overlap(delta):
     g = SMOKE
     rb = sp.bag_particle_radius
     W, H = sp.width, sp.height
-    assert (W, H) == (g.specimen_width, g.specimen_height)
+    assert (W, H) == G.fitted_box(g, delta)
     r = sp.fill_radii
     assert len(sp.fill) == len(r) > 0
     # fill discs at final radius inside the walls ...
@@ -244,8 +244,13 @@ def test_specimen_fill_and_no_overlap(delta):
     # ... and outside every bag, clear of its bag particles
     for bag in sp.bags:
         assert np.all(sdf(sp.fill, bag, delta) >= r + rb)
-    # the fill reaches its target area fraction (within 5 % of it)
-    assert sp.area_fraction_fill == pytest.approx(g.fill_area_fraction, rel=0.05)
+    # the fill reaches its target area fraction (within 5 % of it) where the gaps are
+    # wide (30°, 45°); in the 2 cm gaps of the 0° and 90° boxes the smoke discs
+    # (10-40 mm) cannot reach it and the fill is densified by growth and consolidation
+    if delta in (30, 45):
+        assert sp.area_fraction_fill == pytest.approx(g.fill_area_fraction, rel=0.05)
+    else:
+        assert 0.4 < sp.area_fraction_fill <= g.fill_area_fraction * 1.05
     # no two discs (bags and fill together) overlap at the placement radius
     xy = np.vstack([b.discs for b in sp.bags] + [sp.fill])
     rr = sp.growth_start * np.concatenate([b.disc_radii for b in sp.bags] + [r])
@@ -255,10 +260,57 @@ def test_specimen_fill_and_no_overlap(delta):
     gap = np.hypot(dx, dy) - (rr[:, None] + rr[None, :])
     np.fill_diagonal(gap, np.inf)
     assert gap.min() >= 0.0
-    # bag particles inside the walls with the clearance bags_fit promises
+    # bag particles inside the walls with the fitted clearance
     allbp = np.vstack([b.outline for b in sp.bags])
-    assert np.all(np.abs(allbp[:, 0]) + rb + g.min_clearance <= W / 2 + 1e-12)
-    assert np.all(np.abs(allbp[:, 1]) + rb + g.min_clearance <= H / 2 + 1e-12)
+    assert np.all(np.abs(allbp[:, 0]) + rb + g.wall_clearance <= W / 2 + 1e-12)
+    assert np.all(np.abs(allbp[:, 1]) + rb + g.wall_clearance <= H / 2 + 1e-12)
+
+
+# ---------------------------------------------------------------- the fitted specimen (paper Fig. 7)
+
+@pytest.mark.parametrize("name", ["smoke", "fast", "paper"])
+@pytest.mark.parametrize("delta", [0, 30, 45, 90])
+def test_fitted_box_clears_rotated_stack_by_the_clearance(name, delta):
+    """Each wall stands exactly wall_clearance_m from the outermost bag-particle edge.
+
+    Reference: the extreme bag particles of the rotated stack found by brute force
+    over the outline points (1e-12 m)."""
+    g = GEOMS[name]
+    W, H = G.fitted_box(g, delta)
+    sp = G.build_specimen(g, N_BAGS, delta, seed=1, with_fill=False)
+    assert (sp.width, sp.height) == (W, H)
+    pts = np.vstack([b.outline for b in sp.bags])
+    rb = g.bag_particle_diameter / 2
+    gaps = [W / 2 - (pts[:, 0].max() + rb), W / 2 + (pts[:, 0].min() - rb),
+            H / 2 - (pts[:, 1].max() + rb), H / 2 + (pts[:, 1].min() - rb)]
+    # symmetric stack: every wall's gap is the clearance (1e-12 m; the stack is centred)
+    np.testing.assert_allclose(gaps, g.wall_clearance, atol=1e-12)
+
+
+def test_fitted_box_hand_values():
+    # delta = 0, paper geometry: width B + d_bp + 2 c = 0.4 + 0.0009 + 0.04;
+    # height 3 H + 2 x 1.05 d_bp (pitch) + d_bp + 2 c = 0.3 + 0.00189 + 0.0009 + 0.04
+    g = GEOMS["paper"]
+    W, H = G.fitted_box(g, 0)
+    assert W == pytest.approx(0.4409, abs=1e-9) and H == pytest.approx(0.34279, abs=1e-9)
+    # delta = 90 swaps the axes; delta = 45 is square
+    assert G.fitted_box(g, 90) == pytest.approx((H, W), abs=1e-9)
+    W45, H45 = G.fitted_box(g, 45)
+    assert W45 == pytest.approx(H45, rel=1e-12)
+
+
+def test_bag_area_fraction_of_specimen():
+    # delta = 0, fitted: 3 (B H - (4 - pi) rc^2) / (W H) with the box above
+    g = GEOMS["paper"]
+    sp = G.build_specimen(g, N_BAGS, 0, seed=1, with_fill=False)
+    enclosed = 0.4 * 0.1 - (4 - math.pi) * 0.01 ** 2
+    assert sp.bag_area_fraction_of_specimen == pytest.approx(3 * enclosed / (0.4409 * 0.34279), rel=1e-9)
+    assert 0.78 < sp.bag_area_fraction_of_specimen < 0.80
+    # the square box of the earlier design dilutes the bags to 37 %
+    import dataclasses
+    sq = G.build_specimen(dataclasses.replace(g, specimen="square"), N_BAGS, 0, seed=1, with_fill=False)
+    assert (sq.width, sq.height) == (0.57, 0.57)
+    assert sq.bag_area_fraction_of_specimen == pytest.approx(3 * enclosed / 0.57 ** 2, rel=1e-9)
 
 
 def test_specimen_reproducible_by_seed():

@@ -150,9 +150,55 @@ def test_stiffness_and_damping_scaling(name):
         assert got.eta_s == pytest.approx(raw["eta_s"] * fd, rel=1e-14)
         assert got.mu == raw["mu"]
     assert p.contacts.density_kg_per_m3 == RAW["contacts"]["density_kg_per_m3"]
-    assert p.bag.link_kn == pytest.approx(RAW["bag"]["link_kn"] * fs, rel=1e-14)
-    assert p.bag.link_eta_n == pytest.approx(RAW["bag"]["link_eta_n"] * fd, rel=1e-14)
+    # the bag is a material: stiffness_scale leaves J and the strength alone
+    assert p.bag.axial_stiffness_N_per_m == pytest.approx(RAW["bag"]["axial_stiffness_N_per_m"], rel=1e-14)
+    assert p.bag.link_kn * p.bag.link_rest_length_m == pytest.approx(
+        RAW["bag"]["axial_stiffness_N_per_m"], rel=1e-12)
+    assert p.bag.link_eta_n * p.bag.link_rest_length_m == pytest.approx(
+        RAW["bag"]["axial_damping_N_s_per_m"] * fd, rel=1e-12)
     assert p.bag.tensile_strength_N_per_m == RAW["bag"]["tensile_strength_N_per_m"]
+
+
+def test_bag_J_is_table1_on_the_paper_outline():
+    # Table 1 bag-bag k_n = 9e8 N/m/m on 480 links of L0 = perimeter/480 (2.0476 mm)
+    p = load_preset("paper")
+    per = 2 * (0.4 + 0.1) - (8 - 2 * math.pi) * 0.01
+    assert p.bag.link_rest_length_m == pytest.approx(per / 480, rel=1e-12)
+    assert p.bag.link_kn == pytest.approx(9.0e8, rel=1e-3)
+    assert p.bag.axial_stiffness_N_per_m == pytest.approx(1.84e6, rel=0.01)
+
+
+def test_bag_J_and_strength_do_not_change_with_numerical_knobs():
+    """J = k L0 and the strength are the same in every preset and under every
+    numerical override (contact stiffness, coarsening, bag-particle count, density)."""
+    ref = load_preset("paper").bag
+    variants = [load_preset(n) for n in ("tiny", "smoke", "fast", "paper")]
+    variants += [load_preset("fast", overrides=o) for o in (
+        {"stiffness_scale": 1.0}, {"stiffness_scale": 0.01}, {"size_scale": 3.0},
+        {"bag_density_scale": 1.0}, {"geometry.bag_particles": 777}, {"dt_safety": 0.25})]
+    for p in variants:
+        J = p.bag.link_kn * p.bag.link_rest_length_m
+        assert J == pytest.approx(ref.axial_stiffness_N_per_m, rel=1e-12), p.numerics
+        assert p.bag.tensile_strength_N_per_m == ref.tensile_strength_N_per_m
+    # the link k itself scales as 1/L0: fewer, longer links are softer springs
+    fast = load_preset("fast").bag
+    assert fast.link_kn / ref.link_kn == pytest.approx(ref.link_rest_length_m / fast.link_rest_length_m,
+                                                       rel=1e-12)
+    # only the separately named knob softens the bag
+    soft = load_preset("fast", overrides={"bag_stiffness_scale": 0.25}).bag
+    assert soft.axial_stiffness_N_per_m == pytest.approx(0.25 * ref.axial_stiffness_N_per_m, rel=1e-12)
+
+
+def test_renamed_loading_rate_is_refused_with_its_replacement():
+    with pytest.raises(ParameterError, match="axial_strain_rate_per_s"):
+        load_preset("fast", overrides={"loading_rate_m_per_s": 0.25})
+
+
+def test_specimen_kind_is_checked():
+    assert load_preset("fast").geometry.specimen == "fitted"
+    assert load_preset("fast", overrides={"geometry.specimen": "square"}).geometry.specimen == "square"
+    with pytest.raises(ParameterError, match=r"geometry.specimen='round'.*fitted, square"):
+        load_preset("fast", overrides={"geometry.specimen": "round"})
 
 
 def test_smoke_scaling_hand_values():
@@ -166,7 +212,8 @@ def test_overrides():
     p = load_preset("smoke", overrides={"stiffness_scale": 0.3, "damping_scale": 0.7, "dt_s": 1e-6})
     assert p.numerics.dt_s == 1e-6
     assert p.contacts.bag_wall.kn == pytest.approx(1.8e9 * 0.3, rel=1e-14)
-    assert p.bag.link_eta_n == pytest.approx(4.3e3 * 0.7, rel=1e-14)
+    assert p.bag.link_eta_n * p.bag.link_rest_length_m == pytest.approx(
+        RAW["bag"]["axial_damping_N_s_per_m"] * 0.7, rel=1e-12)
     with pytest.raises(ParameterError, match="bogus"):
         load_preset("smoke", overrides={"bogus": 1})
     with pytest.raises(ParameterError, match=r"dt_safety=2\.0"):
@@ -238,8 +285,9 @@ def test_non_positive_table1_stiffness(tmp_path, pair, value):
 def test_negative_shear_stiffness_and_zero_link_stiffness(tmp_path):
     msg = error_of(write(tmp_path, edit("contacts.particle_wall", "ks", "ks = -1.0")))
     assert "contacts.particle_wall.ks=-1.0" in msg and ">= 0" in msg
-    msg = error_of(write(tmp_path, edit("bag", "link_kn", "link_kn = 0.0")))
-    assert "bag.link_kn=0.0" in msg
+    msg = error_of(write(tmp_path, edit("bag", "axial_stiffness_N_per_m",
+                                        "axial_stiffness_N_per_m = 0.0")))
+    assert "bag.axial_stiffness_N_per_m=0.0" in msg
 
 
 def test_zero_shear_stiffness_is_accepted(tmp_path):

@@ -97,8 +97,11 @@ def make_parser():
     ap.add_argument("--vtk", action="store_true",
                     help="also write VTK files (spheres, contacts, walls) to <out>/vtk/ every 5 records, "
                          "for ParaView")
+    ap.add_argument("--allow-unsafe-dt", dest="allow_unsafe_dt", action="store_true",
+                    help="run a fast or paper case above 0.5 x the critical time step (refused "
+                         "otherwise: docs/stability.md); recorded in summary.json")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="override one numerical key of the preset (e.g. loading_rate_m_per_s=0.5); "
+                    help="override one numerical key of the preset (e.g. axial_strain_rate_per_s=0.2, bag.tensile_strength_N_per_m=9000, geometry.specimen=square); "
                          "repeatable; recorded in summary.json")
     return ap
 

@@ -40,8 +40,8 @@ COST_PER_BODY_STEP_S = 1.2e-6
 def estimate_cost(test, preset):
     """(steps, wall seconds) expected for the whole run: growth + consolidation + shear."""
     from yade import O
-    g, n = preset.geometry, preset.numerics
-    shear = n.eps1_max * g.specimen_height_m / (n.loading_rate_m_per_s * test.dt)
+    n = preset.numerics
+    shear = n.eps1_max / (n.axial_strain_rate_per_s * test.dt)
     steps = int(n.growth_steps + 0.5 * n.consolidation_max_steps + shear)
     return steps, steps * len(O.bodies) * COST_PER_BODY_STEP_S
 
@@ -171,6 +171,23 @@ def finished_summary(out):
     return s if isinstance(s, dict) and s.get("status") == "complete" else None
 
 
+# dt / dt_critical above which a physics preset is refused: the stability tests
+# (tests/test_stability.py, docs/stability.md) show 0.5 safe and 1.0 breaking links
+SAFE_DT_FRACTION = 0.5
+GUARDED_PRESETS = ("fast", "paper")
+
+
+def unsafe_dt_message(preset):
+    """The one-line refusal of a fast/paper run above the safe time step, or None."""
+    dt = ct.time_step(preset)
+    dtc, limiting = ct.critical_dt(preset)
+    if preset.name in GUARDED_PRESETS and dt > SAFE_DT_FRACTION * dtc * (1 + 1e-9):
+        return (f"dt={dt:.3g} s is {dt / dtc:.2f} x the critical step {dtc:.3g} s ({limiting}); preset "
+                f"{preset.name} accepts at most {SAFE_DT_FRACTION} x critical (docs/stability.md); "
+                f"pass --allow-unsafe-dt to run it anyway")
+    return None
+
+
 def estimate_only(args, preset):
     """--estimate: build the scene and print the time step and cost; the folder is not touched."""
     from scene import BiaxialTest
@@ -187,6 +204,10 @@ def estimate_only(args, preset):
 def run_case(args, preset):
     if getattr(args, "estimate", False):
         return estimate_only(args, preset)
+    msg = unsafe_dt_message(preset)
+    if msg and not getattr(args, "allow_unsafe_dt", False):
+        print(f"biaxial.py: error: {msg}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     done = finished_summary(args.out)
     if done is not None and not getattr(args, "rerun", False):
         if _same_case(done, args, preset):
@@ -270,7 +291,13 @@ def summarise(test, preset, args, status, message, wall):
              dt_s=getattr(test, "dt", None), wall_s=wall, git_rev=rev, git_dirty=dirty,
              threads=int(os.environ.get("OMP_NUM_THREADS", "1")),
              overrides=getattr(args, "overrides", {}), parameters=preset.as_dict(),
-             phase_steps=test.phase_steps, growth_scale=getattr(test, "growth_scale", None))
+             phase_steps=test.phase_steps, growth_scale=getattr(test, "growth_scale", None),
+             allow_unsafe_dt=bool(getattr(args, "allow_unsafe_dt", False)),
+             bag_axial_stiffness_N_per_m=preset.bag.axial_stiffness_N_per_m,
+             bag_tensile_strength_N_per_m=preset.bag.tensile_strength_N_per_m,
+             bag_link_kn_N_per_m2=preset.bag.link_kn, bag_link_rest_length_m=preset.bag.link_rest_length_m,
+             axial_strain_rate_per_s=preset.numerics.axial_strain_rate_per_s,
+             specimen=preset.geometry.specimen)
     if hasattr(test, "layout"):
         L = test.layout
         s["n_bodies"] = len(O.bodies)
@@ -280,6 +307,17 @@ def summarise(test, preset, args, status, message, wall):
         s["area_fraction_bag"] = L.area_fraction_bag
         s["area_fraction_fill"] = L.area_fraction_fill
         s["specimen_width_m"], s["specimen_height_m"] = L.width, L.height
+        s["bag_area_fraction_of_specimen"] = L.bag_area_fraction_of_specimen
+        ps = getattr(test, "prepared_state", None)
+        if ps:
+            s["prepared"] = ps
+            s["bag_area_fraction_after_preparation"] = ps["bag_area_fraction"]
+            s["fill_area_fraction_after_consolidation"] = ps["fill_area_fraction"]
+            s["T_start_of_shear_N_per_m"] = ps["T_start_N_per_m"]
+            s["slack_link_fraction_start_of_shear"] = ps["slack_link_fraction"]
+            if ps.get("bag_area_fraction_of_specimen") is not None:
+                s["bag_area_fraction_of_specimen"] = ps["bag_area_fraction_of_specimen"]
+        s["fill_frictionless_stage"] = getattr(test, "fill_state_frictionless", None)
         dtc, limiting = ct.critical_dt(preset)
         s["dt_critical_s"], s["dt_limited_by"] = dtc, limiting
         s["contact_pairs_used"] = ct.pair_table(preset.contacts, preset.geometry.thickness_m)
@@ -289,6 +327,14 @@ def summarise(test, preset, args, status, message, wall):
         s.update(f)
         s["failure"] = f["failure"] if status == "complete" else "blowup"
         s["broken_links_final"] = int(R["broken_links"][-1])
+        s["broken_links_at_failure"] = int(R["broken_links"][i])
+        if "T_link_max_N_per_m" in R and R["T_link_max_N_per_m"].size:
+            s["T_link_max_N_per_m"] = float(R["T_link_max_N_per_m"].max())
+            s["T_link_max_to_failure_N_per_m"] = float(R["T_link_max_N_per_m"][:i + 1].max())
+        if "slack_links" in R and s.get("n_bag_particles"):
+            k2 = int(np.searchsorted(R["eps1"], 0.02))
+            if k2 < R["eps1"].size:
+                s["slack_link_fraction_at_eps1_2pct"] = float(R["slack_links"][k2]) / s["n_bag_particles"]
         s["eps1_final"] = R["eps1"][-1]
         s["inertial_number"] = R["inertial_number"][i]
         s["inertial_number_max"] = R["inertial_number"].max()

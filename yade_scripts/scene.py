@@ -1,10 +1,13 @@
 """The biaxial test on stacked soilbags as a YADE scene (paper §4.3, DESIGN §1).
 
-``BiaxialTest`` builds the scene for one case and runs its phases: growth of the
-discs inside fixed bag outlines and walls, isotropic consolidation to σ3 with
-frictionless discs, friction restored, then shear: bottom wall fixed, top wall
-lowered at the preset's rate, side walls held at σ3 by YADE's
-TriaxialStressController.  Records follow the output contract (DESIGN §3).
+``BiaxialTest`` builds the scene for one case and runs its phases: the bags are
+made (their discs grow inside the fixed outlines to the bag's filling pressure),
+the fill grows around them inside the walls (fitted to the rotated stack, paper
+Fig. 7), the bags are released, the specimen is consolidated isotropically to σ3
+with frictionless discs until it is in equilibrium, friction is restored, then
+shear: bottom wall fixed, top wall lowered at the preset's axial strain rate,
+side walls held at σ3 by the PI wall servo (or YADE's TriaxialStressController
+with servo = "tsc").  Records follow the output contract of the README.
 """
 from __future__ import annotations
 
@@ -56,7 +59,8 @@ class BiaxialTest:
         self.records = {k: [] for k in (
             "step", "time_s", "eps1", "eps_v", "sigma1_kPa", "sigma3_kPa", "sigma3_left_kPa",
             "sigma3_right_kPa", "deviator_kPa", "T_mid_N_per_m", "broken_links",
-            "unbalanced_force", "inertial_number", "kinetic_energy_J")}
+            "unbalanced_force", "inertial_number", "kinetic_energy_J", "T_link_max_N_per_m",
+            "slack_links")}
         for k in range(self.n_bags):
             self.records[f"T_bag{k}_N_per_m"] = []
         self.profiles = []
@@ -165,8 +169,11 @@ class BiaxialTest:
             ya.register("servo", self.servo)
         self.links = None
         if self.n_bags:
+            # every link carries the bag's J and C: k_i = J/L0_i, η_i = C/L0_i (per unit thickness)
+            rest = np.concatenate([b.link_rest_length for b in self.layout.bags])
             self.links = ya.BagLinks(self.bag_particle_ids, [b.link_rest_length for b in self.layout.bags],
-                                     p.bag.link_kn * t, p.bag.link_eta_n * t,
+                                     p.bag.axial_stiffness_N_per_m * t / rest,
+                                     p.bag.axial_damping_N_s_per_m * t / rest,
                                      p.bag.tensile_strength_N_per_m * t)
             self.links.active = False
             ya.register("bag_links", self.links)
@@ -188,7 +195,8 @@ class BiaxialTest:
               "fill_ids", "bag_particle_ids", "records", "profiles", "phase_steps", "interior_paths",
               "growth_scale", "growth_pressure_kPa", "consolidation_error", "consolidation_unbalanced",
               "w0", "h0", "area0", "strain_rate", "shear_total", "shear_done", "next_profile",
-              "broken_at_start", "phase_done", "_d50")
+              "broken_at_start", "phase_done", "_d50", "prepared_state",
+              "fill_state_frictionless")
 
     def checkpoint_state(self):
         st = {k: getattr(self, k) for k in self._SAVED if hasattr(self, k)}
@@ -265,26 +273,41 @@ class BiaxialTest:
         return s1, F["left"] / (h * t), F["right"] / (h * t)
 
     def grow(self):
-        """Grow the discs from growth_start·r towards r, bag outlines and walls fixed, frictionless.
+        """Make the bags, then pack the fill around them (walls and bag outlines fixed, frictionless).
 
-        Each group (the interior of each bag, and the fill) grows by equal steps
-        until it reaches full size or its pressure on the fixed boundary exceeds
-        growth_stop_fraction x σ3 (10 kPa when unconfined): a jammed group stops
-        short of full size instead of being forced into large overlaps.  The final
-        scale of each group is reported (growth_scale in the summary).
+        Stage 1, the bags: the discs of every bag grow from growth_start·r towards r
+        inside its fixed outline until they press on it with the bag's own
+        filling_pressure_Pa ([bag]) or reach full size.  Nothing else touches a bag's
+        outline while it is filled, so a bag is made the same way whatever test it
+        goes into (σ3, δ, one or three bags, confined or not).  Stage 2, the fill:
+        the discs around the bags grow until their wall pressure passes
+        growth_stop_fraction x σ3 or they reach full size.  The final scale of each
+        group is reported (growth_scale in the summary).
         """
-        p = self.p.numerics
         self.set_friction(False)
+        groups = [("bag%d" % k, ids) for k, ids in enumerate(self.bag_disc_ids)]
+        scale = {g: self.layout.growth_start for g, _ in groups}
+        if groups:
+            self._grow_groups(groups, scale, self.p.bag.filling_pressure_Pa)
+        if self.fill_ids:
+            scale["fill"] = self.layout.growth_start
+            self._grow_groups([("fill", self.fill_ids)], scale,
+                              self.p.numerics.growth_stop_fraction * self.sigma3)
+        self.growth_scale = scale
+        self.growth_pressure_kPa = {g: self.group_pressure(g) / 1e3 for g in scale}
+        self.log("growth: final scale " + ", ".join(f"{g} {v:.3f}" for g, v in scale.items()) +
+                 "; boundary pressure " + ", ".join(f"{g} {v:.1f} kPa" for g, v in
+                                                    self.growth_pressure_kPa.items()))
+        self.check_sane("growth")
+
+    def _grow_groups(self, groups, scale, p_stop):
+        """Grow each group by 40 equal increments until its boundary pressure passes p_stop (Pa)."""
+        p = self.p.numerics
         n_inc = 40
         s0 = self.layout.growth_start
         t, rho = self.p.geometry.thickness_m, self.p.contacts.density_kg_per_m3
-        groups = [("bag%d" % k, ids) for k, ids in enumerate(self.bag_disc_ids)]
-        if self.fill_ids:
-            groups.append(("fill", self.fill_ids))
         radius = dict(zip(self.disc_ids, self.disc_radius))
-        scale = {g: s0 for g, _ in groups}
         growing = {g: True for g, _ in groups}
-        p_stop = p.growth_stop_fraction * (self.sigma3 if self.sigma3 > 0 else 1e4)
         per = max(1, p.growth_steps // (n_inc + 5))
         for k in range(1, n_inc + 1):
             for g, ids in groups:
@@ -311,12 +334,6 @@ class BiaxialTest:
             if not any(growing.values()):
                 break
         self.run(per * 5, "growth")
-        self.growth_scale = scale
-        self.growth_pressure_kPa = {g: self.group_pressure(g) / 1e3 for g, _ in groups}
-        self.log("growth: final scale " + ", ".join(f"{g} {v:.3f}" for g, v in scale.items()) +
-                 "; boundary pressure " + ", ".join(f"{g} {v:.1f} kPa" for g, v in
-                                                    self.growth_pressure_kPa.items()))
-        self.check_sane("growth")
 
     def group_pressure(self, group):
         """Mean pressure (Pa) of a group of discs on its fixed boundary.
@@ -389,13 +406,15 @@ class BiaxialTest:
             err = max(abs(s1 - self.sigma3), abs(sl - self.sigma3), abs(sr - self.sigma3)) / self.sigma3
             unb = utils.unbalancedForce()
             self.check_sane("consolidation")
-            # frictionless stage: the stress target is enough (a frictionless packing
-            # keeps rattling long after it carries the stress); with friction, both
-            if err < p.stress_tol and (unb < p.unbalanced_tol or not friction_on):
+            # frictionless stage: the stress target and equilibrium (a dense packing);
+            # it may take up to half the step budget, then friction is restored anyway
+            if err < p.stress_tol and (unb < p.unbalanced_tol or
+                                       (not friction_on and done >= p.consolidation_max_steps // 2)):
                 if friction_on:
                     break
                 self.set_friction(True)
                 friction_on = True
+                self.fill_state_frictionless = dict(steps=done, stress_error=err, unbalanced=unb)
                 self.log(f"consolidated (frictionless) after {done} steps: stress error {err:.3%}, "
                          f"unbalanced {unb:.3g}; friction restored")
                 continue
@@ -440,9 +459,9 @@ class BiaxialTest:
             self.broken_at_start = self.links.broken()
         self.w0, self.h0 = self.box()
         self.area0 = self.w0 * self.h0
-        v = p.loading_rate_m_per_s
+        self.strain_rate = p.axial_strain_rate_per_s
+        v = self.strain_rate * self.h0
         self.top_driver.velocity = v
-        self.strain_rate = v / self.h0
         ramp = int(math.ceil(RAMP_EPS1 * self.h0 / (v * self.dt)))
         self.top_driver.ramp_steps = ramp
         self.top_driver.steps = 0
@@ -450,8 +469,14 @@ class BiaxialTest:
         self.shear_total = int(math.ceil(p.eps1_max * self.h0 / (v * self.dt) + ramp / 2))
         self.shear_done = 0
         self.next_profile = 0
-        self.log(f"shear: h0={self.h0:.4f} m w0={self.w0:.4f} m, rate {v} m/s "
-                 f"(strain rate {self.strain_rate:.3g}/s), {self.shear_total} steps to eps1={p.eps1_max:.0%}")
+        self.log(f"shear: h0={self.h0:.4f} m w0={self.w0:.4f} m, strain rate {self.strain_rate:.3g}/s "
+                 f"(top wall {v:.3g} m/s), {self.shear_total} steps to eps1={p.eps1_max:.0%}")
+        self.prepared_state = self.preparation_state()
+        ps = self.prepared_state
+        self.log("prepared: bag area fraction " + ", ".join(f"{x:.3f}" for x in ps["bag_area_fraction"]) +
+                 (f", fill {ps['fill_area_fraction']:.3f}" if ps["fill_area_fraction"] is not None else "") +
+                 "; mean link tension " + ", ".join(f"{x:.0f}" for x in ps["T_start_N_per_m"]) +
+                 " N/m; slack links " + ", ".join(f"{x:.1%}" for x in ps["slack_link_fraction"]))
         self.meter.take_mean_forces()
         if self.links:
             self.links.take_mean_tension()
@@ -513,6 +538,8 @@ class BiaxialTest:
         for k in range(self.n_bags):
             R[f"T_bag{k}_N_per_m"].append(float(T[k]))
         R["broken_links"].append(self.links.broken() if self.links else 0)
+        R["T_link_max_N_per_m"].append(self.links.take_max_tension() if self.links else 0.0)
+        R["slack_links"].append(self.links.slack() if self.links else 0)
         unb = utils.unbalancedForce()
         # no contact force anywhere (a free bag before the walls touch it): 0/0 in YADE,
         # recorded as 0 -- nothing is out of balance
@@ -521,6 +548,37 @@ class BiaxialTest:
         R["inertial_number"].append(self.strain_rate * self.d50() * math.sqrt(
             self.p.contacts.density_kg_per_m3 / stress_ref))
         R["kinetic_energy_J"].append(utils.kineticEnergy())
+
+    def preparation_state(self):
+        """The specimen as prepared, at the start of shear: per bag its area fraction
+        (disc area / area of the polygon of its bag particles), mean link tension
+        (N/m) and fraction of slack intact links; the fill's area fraction (fill disc
+        area / (box − bag polygons)); the bags' share of the box."""
+        w, h = self.box()
+        bag_frac, T0, slack, bag_area = [], [], [], 0.0
+        if self.links:
+            bp = self.links.read()
+            T = self.links.tension
+            off = 0
+            for k, ids in enumerate(self.bag_disc_ids):
+                n_bp = len(self.bag_particle_ids[k])
+                xy = bp[off:off + n_bp]
+                x, y = xy[:, 0], xy[:, 1]
+                area = 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+                bag_area += area
+                discs = sum(math.pi * O.bodies[i].shape.radius ** 2 for i in ids)
+                bag_frac.append(discs / area)
+                intact = self.links.intact[off:off + n_bp]
+                T0.append(float(T[off:off + n_bp].mean()))
+                slack.append(float(((T[off:off + n_bp] <= 0.0) & intact).sum() / max(intact.sum(), 1)))
+                off += n_bp
+        fill = None
+        if self.fill_ids and not self.unconfined:
+            fill_area = sum(math.pi * O.bodies[i].shape.radius ** 2 for i in self.fill_ids)
+            fill = fill_area / (w * h - bag_area)
+        return dict(bag_area_fraction=bag_frac, T_start_N_per_m=T0, slack_link_fraction=slack,
+                    fill_area_fraction=fill,
+                    bag_area_fraction_of_specimen=(bag_area / (w * h)) if not self.unconfined else None)
 
     def d50(self):
         if not hasattr(self, "_d50"):
@@ -550,7 +608,8 @@ class BiaxialTest:
         # fastest speed the loading imposes (top wall or servo cap)
         if not hasattr(self, "_mass"):
             self._mass = sum(b.state.mass for b in O.bodies if b.dynamic)
-        v = max(self.p.numerics.loading_rate_m_per_s, self.p.numerics.servo_max_vel_m_per_s)
+        v = max(self.p.numerics.axial_strain_rate_per_s * self.box()[1],
+                self.p.numerics.servo_max_vel_m_per_s)
         ke_ref = 0.5 * self._mass * v * v
         if ke > KE_SURGE * ke_ref:
             raise BlowUp(f"{phase}: kinetic energy {ke:.3g} J exceeds {KE_SURGE:g} x 1/2 M v^2 "
