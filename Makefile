@@ -97,10 +97,47 @@ paper: setup
 	$(PY) -m analysis.batch_status $(RESULTS)/$(PRESET); \
 	$(PY) -m analysis.run $(RESULTS)/$(PRESET) || status=$$?; exit $$status
 
+# ---------------------------------------------------------------- the square specimen
+# δ = 0° in the fixed 0.57 m square of the earlier design, with its own calibration:
+# measures how much the fill around the bags dilutes c (docs/model.md).
+SQUARE := $(RESULTS)/$(PRESET)-square
+SQUARE_CASES := $(foreach s,$(SIGMA3S),$(SQUARE)/d0_s$(s)/summary.json $(SQUARE)/calib_s$(s)/summary.json)
+$(SQUARE)/d0_s%/summary.json:
+	@mkdir -p $(@D)
+	$(RUN) --delta 0 --sigma3 $* --preset $(PRESET) --seed $(SEED) --set geometry.specimen=square --out $(@D) 	  > $(@D)/stdout.log 2>&1 || { echo "case $(@D) failed: see $(@D)/run.log and $(@D)/stdout.log"; exit 1; }
+$(SQUARE)/calib_s%/summary.json:
+	@mkdir -p $(@D)
+	$(RUN) --delta 0 --sigma3 $* --bags 0 --preset $(PRESET) --seed $(SEED) --set geometry.specimen=square 	  --out $(@D) > $(@D)/stdout.log 2>&1 || { echo "case $(@D) failed: see $(@D)/run.log and $(@D)/stdout.log"; exit 1; }
+.PHONY: square square-cases
+square-cases: $(SQUARE_CASES)
+square: setup
+	@$(MAKE) --no-print-directory -k square-cases PRESET=$(PRESET); status=$$?; \
+	$(PY) -m analysis.run $(SQUARE) --deltas 0 || status=$$?; exit $$status
+
+# ---------------------------------------------------------------- bag strength
+# The bag strength from the paper's breakage pattern (bags break at σ3 = 200 and
+# 300 kPa, not at 100 kPa, at δ = 0°): each run is unbreakable and records the
+# largest link tension it ever reaches; a bag of strength S breaks in a run iff
+# that maximum exceeds S (the run is identical until the first break), so the
+# admissible range follows from these runs without bisection (analysis/strength_sweep.py).
+SWEEP := $(RESULTS)/strength-sweep/$(PRESET)
+SWEEP_SEEDS ?= 1 2
+SWEEP_CASES := $(foreach n,$(SWEEP_SEEDS),$(foreach s,$(SIGMA3S),$(SWEEP)/seed$(n)/d0_s$(s)/summary.json))
+$(SWEEP)/seed%/summary.json:
+	@mkdir -p $(@D)
+	$(RUN) --delta 0 --sigma3 $(patsubst d0_s%,%,$(notdir $*)) --preset $(PRESET) --seed $(patsubst %/,%,$(dir $*)) \
+	  --set bag.tensile_strength_N_per_m=1e12 --out $(@D) \
+	  > $(@D)/stdout.log 2>&1 || { echo "case $(@D) failed: see $(@D)/run.log and $(@D)/stdout.log"; exit 1; }
+.PHONY: strength-sweep strength-sweep-cases
+strength-sweep-cases: $(SWEEP_CASES)
+strength-sweep: setup
+	@$(MAKE) --no-print-directory -k strength-sweep-cases PRESET=$(PRESET); status=$$?; \
+	$(PY) -m analysis.strength_sweep $(SWEEP) || status=$$?; exit $$status
+
 # ---------------------------------------------------------------- accuracy map
 # One knob at a time around the reference (docs/accuracy-speed.md): ACC_PRESET with
-# ACC_REF_SET, i.e. `fast` (0.25 m/s; the map was run when `fast` was at 0.5 m/s, with
-# ACC_REF_SET = --set loading_rate_m_per_s=0.25, the same parameters).  Each setting is a folder
+# ACC_REF_SET, i.e. `fast`.  (The map in docs/accuracy-speed.md was measured on the
+# earlier square specimen with rates in m/s; it is to be redone on the fitted one.)  Each setting is a folder
 # $(ACC_DIR)/<setting>/ holding the cases it needs at σ3 = ACC_SIGMA3: calib_s<σ3>
 # (the fill alone, which gives φ of that setting), d<δ>_s<σ3> (bagged).  c(δ) follows
 # from the bagged and the fill strengths (analysis/accuracy.py).  Settings that
@@ -116,18 +153,18 @@ ACC_SETTINGS := ref rate_half rate_x2 seed_2 seed_3 dt_0.25 damping_0.10 bag_par
 # run after the link-backend comparison
 ACC_LAST := dt_0.7
 ACC_SET_ref :=
-ACC_SET_rate_half := --set loading_rate_m_per_s=0.125
-ACC_SET_rate_x2 := --set loading_rate_m_per_s=0.5
+ACC_SET_rate_half := --set axial_strain_rate_per_s=0.2
+ACC_SET_rate_x2 := --set axial_strain_rate_per_s=0.8
 ACC_SET_seed_2 := --seed 2
 ACC_SET_seed_3 := --seed 3
 ACC_SET_dt_0.25 := --set dt_safety=0.25
 ACC_SET_damping_0.10 := --set damping_scale=0.10
 ACC_SET_bag_particles_x1.5 := --set geometry.bag_particles=480
 ACC_SET_bag_density_1 := --set bag_density_scale=1.0
-ACC_SET_rate_x2_seed_2 := --set loading_rate_m_per_s=0.5 --seed 2
-ACC_SET_rate_x2_seed_3 := --set loading_rate_m_per_s=0.5 --seed 3
-ACC_SET_rate_half_seed_2 := --set loading_rate_m_per_s=0.125 --seed 2
-ACC_SET_rate_half_seed_3 := --set loading_rate_m_per_s=0.125 --seed 3
+ACC_SET_rate_x2_seed_2 := --set axial_strain_rate_per_s=0.8 --seed 2
+ACC_SET_rate_x2_seed_3 := --set axial_strain_rate_per_s=0.8 --seed 3
+ACC_SET_rate_half_seed_2 := --set axial_strain_rate_per_s=0.2 --seed 2
+ACC_SET_rate_half_seed_3 := --set axial_strain_rate_per_s=0.2 --seed 3
 ACC_SET_bag_density_1_seed_2 := --set bag_density_scale=1.0 --seed 2
 ACC_SET_bag_density_1_seed_3 := --set bag_density_scale=1.0 --seed 3
 ACC_SET_size_2 := --set size_scale=2.0

@@ -196,6 +196,95 @@ def _statements(study):
     return out
 
 
+PAPER_BREAK_SIGMA3_KPA = (200.0, 300.0)   # δ = 0°: bags broke at these σ3, held at 100 kPa (§4.4)
+
+
+def paper_envelope_sigma1_kPa(sigma3_kPa, c_kPa, phi_deg=PAPER_PHI_DEG):
+    """σ1f (kPa) on the paper's envelope: σ1f = K_p σ3 + 2 c √K_p (text under Eq. 2)."""
+    s = math.sin(math.radians(phi_deg))
+    kp = (1 + s) / (1 - s)
+    return kp * sigma3_kPa + 2 * c_kPa * math.sqrt(kp)
+
+
+def _broke(case):
+    """Did a bag break in this run before or at its failure point (bag_break, or links lost)?"""
+    if case.get("failure") == "bag_break":
+        return True
+    n = case.get("broken_links_at_failure", case.get("broken_links_final", 0))
+    try:
+        return int(n) > 0
+    except (TypeError, ValueError):
+        return False
+
+
+def paper_check(study):
+    """Lines of the 'Paper check' section: our c, σ1f, φ, λ and breakage beside the paper's."""
+    r = study.results
+    L = ["## Paper check", "",
+         "c_sim: envelope with φ fixed at the calibration φ (± its standard error over the σ3 of one "
+         "δ, one seed); Eq. (14) with the tension T the same runs measure at failure; the paper's c "
+         f"with φ = {PAPER_PHI_DEG:g}°.", "",
+         "| δ (°) | c_sim (kPa) | c Eq. 14 at measured T (kPa) | c_sim / Eq. 14 | paper c (kPa) | T (N/m) |",
+         "|---|---|---|---|---|---|"]
+    for d in r.deltas:
+        env, cmp_ = study.envelopes[d], study.comparison[d]
+        p = as_kPa(env.primary)
+        ratio = p["c_kPa"] / cmp_.cT_eq14_kPa if (math.isfinite(p["c_kPa"]) and
+                                                   math.isfinite(cmp_.cT_eq14_kPa) and cmp_.cT_eq14_kPa) \
+            else math.nan
+        L.append(f"| {d:g} | {_pm(p['c_kPa'], p['c_stderr_kPa'])} | {_f(cmp_.cT_eq14_kPa)} | "
+                 f"{_f(ratio, '{:.2f}')} | {_f(PAPER_C_KPA.get(d), '{:g}')} | {_f(cmp_.T_N_per_m, '{:.0f}')} |")
+    L += ["", f"σ1f against the paper's envelope σ1f = K_p σ3 + 2c√K_p (its c, φ = {PAPER_PHI_DEG:g}°): "
+          "strengths compared directly, whatever φ the fill has.", "",
+          "| δ (°) | σ3 (kPa) | σ1f sim (kPa) | σ1f paper envelope (kPa) | sim / paper | failure |",
+          "|---|---|---|---|---|---|"]
+    for d in r.deltas:
+        cpap = PAPER_C_KPA.get(d)
+        for c in r.bagged(d):
+            s1 = float(c.get("strength_kPa", math.nan)) + float(c.sigma3_kPa)
+            pe = paper_envelope_sigma1_kPa(c.sigma3_kPa, cpap) if cpap is not None else math.nan
+            L.append(f"| {d:g} | {c.sigma3_kPa:g} | {_f(s1)} | {_f(pe)} | "
+                     f"{_f(s1 / pe if math.isfinite(pe) else math.nan, '{:.2f}')} | {c.get('failure', '–')} |")
+    cal = study.calibration.free
+    L += ["", f"- φ of the fill (calibration, φ free): "
+          f"{_pm(cal.phi_deg, cal.phi_stderr_deg) if cal is not None else '–'}° against the paper's "
+          f"{PAPER_PHI_DEG:g}°."]
+    for d, pl in PAPER_LAMBDA.items():
+        s_ = study.lambda_summary.get(d)
+        L.append(f"- λ({d:g}°) = {_pm(s_.mean, s_.std, '{:.2f}') if s_ and math.isfinite(s_.mean) else '–'} "
+                 f"(mean ± std over σ3) against the paper's {pl:g}.")
+    broke = [c.sigma3_kPa for c in r.bagged(0.0) if _broke(c)]
+    held = [c.sigma3_kPa for c in r.bagged(0.0) if not _broke(c)]
+    if broke or held:
+        same = sorted(broke) == sorted(s for s in PAPER_BREAK_SIGMA3_KPA if s in set(broke) | set(held))
+        L.append(f"- δ = 0°: bags broke at σ3 = {', '.join(f'{x:g}' for x in sorted(broke)) or 'none'} kPa "
+                 f"and held at {', '.join(f'{x:g}' for x in sorted(held)) or 'none'} kPa; the paper's broke at "
+                 f"200 and 300 kPa and held at 100 kPa ({'the same pattern' if same else 'a different pattern'}).")
+    prep = [c for c in r.complete() if c.summary and c.summary.get("prepared")]
+    if prep:
+        def rng(key, sub=None):
+            vals = []
+            for c in prep:
+                v = c.summary.get(key) if sub is None else c.summary.get("prepared", {}).get(sub)
+                if isinstance(v, list):
+                    vals += [float(x) for x in v if x is not None]
+                elif v is not None:
+                    vals.append(float(v))
+            return (min(vals), max(vals)) if vals else None
+        fmt = lambda t, f="{:.3f}": "–" if t is None else f"{f.format(t[0])}–{f.format(t[1])}"  # noqa: E731
+        L += ["", "The state simulated (range over the complete cases):", "",
+              f"- bags' share of the specimen area: {fmt(rng('bag_area_fraction_of_specimen'), '{:.2f}')}",
+              f"- area fraction after preparation: bags {fmt(rng('bag_area_fraction_after_preparation'))}, "
+              f"fill {fmt(rng('fill_area_fraction_after_consolidation'))}",
+              f"- mean link tension at the start of shear: {fmt(rng('T_start_of_shear_N_per_m'), '{:.0f}')} N/m; "
+              f"slack links at the start of shear {fmt(rng('slack_link_fraction_start_of_shear'), '{:.2f}')}, "
+              f"at ε1 = 2 % {fmt(rng('slack_link_fraction_at_eps1_2pct'), '{:.2f}')}",
+              f"- bag axial stiffness J = {fmt(rng('bag_axial_stiffness_N_per_m'), '{:.3g}')} N/m, strength "
+              f"{fmt(rng('bag_tensile_strength_N_per_m'), '{:.0f}')} N/m",
+              f"- inertial number at failure: {fmt(rng('inertial_number'), '{:.2g}')}"]
+    return L + [""]
+
+
 def report_markdown(study, figures=None, figure_errors=None):
     """The text of report.md.  ``figures``: dict file name -> path (links relative to the report)."""
     r = study.results
@@ -212,7 +301,8 @@ def report_markdown(study, figures=None, figure_errors=None):
     revs = sorted({str(c.get("git_rev", "?")) for c in r.complete()})
     if revs:
         L.append(f"- simulation git rev(s): {', '.join('`%s`' % x[:12] for x in revs)}")
-    L += ["", "## Envelopes and theory per inclination", "",
+    L += [""] + paper_check(study)
+    L += ["## Envelopes and theory per inclination", "",
           f"c and φ: Mohr–Coulomb fit σ1f = K_p σ3f + 2c√K_p over the σ3 of one δ, φ fixed at "
           f"{study.phi_fixed_deg:.2f}° ({study.phi_source}); ± is the standard error. "
           "'φ free' fits both. T = mean over σ3 of the middle bag's tension at failure (N per metre of "
