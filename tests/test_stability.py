@@ -155,3 +155,39 @@ def test_inclination_lowers_bag_tension(tmp_path_factory):
     t0 = run_case("delta0", tmp_path_factory)[2]["T_mid_at_failure_N_per_m"]
     t90 = run_case("delta90", tmp_path_factory)[2]["T_mid_at_failure_N_per_m"]
     assert t0 > t90, (t0, t90)
+
+
+def _biaxial(args, out):
+    cmd = [YADE, "-n", "-x", SCRIPT, "--delta", "0", "--sigma3", "100", "--out", str(out)] + args
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=900,
+                          env=dict(os.environ, OMP_NUM_THREADS="1"), stdin=subprocess.DEVNULL)
+
+
+@pytest.mark.parametrize("preset, dt_safety", [("fast", "1.0"), ("paper", None)])
+def test_physics_preset_above_safe_dt_is_refused(preset, dt_safety, tmp_path):
+    """fast/paper above 0.5 x critical: one line naming dt and the limit, exit 2, nothing written."""
+    args = ["--preset", preset]
+    if dt_safety:
+        args += ["--set", f"dt_safety={dt_safety}"]
+    else:
+        args += ["--set", "dt_s=2e-6"]      # paper's fixed step raised above 0.5 x its 1.73e-6 s
+    p = _biaxial(args, tmp_path)
+    assert p.returncode == 2, p.stdout[-800:] + p.stderr[-800:]
+    # YADE's own banner goes to stderr too; ours is the one line that starts "biaxial.py:"
+    err = [ln for ln in p.stderr.splitlines() if ln.startswith("biaxial.py:")]
+    assert "Traceback" not in p.stderr
+    assert len(err) == 1 and "x the critical step" in err[0] and "--allow-unsafe-dt" in err[0], err
+    assert not (tmp_path / "summary.json").exists()
+
+
+def test_override_runs_and_is_recorded(tmp_path):
+    """--allow-unsafe-dt runs the refused case and says so in summary.json (a fast case made
+    cheap by coarsening and a short shear; the guard looks at the preset name and dt only)."""
+    p = _biaxial(["--preset", "fast", "--set", "dt_safety=0.6", "--set", "size_scale=4",
+                  "--set", "eps1_max=0.005", "--set", "growth_steps=600",
+                  "--set", "consolidation_max_steps=1000", "--allow-unsafe-dt"], tmp_path)
+    assert p.returncode == 0, p.stdout[-1500:] + p.stderr[-1500:]
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["allow_unsafe_dt"] is True
+    assert s["dt_s"] / s["dt_critical_s"] == pytest.approx(0.6, rel=1e-9)
+    assert "x critical" in s.get("warning", "")
