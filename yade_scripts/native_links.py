@@ -111,11 +111,13 @@ def use_wire_states(ids):
 
 
 def link_pairs(links):
-    """(id1, id2, rest length) of every intact link of a BagLinks, as Python values."""
+    """(id1, id2, rest length, k) of every intact link of a BagLinks, as Python values
+    (k per link: the bag's J over that link's rest length)."""
     ids = np.asarray(links.ids)
+    k = np.broadcast_to(np.asarray(links.k, float), np.shape(links.rest))
     out = []
     for j in np.flatnonzero(links.intact):
-        out.append((int(ids[links.first[j]]), int(ids[links.second[j]]), float(links.rest[j])))
+        out.append((int(ids[links.first[j]]), int(ids[links.second[j]]), float(links.rest[j]), float(k[j])))
     return out
 
 
@@ -148,12 +150,12 @@ def install(links, engine_label="bagLinkEngine", kill_engine=True):
         linkThresholdIteration=2 ** 31 - 1)]
     wire_mat = WireMat(diameter=1e-3, type=0, strainStressValues=[(1e-3, 1e6), (2e-3, 2e6)],
                        frictionAngle=0.0)
-    touched = sorted({i for a, b, _ in pairs for i in (a, b)})
+    touched = sorted({i for a, b, _, _ in pairs for i in (a, b)})
     materials = {i: O.bodies[i].material for i in touched}
     try:
         for i in touched:
             O.bodies[i].material = wire_mat
-        for id1, id2, L0 in pairs:
+        for id1, id2, L0, k in pairs:
             if O.interactions.has(id1, id2):
                 O.interactions.erase(id1, id2)
             inter = utils.createInteraction(id1, id2)
@@ -161,7 +163,7 @@ def install(links, engine_label="bagLinkEngine", kill_engine=True):
                 raise RuntimeError(f"link {id1}-{id2}: YADE made {type(inter.phys).__name__}, "
                                    "not WirePhys")
             r1, r2 = O.bodies[id1].shape.radius, O.bodies[id2].shape.radius
-            inter.phys.updateAttrs(wire_phys_attrs(links.k, L0, r1, r2, links.strength))
+            inter.phys.updateAttrs(wire_phys_attrs(k, L0, r1, r2, links.strength))
     finally:
         for i, m in materials.items():
             O.bodies[i].material = m
