@@ -320,3 +320,26 @@ def test_notebook_runs_on_fixtures(tmp_path, monkeypatch):
     assert not [o for o in outputs if o.output_type == "error"]
     assert sum("image/png" in o.get("data", {}) for o in outputs) >= 6
     assert os.path.exists(tmp_path / "fig15.png")
+
+
+def test_paper_envelope_sigma1():
+    # σ1f = K_p σ3 + 2 c √K_p, φ = 24°: K_p = 2.3712; at σ3 = 100 kPa, c = 88 kPa -> 508.1 kPa
+    kp = (1 + math.sin(math.radians(24))) / (1 - math.sin(math.radians(24)))
+    assert report.paper_envelope_sigma1_kPa(100.0, 88.0) == pytest.approx(kp * 100 + 2 * 88 * math.sqrt(kp),
+                                                                          rel=1e-12)
+    assert report.paper_envelope_sigma1_kPa(100.0, 88.0) == pytest.approx(508.1, abs=0.05)
+
+
+def test_paper_check_section(synthetic, tmp_path):
+    """The paper check gives c_sim / Eq. 14, σ1f against the paper's envelope, and the breakage
+    pattern at δ = 0 (the synthetic study's runs all fail at a peak: no bag broke)."""
+    out = str(tmp_path / "an")
+    assert run.main([synthetic, "--out", out, "--deltas", "present", "--no-figures"]) == 0
+    text = open(os.path.join(out, "report.md")).read()
+    sec = text.split("## Paper check", 1)[1].split("## Envelopes", 1)[0]
+    data = _strict_json(os.path.join(out, "envelopes.json"))
+    e0 = data["deltas"]["0"]
+    ratio = e0["c_kPa"] / e0["cT_eq14_kPa"]
+    assert f"| 0 | {e0['c_kPa']:.1f}" in sec and f"| {ratio:.2f} |" in sec
+    assert "bags broke at σ3 = none kPa and held at 100, 200, 300 kPa" in sec
+    assert "a different pattern" in sec
