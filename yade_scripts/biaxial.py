@@ -4,8 +4,10 @@
     yade -n yade_scripts/biaxial.py --delta 0 --sigma3 100 --bags 0      # unbagged calibration
 
 Writes series.csv, summary.json, profiles.csv and contacts_final.npz into --out
-(DESIGN §3).  Exit status: 0 on success, 2 on bad input, 3 when the run blew up
-(the message says how; partial outputs are kept, status "blowup"), 1 otherwise.
+(the output contract, README "One case").  Exit status: 0 on success (or nothing to do),
+1 on an unexpected error (traceback), 2 on bad input (including a refused unsafe time
+step, or --out holding another finished case), 3 when the run blew up (the message
+says how; partial outputs are kept, status "blowup"), 4 when another run holds --out.
 """
 import argparse
 import math

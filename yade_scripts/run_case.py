@@ -13,7 +13,8 @@ from bagmodel import contacts as ct
 from bagmodel.records import git_revision, write_csv, write_json
 from bagmodel.strength import failure_state
 
-EXIT_OK, EXIT_FAIL, EXIT_BAD_INPUT, EXIT_BLOWUP = 0, 1, 2, 3
+# exit status of biaxial.py (README, "One case")
+EXIT_OK, EXIT_FAIL, EXIT_BAD_INPUT, EXIT_BLOWUP, EXIT_LOCKED = 0, 1, 2, 3, 4
 
 
 class Logger:
@@ -222,7 +223,7 @@ def run_case(args, preset):
     if lock is None:
         print(f"biaxial.py: error: --out={args.out!r} is in use by another run of this case "
               f"(lock {os.path.join(args.out, '.lock')}); wait for it or stop it", file=sys.stderr)
-        return 4
+        return EXIT_LOCKED
     args._lock = lock
     from scene import BiaxialTest, BlowUp
     from bagmodel.yade_adapter import yade_version
