@@ -216,3 +216,21 @@ def test_finished_case_is_never_lost(smoke_case, tmp_path):
         line = p.stderr.strip().splitlines()[-1]
         assert "holds a finished run of another case or other settings" in line and "--rerun" in line
         assert digest() == before
+
+
+def test_vtk_output_survives_checkpoint_reloads(tmp_path):
+    """--vtk with checkpoints (tiny checkpoints every 5 records) completes and writes
+    readable legacy VTK files: spheres with one point per body, contacts with their forces.
+    (YADE's VTKRecorder engine segfaulted at its first write after a checkpoint reload.)"""
+    out = tmp_path / "vtk_case"
+    p = run(["--delta", "30", "--sigma3", "100", "--preset", "tiny", "--vtk", "--out", str(out)])
+    assert p.returncode == 0, p.stdout[-1500:] + p.stderr[-1500:]
+    s = json.loads((out / "summary.json").read_text())
+    spheres = sorted((out / "vtk").glob("soilbag-spheres-*.vtk"))
+    intrs = sorted((out / "vtk").glob("soilbag-intrs-*.vtk"))
+    assert len(spheres) >= 3 and len(intrs) == len(spheres)
+    text = spheres[-1].read_text().splitlines()
+    assert text[0].startswith("# vtk DataFile")
+    npts = int(next(ln for ln in text if ln.startswith("POINTS")).split()[1])
+    assert npts == s["n_discs"] + s["n_bag_particles"]
+    assert any(ln.startswith("SCALARS fn_N") for ln in intrs[-1].read_text().splitlines())

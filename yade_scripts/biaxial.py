@@ -73,7 +73,11 @@ def integer(name, allowed=None, lo=None):
 
 def make_parser():
     ap = Parser(prog="yade -n yade_scripts/biaxial.py",
-                description="DEM biaxial test on stacked soilbags inclined at delta (paper §4.3).")
+                description="DEM biaxial test on stacked soilbags inclined at delta (paper §4.3).",
+                epilog="exit status: 0 success or nothing to do; 1 unexpected error (traceback); "
+                       "2 bad input (one line naming the parameter), a refused unsafe time step, or --out "
+                       "holding another finished case; 3 blow-up (partial outputs kept); 4 another run "
+                       "holds --out")
     ap.add_argument("--delta", type=number("--delta", 0, 90), required=True,
                     help="bag inclination δ to σ1, degrees in [0, 90]")
     ap.add_argument("--sigma3", type=number("--sigma3", 0, 10000), required=True,

@@ -130,12 +130,9 @@ class BiaxialTest:
         self.newton = NewtonIntegrator(damping=p.numerics.prep_local_damping, gravity=(0, 0, 0),
                                        label="newton")
         engines.append(self.newton)
-        if self.vtk_dir:
-            from yade.wrapper import VTKRecorder
-            os.makedirs(self.vtk_dir, exist_ok=True)
-            engines.append(VTKRecorder(fileName=os.path.join(self.vtk_dir, "soilbag-"),
-                                       recorders=["spheres", "intr", "boxes"],
-                                       iterPeriod=5 * p.numerics.record_every, label="vtk"))
+        # VTK output is written from Python at records (write_vtk), not by a VTKRecorder
+        # engine: YADE 2023.02's VTKRecorder segfaults in its first write after a
+        # checkpoint reload (O.load), and a Python exporter survives reloads
         O.engines = engines
         O.dt = self.dt
         self.make_python_engines()
@@ -548,6 +545,8 @@ class BiaxialTest:
         R["inertial_number"].append(self.strain_rate * self.d50() * math.sqrt(
             self.p.contacts.density_kg_per_m3 / stress_ref))
         R["kinetic_energy_J"].append(utils.kineticEnergy())
+        if self.vtk_dir and (len(R["step"]) - 1) % self.VTK_EVERY_RECORDS == 0:
+            self.write_vtk()
 
     def preparation_state(self):
         """The specimen as prepared, at the start of shear: per bag its area fraction
@@ -579,6 +578,22 @@ class BiaxialTest:
         return dict(bag_area_fraction=bag_frac, T_start_N_per_m=T0, slack_link_fraction=slack,
                     fill_area_fraction=fill,
                     bag_area_fraction_of_specimen=(bag_area / (w * h)) if not self.unconfined else None)
+
+    VTK_EVERY_RECORDS = 5
+
+    def write_vtk(self):
+        """Spheres (radius, kind) and sphere–sphere contacts (normal force, N) as legacy VTK
+        files <vtk_dir>/soilbag-{spheres,intrs}-<step>.vtk, for ParaView."""
+        from yade.export import VTKExporter
+        os.makedirs(self.vtk_dir, exist_ok=True)
+        ex = VTKExporter(os.path.join(self.vtk_dir, "soilbag"))
+        ids = self.disc_ids + [i for b in self.bag_particle_ids for i in b]
+        ex.exportSpheres(ids=ids, what={"radius_m": "b.shape.radius", "is_bag_particle": "b.material.label == 'bag'"},
+                         numLabel=O.iter)
+        idset = set(ids)
+        pairs = [(i.id1, i.id2) for i in O.interactions if i.isReal and i.id1 in idset and i.id2 in idset]
+        if pairs:
+            ex.exportInteractions(ids=pairs, what={"fn_N": "i.phys.normalForce.norm()"}, numLabel=O.iter)
 
     def d50(self):
         if not hasattr(self, "_d50"):
