@@ -24,12 +24,14 @@ from __future__ import annotations
 import argparse
 import glob
 import json
+import math
 import os
 import sys
 
 import numpy as np
 
 from bagmodel.records import read_csv
+from bagmodel.strength import failure_state
 
 BREAK_AT = (200.0, 300.0)   # kPa: bags broke (paper Fig. 8a)
 HOLD_AT = (100.0,)          # kPa: bags held
@@ -47,7 +49,7 @@ def read_sweep(folder):
         tmax = np.asarray(series["T_link_max_N_per_m"], float)
         runs[(int(s["seed"]), float(s["sigma3_kPa"]))] = dict(
             max_N_per_m=float(tmax.max()), eps1=np.asarray(series["eps1"], float), T_link_max=tmax,
-            T_mid=np.asarray(series["T_mid_N_per_m"], float),
+            T_mid=np.asarray(series["T_mid_N_per_m"], float), series=series,
             strength_used_N_per_m=float(s["bag_tensile_strength_N_per_m"]))
     return runs
 
@@ -69,6 +71,35 @@ def first_break_eps1(run, strength):
     """ε1 of the first record whose interval saw a link tension above ``strength``, or None."""
     over = np.flatnonzero(run["T_link_max"] > strength)
     return float(run["eps1"][over[0]]) if over.size else None
+
+
+def sigma1f_if_strength(run, strength):
+    """σ1f (kPa) the run would have with bag strength S: the strength (bagmodel.strength)
+    of its records before the first interval whose largest link tension passes S, plus σ3.
+
+    Exact up to the break (the runs are identical until then); the pre-break maximum of
+    the smoothed deviator is the strength of a bag_break failure."""
+    over = np.flatnonzero(run["T_link_max"] > strength)
+    n = int(over[0]) if over.size else len(run["eps1"])
+    if n < 2:
+        return math.nan
+    cut = {k: np.asarray(v)[:n] for k, v in run["series"].items()}
+    cut["broken_links"] = np.zeros(n)
+    f = failure_state(cut)
+    return f["strength_kPa"] + float(np.mean(cut["sigma3_kPa"][-1:]))
+
+
+def paper_strength_match(runs, strengths, c_kPa=88.0, phi_deg=24.0):
+    """{S: (ratios σ1f(S)/σ1f paper envelope per run, RMS of their logs)} over the runs,
+    the paper's envelope σ1f = K_p σ3 + 2c√K_p at the run's nominal σ3."""
+    sn = math.sin(math.radians(phi_deg))
+    kp = (1 + sn) / (1 - sn)
+    out = {}
+    for S in strengths:
+        r = np.array([sigma1f_if_strength(run, S) / (kp * s3 + 2 * c_kPa * math.sqrt(kp))
+                      for (seed, s3), run in sorted(runs.items())])
+        out[S] = (r, float(np.sqrt(np.mean(np.log(r) ** 2))))
+    return out
 
 
 def summarise(folder):
@@ -100,6 +131,16 @@ def main(argv=None):
               f"{r['T_link_max_N_per_m']:.0f} N/m" +
               ("" if res["chosen_N_per_m"] is None else
                f"; at the chosen strength {'breaks at eps1 = %.3f' % brk if brk is not None else 'holds'}"))
+    runs = read_sweep(args.folder)
+    match = paper_strength_match(runs, [float(x) for x in range(15000, 40001, 1000)])
+    best = min(match, key=lambda S: match[S][1])
+    print("sigma1f / paper envelope (c = 88 kPa, phi = 24 deg) if the bags had strength S; runs "
+          + ", ".join(f"seed {a} {b:g} kPa" for a, b in sorted(runs)))
+    for S, (r, rms) in match.items():
+        print(f"  S = {S / 1e3:4.0f} kN/m: " + " ".join(f"{x:.2f}" for x in r) + f"   rms ln {rms:.3f}")
+    print(f"best match to the paper's delta = 0 strengths: S = {best / 1e3:.0f} kN/m (rms ln {match[best][1]:.3f})")
+    res["paper_strength_match"] = {str(S): dict(ratios=list(map(float, r)), rms_ln=rms) for S, (r, rms) in match.items()}
+    res["best_match_to_paper_strengths_N_per_m"] = best
     path = args.json or os.path.join(args.folder, "strength_range.json")
     with open(path, "w") as fh:
         json.dump(res, fh, indent=2)

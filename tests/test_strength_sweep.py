@@ -14,8 +14,11 @@ def make_sweep(tmp_path, peaks):
         d = tmp_path / f"seed{seed}" / f"d0_s{s3}"
         d.mkdir(parents=True)
         eps = np.linspace(0, 0.15, 31)
+        q = 2e4 * eps                                 # deviator (kPa) rising with the bag tension
         write_csv(d / "series.csv", {"eps1": eps, "T_link_max_N_per_m": m * eps / 0.15,
-                                     "T_mid_N_per_m": 0.6 * m * eps / 0.15})
+                                     "T_mid_N_per_m": 0.6 * m * eps / 0.15, "deviator_kPa": q,
+                                     "sigma3_kPa": np.full_like(eps, s3), "sigma1_kPa": q + s3,
+                                     "eps_v": np.zeros_like(eps), "broken_links": np.zeros_like(eps)})
         (d / "summary.json").write_text(json.dumps(dict(status="complete", seed=seed, sigma3_kPa=s3,
                                                         bag_tensile_strength_N_per_m=1e12)))
     return tmp_path
@@ -48,3 +51,19 @@ def test_missing_stresses_is_a_one_line_error(tmp_path, capsys):
     assert SW.main([str(f)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "sigma3 = 100" in err[0]
+
+
+def test_strength_at_a_chosen_bag_strength_is_the_pre_break_smoothed_peak(tmp_path):
+    # T_link_max reaches 150 kN/m at 15 %: a 100 kN/m bag breaks in the interval ending at
+    # ε1 = 0.105 (the first record above 100 kN/m); the deviator 2e4 ε1 smoothed over ±0.5 %
+    # (one-sided at the cut) peaks at the last kept record, ε1 = 0.10: (1900 + 2000)/2 + σ3
+    f = make_sweep(tmp_path, {(1, 100): 150e3})
+    run = SW.read_sweep(str(f))[(1, 100.0)]
+    from bagmodel.strength import running_mean
+    e = np.linspace(0, 0.15, 31)[:21]
+    expected = running_mean(e, 2e4 * e).max() + 100.0
+    assert expected == pytest.approx(2050.0, rel=1e-12)
+    assert SW.sigma1f_if_strength(run, 100e3) == pytest.approx(expected, rel=1e-9)
+    # a bag that never breaks keeps the whole run
+    e = np.linspace(0, 0.15, 31)
+    assert SW.sigma1f_if_strength(run, 1e9) == pytest.approx(running_mean(e, 2e4 * e).max() + 100.0, rel=1e-9)
