@@ -264,8 +264,16 @@ def load_preset(name, path=PRESETS_FILE, overrides=None):
             raise ParameterError(f"[{section}] is missing from the presets file {path}")
     table = dict(presets[name])
     bag_table = dict(raw.get("bag", {}))
-    geom_overrides = {}
+    geom_overrides, contact_overrides = {}, {}
     for k, v in (overrides or {}).items():
+        if k.startswith("contacts."):
+            parts = k.split(".")
+            if len(parts) != 3 or parts[1] not in PAIRS or parts[2] not in ("kn", "ks", "eta_n", "eta_s", "mu"):
+                raise ParameterError(f"override {k}={v!r}: expected contacts.<pair>.<kn|ks|eta_n|eta_s|mu> "
+                                     f"with pair one of {', '.join(PAIRS)}")
+            contact_overrides[(parts[1], parts[2])] = _check_value(f"contacts.{parts[1]}", parts[2],
+                                                                   float(v) if isinstance(v, int) else v, float)
+            continue
         if k.startswith("geometry."):
             key = k[9:]
             if key not in raw.get("geometry", {}):
@@ -316,6 +324,9 @@ def load_preset(name, path=PRESETS_FILE, overrides=None):
                                      ks=getattr(table1, p).ks * fs,
                                      eta_n=getattr(table1, p).eta_n * fd,
                                      eta_s=getattr(table1, p).eta_s * fd) for p in PAIRS}
+    for (pair, key), v in contact_overrides.items():
+        # the value as used (after scaling): an experiment on one pair, recorded in the summary
+        scaled[pair] = dataclasses.replace(scaled[pair], **{key: v})
     contacts = Contacts(density_kg_per_m3=table1.density_kg_per_m3, **scaled)
     bag = bag_law(material, geom, num)
     return Preset(name=name, geometry=geom, contacts=contacts, bag=bag, numerics=num, table1=table1,

@@ -339,3 +339,14 @@ def test_missing_file(tmp_path):
     path = str(tmp_path / "nowhere.toml")
     msg = error_of(path)
     assert path in msg and "does not exist" in msg
+
+
+def test_contact_override_is_an_experiment_on_one_pair():
+    p = load_preset("fast", overrides={"contacts.particle_wall.mu": 0})
+    assert p.contacts.particle_wall.mu == 0.0
+    assert p.table1.particle_wall.mu == 0.29          # the record of Table 1 is untouched
+    assert p.contacts.particle_particle.mu == 0.29
+    with pytest.raises(ParameterError, match=r"contacts\.<pair>\.<kn\|ks\|eta_n\|eta_s\|mu>"):
+        load_preset("fast", overrides={"contacts.particle_wal.mu": 0})
+    with pytest.raises(ParameterError, match=r"contacts.particle_wall.mu=-1.0 is outside"):
+        load_preset("fast", overrides={"contacts.particle_wall.mu": -1})

@@ -348,19 +348,23 @@ class BiaxialTest:
         return f / (float(np.sum(self.layout.bags[k].link_rest_length)) * t)
 
     def set_friction(self, on):
-        """Friction of discs and walls: Table 1 μ (on) or zero (preparation)."""
-        mu = self.p.contacts.particle_particle.mu if on else 0.0
-        angle = math.atan(mu)
+        """Friction of discs and walls: their kinds' μ (on; Table 1: 0.29 for both) or zero
+        (preparation).  Existing contacts take the pair's μ, the smaller of the two kinds'
+        (YADE's rule for new ones); contacts with a bag particle stay frictionless."""
+        kinds = ct.kind_materials(self.p.contacts)
+        mu = {k: (kinds[k].mu if on else 0.0) for k in ("particle", "wall")}
         for kind in ("particle", "wall"):
-            O.materials[self.mats[kind]].frictionAngle = angle
+            O.materials[self.mats[kind]].frictionAngle = math.atan(mu[kind])
         bag_ids = set(i for ids in self.bag_particle_ids for i in ids)
-        tan = math.tan(angle)
+        wall_ids = set(self.walls.values())
+        tan_pp, tan_pw = mu["particle"], min(mu["particle"], mu["wall"])
         for i in O.interactions:
             if not i.isReal:
                 continue
             if i.id1 in bag_ids or i.id2 in bag_ids:
                 continue
-            i.phys.tangensOfFrictionAngle = tan
+            wall = i.id1 in wall_ids or i.id2 in wall_ids
+            i.phys.tangensOfFrictionAngle = tan_pw if wall else tan_pp
 
     def release_bags(self):
         for ids in self.bag_particle_ids:
