@@ -72,14 +72,8 @@ def live(args):
     sys.path.insert(0, os.path.join(ROOT, "yade_scripts"))
     from scene import BiaxialTest
     from yade import O
-    overrides = {}
-    for item in args.set:
-        k, v = item.split("=", 1)
-        try:
-            overrides[k] = float(v)
-        except ValueError:
-            overrides[k] = v
-    p = load_preset(args.preset, overrides=overrides)
+    from biaxial import parse_overrides
+    p = load_preset(args.preset, overrides=parse_overrides(args.set))
     os.makedirs(args.out, exist_ok=True)
     test = BiaxialTest(p, args.delta, args.sigma3, n_bags=3, seed=args.seed, log=print)
     test.build()

@@ -27,6 +27,7 @@ from matplotlib.path import Path  # noqa: E402
 from bagmodel import contacts as ct  # noqa: E402
 from bagmodel import geometry  # noqa: E402
 from bagmodel import yade_adapter as ya  # noqa: E402
+from bagmodel.bag_stress import polygon_area  # noqa: E402
 from bagmodel.strength import failure_state  # noqa: E402
 
 from yade import O, Vector3, utils  # noqa: E402
@@ -167,8 +168,9 @@ class BiaxialTest:
         self.links = None
         if self.n_bags:
             # every link carries the bag's J and C: k_i = J/L0_i, η_i = C/L0_i (per unit thickness)
-            rest = np.concatenate([b.link_rest_length for b in self.layout.bags])
-            self.links = ya.BagLinks(self.bag_particle_ids, [b.link_rest_length for b in self.layout.bags],
+            rests = [b.link_rest_length for b in self.layout.bags]
+            rest = np.concatenate(rests)
+            self.links = ya.BagLinks(self.bag_particle_ids, rests,
                                      p.bag.axial_stiffness_N_per_m * t / rest,
                                      p.bag.axial_damping_N_s_per_m * t / rest,
                                      p.bag.tensile_strength_N_per_m * t)
@@ -565,9 +567,7 @@ class BiaxialTest:
             off = 0
             for k, ids in enumerate(self.bag_disc_ids):
                 n_bp = len(self.bag_particle_ids[k])
-                xy = bp[off:off + n_bp]
-                x, y = xy[:, 0], xy[:, 1]
-                area = 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+                area = polygon_area(bp[off:off + n_bp])
                 bag_area += area
                 discs = sum(math.pi * O.bodies[i].shape.radius ** 2 for i in ids)
                 bag_frac.append(discs / area)
