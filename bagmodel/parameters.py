@@ -108,6 +108,13 @@ class BagLaw:
     link_kn: float                   # J / L0, N/m/m
     link_eta_n: float                # C / L0, N s/m/m
 
+    def link_constants(self, rest_length_m, thickness_m):
+        """(k, η) of links of rest length L0 (m, scalar or array) in a slice of thickness t:
+        k = J t / L0 (N/m), η = C t / L0 (N s/m).  The scene gives every link its own L0;
+        ``link_kn``/``link_eta_n`` are the same rule at the nominal L0 (time-step rule)."""
+        return (self.axial_stiffness_N_per_m * thickness_m / rest_length_m,
+                self.axial_damping_N_s_per_m * thickness_m / rest_length_m)
+
 
 @dataclass(frozen=True)
 class Numerics:

@@ -1,4 +1,4 @@
-"""Run outputs: strength from a record series, atomic files, provenance (no YADE)."""
+"""Run outputs: atomic files, CSV and JSON, provenance (no YADE)."""
 from __future__ import annotations
 
 import csv
@@ -12,28 +12,6 @@ import tempfile
 import numpy as np
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-
-
-def failure_point(deviator, broken_links):
-    """Strength of a run (DESIGN §1): index of failure and its kind.
-
-    deviator: (n,) deviator (σ1 − σ3) per record; broken_links: (n,) cumulative
-    broken links.  If links break and the deviator never again exceeds its value at
-    the first break, failure is "bag_break" at the largest deviator up to that
-    record; otherwise "peak", the largest deviator of the run.
-    Returns (index, kind); (None, None) for an empty series.
-    """
-    dev = np.asarray(deviator, float)
-    brk = np.asarray(broken_links)
-    if dev.size == 0:
-        return None, None
-    first = np.flatnonzero(brk > brk[0])
-    if first.size:
-        ib = int(first[0])
-        pre = dev[: ib + 1].max()
-        if ib == dev.size - 1 or dev[ib + 1:].max() <= pre:
-            return int(np.argmax(dev[: ib + 1])), "bag_break"
-    return int(np.argmax(dev)), "peak"
 
 
 def atomic_write_text(path, text):
@@ -71,13 +49,12 @@ def write_json(path, data):
     atomic_write_text(path, json.dumps(_clean(data), indent=2, sort_keys=True) + "\n")
 
 
-def write_csv(path, columns, header_comment=None):
-    """Write dict name -> sequence as CSV (atomic). Optional '# ...' first line."""
+def write_csv(path, columns):
+    """Write dict name -> sequence as CSV (atomic): the header row first, then one row per
+    index, floats as repr (round-trip exact).  Provenance belongs in summary.json."""
     names = list(columns)
     n = len(columns[names[0]]) if names else 0
     buf = io.StringIO()
-    if header_comment:
-        buf.write("# " + header_comment + "\n")
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(names)
     for i in range(n):
@@ -92,7 +69,8 @@ def _fmt(v):
 
 
 def read_csv(path):
-    """Read a CSV written by :func:`write_csv` into dict name -> numpy array."""
+    """Read a CSV written by :func:`write_csv` into dict name -> numpy array (lines starting
+    with '#', as older runs wrote, are skipped)."""
     with open(path) as fh:
         lines = [ln for ln in fh if not ln.startswith("#")]
     rows = list(csv.reader(lines))

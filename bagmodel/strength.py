@@ -20,7 +20,7 @@ So the strength is taken on the running mean over a window of axial strain
 Windows do not reach across the first link break (the records before it and from
 it on are averaged separately; next to the break the window is one-sided).  The
 failure record i and its kind follow the rule of
-:func:`bagmodel.records.failure_point` applied to q̄: "bag_break" at the largest q̄
+:func:`failure_point` applied to q̄: "bag_break" at the largest q̄
 before the first break when q̄ never exceeds it from the break on, otherwise "peak"
 at the largest q̄.  (``failure_point`` counts the record of the first break with the
 pre-break records; here it opens the post-break segment, since its interval mean
@@ -39,9 +39,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from bagmodel.records import failure_point
 
-__all__ = ["STRAIN_WINDOW", "running_mean", "failure_state"]
+__all__ = ["STRAIN_WINDOW", "running_mean", "failure_point", "failure_state", "failure_summary"]
 
 STRAIN_WINDOW = 0.01
 
@@ -100,6 +99,28 @@ def _segment_mean(eps1, values, window, split):
                            running_mean(e[split:], v[split:], window)])
 
 
+def failure_point(deviator, broken_links):
+    """The raw failure point of a record series (no smoothing): index of failure and its kind.
+
+    deviator: (n,) deviator (σ1 − σ3) per record; broken_links: (n,) cumulative
+    broken links.  If links break and the deviator never again exceeds its value at
+    the first break, failure is "bag_break" at the largest deviator up to that
+    record; otherwise "peak", the largest deviator of the run.
+    Returns (index, kind); (None, None) for an empty series.
+    """
+    dev = np.asarray(deviator, float)
+    brk = np.asarray(broken_links)
+    if dev.size == 0:
+        return None, None
+    first = np.flatnonzero(brk > brk[0])
+    if first.size:
+        ib = int(first[0])
+        pre = dev[: ib + 1].max()
+        if ib == dev.size - 1 or dev[ib + 1:].max() <= pre:
+            return int(np.argmax(dev[: ib + 1])), "bag_break"
+    return int(np.argmax(dev)), "peak"
+
+
 def failure_state(series, window=STRAIN_WINDOW):
     """Failure of one run from its series (dict column -> array, as series.csv).
 
@@ -140,3 +161,29 @@ def failure_state(series, window=STRAIN_WINDOW):
         out["T_bags_at_failure_N_per_m"] = [float(_segment_mean(e, series[c], window, split)[i])
                                             for _, c in bags]
     return out
+
+
+_AT_FAILURE_RECORD = (("inertial_number", "inertial_number"),
+                      ("unbalanced_force_at_failure", "unbalanced_force"))
+
+
+def failure_summary(series, window=STRAIN_WINDOW):
+    """The summary keys of a run's failure, computed in one place for the run
+    (yade_scripts/run_case.py) and for the analysis (analysis/load.py).
+
+    :func:`failure_state`, plus the raw values of the failure record: inertial_number,
+    unbalanced_force_at_failure, broken_links_at_failure, and the largest link tension
+    up to failure T_link_max_to_failure_N_per_m (N/m) where the series has them.
+    Empty dict for an empty series."""
+    f = failure_state(series, window)
+    if not f:
+        return f
+    i = f["failure_index"]
+    for key, col in _AT_FAILURE_RECORD:
+        if col in series:
+            f[key] = float(series[col][i])
+    if "broken_links" in series:
+        f["broken_links_at_failure"] = int(series["broken_links"][i])
+    if "T_link_max_N_per_m" in series and len(series["T_link_max_N_per_m"]):
+        f["T_link_max_to_failure_N_per_m"] = float(np.max(np.asarray(series["T_link_max_N_per_m"], float)[:i + 1]))
+    return f

@@ -53,7 +53,7 @@ def write_case(root, delta, sigma3, strength_kPa, T_of_eps, bags=3, status="comp
     if bags:
         for b in range(3):
             cols[f"T_bag{b}_N_per_m"] = T
-    write_csv(os.path.join(folder, "series.csv"), cols, header_comment="provenance synthetic")
+    write_csv(os.path.join(folder, "series.csv"), cols)
     summary = {"delta_deg": float(delta), "sigma3_kPa": float(sigma3), "preset": "synthetic",
                "n_bags": bags, "seed": 1, "status": status, "strength_kPa": float(strength_kPa),
                "eps1_at_failure": eps_max, "failure": "peak",

@@ -13,7 +13,6 @@ import numpy as np
 import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, ROOT)
 from bagmodel.records import read_csv  # noqa: E402
 
 YADE = shutil.which("yade")

@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 
+from bagmodel import links
 from bagmodel.links import chain_indices, check_links, link_forces
 
 REL = 1e-12
@@ -288,3 +289,91 @@ def test_check_links_accepts_rings_and_chains():
 def test_check_links_errors(first, second, pattern):
     with pytest.raises(ValueError, match=pattern):
         check_links(5, first, second)
+
+
+# ---------------------------------------------------------------- the ring form and BagChains
+
+def _three_rings(seed):
+    """Three 60-particle rings, each stretched or compressed a little, with noise and
+    velocities whose dashpot force is of the order of the spring force."""
+    rng = np.random.default_rng(seed)
+    ang = np.linspace(0, 2 * np.pi, 60, endpoint=False)
+    ring = np.c_[np.cos(ang), 0.3 * np.sin(ang)] * 0.2
+    rest = np.hypot(*(np.roll(ring, -1, axis=0) - ring).T)
+    pos = np.concatenate([(1 + e) * ring + c for e, c in zip((1e-3, -5e-4, 5e-4), ((0, 0), (0, 0.2), (0, 0.4)))])
+    pos += rng.normal(scale=1e-6, size=pos.shape)
+    return pos, [rest] * 3, rng
+
+
+@pytest.mark.parametrize("ring_path", [True, False])
+def test_ring_forces_equal_link_forces_bit_for_bit(ring_path):
+    """ring_forces through its ring fast path and through the general scatter path (forced):
+    equal to link_forces, tensions, forces and breaks, with no tolerance."""
+    pos, rests, rng = _three_rings(3)
+    ch = links.BagChains([60] * 3, rests, 9e8 * 2e-3, 20.0, 30.0)
+    ch.intact[[5, 6, 100]] = False
+    plan = links.ring_plan(ch.first, ch.second)
+    assert plan[0] is True
+    if not ring_path:
+        plan = (False, None)
+    for _ in range(5):
+        x = pos + rng.normal(scale=2e-6, size=pos.shape)
+        v = rng.normal(scale=0.3, size=pos.shape)
+        intact_ref = ch.intact.copy()
+        t_ref, f_ref, new_ref = links.link_forces(x, v, ch.first, ch.second, ch.rest, ch.k, ch.eta,
+                                                  ch.strength, intact_ref)
+        t, fx, fy, new = links.ring_forces(x[:, 0], x[:, 1], v[:, 0], v[:, 1], ch.first, ch.second,
+                                           plan, ch.rest, ch.k, ch.eta, ch.strength, ch.intact)
+        assert np.array_equal(t, t_ref) and np.array_equal(new, new_ref)
+        assert np.array_equal(fx, f_ref[:, 0]) and np.array_equal(fy, f_ref[:, 1])
+        assert np.array_equal(ch.intact, intact_ref)
+    assert new_ref.any() or (~ch.intact).sum() > 3       # some links broke during the run
+
+
+def test_ring_plan_detects_non_rings():
+    assert links.ring_plan([0, 1, 2], [1, 2, 0])[0] is True
+    assert links.ring_plan([0, 1], [1, 2])[0] is False          # an open chain
+    assert links.ring_plan([1, 0, 2], [0, 2, 1])[0] is False    # first not 0..n-1
+
+
+def test_bag_chains_update_bookkeeping():
+    """BagChains.update: velocity (x_n − x_{n−1})/dt (zero at the first call), forces equal to
+    link_forces with that velocity, tension sums, interval means per bag, the running
+    maximum (reset by take_max_tension), slack and broken counts, state round trip."""
+    pos, rests, rng = _three_rings(7)
+    k, eta, S, dt = 9e8 * 2e-3, 20.0, 5e3, 1e-6
+    ch = links.BagChains([60] * 3, rests, k, eta, S)
+    p0 = pos.copy()
+    fx, fy = ch.update(p0, dt)
+    _, f0, _ = links.link_forces(p0, np.zeros_like(p0), ch.first, ch.second, ch.rest, k, eta, S,
+                                 np.ones(180, bool))
+    assert np.array_equal(fx, f0[:, 0]) and np.array_equal(fy, f0[:, 1])
+    p1 = p0 + rng.normal(scale=1e-7, size=p0.shape)
+    t0 = ch.tension.copy()
+    saved = ch.state()
+    fx, fy = ch.update(p1, dt)
+    t_ref, f1, _ = links.link_forces(p1, (p1 - p0) / dt, ch.first, ch.second, ch.rest, k, eta, S,
+                                     np.ones(180, bool))
+    assert np.array_equal(fx, f1[:, 0]) and np.array_equal(ch.tension, t_ref)
+    assert ch.n_sum == 2
+    np.testing.assert_allclose(ch.tension_sum, t0 + t_ref, rtol=0, atol=0)
+    per_bag = np.array([(t0 + t_ref)[60 * b:60 * (b + 1)].mean() / 2 for b in range(3)])
+    assert ch.take_max_tension() == pytest.approx(max(t0.max(), t_ref.max()), rel=0)
+    assert ch.take_max_tension() == 0.0
+    np.testing.assert_allclose(ch.take_mean_tension(), per_bag, rtol=1e-12)
+    assert ch.n_sum == 0
+    assert ch.slack() == int((ch.tension <= 0).sum()) and 0 < ch.slack() < 180   # bag 1 is compressed
+    assert ch.broken() == 0
+    again = links.BagChains([60] * 3, rests, k, eta, S)
+    again.restore(saved)
+    fx2, _ = again.update(p1, dt)
+    assert np.array_equal(fx2, fx)
+
+
+def test_bag_chains_break_raises_running_max_to_the_strength():
+    """A link that breaks mid-interval passed the strength: the interval's maximum is at least S."""
+    pos, rests, _ = _three_rings(1)
+    ch = links.BagChains([60] * 3, rests, 9e8 * 2e-3, 0.0, 10.0)
+    ch.update(pos * 1.01, 1e-6)            # 1 % stretch: far above 10 N
+    assert ch.new_breaks > 0 and ch.broken() == ch.new_breaks
+    assert ch.take_max_tension() >= 10.0

@@ -21,10 +21,7 @@ ya = pytest.importorskip(
     "bagmodel.yade_adapter",
     reason="YADE cannot be imported (needs the Debian yade package and /usr/bin/python3)")
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(ROOT, "yade_scripts"))
-
-import native_links as nl  # noqa: E402
+from yade_scripts import native_links as nl  # noqa: E402
 from yade import O, Vector3  # noqa: E402
 from yade.wrapper import ViscElMat, WirePhys  # noqa: E402
 

@@ -20,9 +20,7 @@ ya = pytest.importorskip(
     "bagmodel.yade_adapter",
     reason="YADE cannot be imported (needs the Debian yade package and /usr/bin/python3)")
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(ROOT, "yade_scripts"))
-from scene import BiaxialTest  # noqa: E402
+from yade_scripts.scene import BiaxialTest  # noqa: E402
 
 from bagmodel.parameters import load_preset  # noqa: E402
 
@@ -35,13 +33,13 @@ def filled(sigma3, n_bags, delta=0.0):
     t.build()
     t.grow()
     out = []
-    for k, ids in enumerate(t.bag_disc_ids):
+    for k, ids in enumerate(t.state.bag_disc_ids):
         from yade import O
-        xy = t.layout.bags[k].outline
+        xy = t.state.layout.bags[k].outline
         x, y = xy[:, 0], xy[:, 1]
         area = 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
         discs = sum(math.pi * O.bodies[i].shape.radius ** 2 for i in ids)
-        out.append((t.growth_scale[f"bag{k}"], discs / area))
+        out.append((t.state.growth_scale[f"bag{k}"], discs / area))
     return out
 
 
@@ -76,7 +74,7 @@ def sheared(sigma3, n_bags, steps=600):
     h1 = t.box()[1]
     t.run(steps, "shear")
     h2 = t.box()[1]
-    return t.strain_rate, (h1 - h2) / (t.h0 * steps * O.dt), t.h0
+    return t.state.strain_rate, (h1 - h2) / (t.state.h0 * steps * O.dt), t.state.h0
 
 
 def test_one_bag_and_three_bags_are_sheared_at_the_same_strain_rate():

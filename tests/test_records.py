@@ -1,4 +1,4 @@
-"""Tests of bagmodel.records: failure point, atomic files, CSV/JSON, provenance."""
+"""Tests of bagmodel.records (atomic files, CSV/JSON, provenance) and of the raw failure point."""
 
 import json
 import math
@@ -10,54 +10,55 @@ import numpy as np
 import pytest
 
 from bagmodel import records as R
+from bagmodel import strength as S
 
 
 # ---------------------------------------------------------------- failure_point
 
 def test_peak_without_breaks():
     dev = [0, 40, 80, 100, 95, 90, 92]
-    assert R.failure_point(dev, [0] * 7) == (3, "peak")
+    assert S.failure_point(dev, [0] * 7) == (3, "peak")
 
 
 def test_bag_break_with_drop_never_recovering():
     # links break at record 4 (deviator 120, still rising), deviator then drops for good
     dev = [0, 50, 90, 110, 120, 60, 55, 70, 80]
     brk = [0, 0, 0, 0, 3, 10, 12, 12, 15]
-    assert R.failure_point(dev, brk) == (4, "bag_break")
+    assert S.failure_point(dev, brk) == (4, "bag_break")
 
 
 def test_bag_break_after_the_peak_reports_the_pre_break_maximum():
     # deviator peaks at record 2, falls a little, a bag breaks at record 4, then collapses
     dev = [0, 80, 100, 97, 96, 40, 30]
     brk = [0, 0, 0, 0, 1, 5, 9]
-    assert R.failure_point(dev, brk) == (2, "bag_break")
+    assert S.failure_point(dev, brk) == (2, "bag_break")
 
 
 def test_break_then_deviator_keeps_rising_is_peak():
     # a few links break at record 3 but the bag holds: the deviator keeps rising
     dev = [0, 50, 80, 90, 100, 120, 130, 125]
     brk = [0, 0, 0, 2, 2, 3, 3, 3]
-    assert R.failure_point(dev, brk) == (6, "peak")
+    assert S.failure_point(dev, brk) == (6, "peak")
 
 
 def test_break_at_last_record_is_bag_break():
     dev = [0, 50, 80, 90]
     brk = [0, 0, 0, 4]
-    assert R.failure_point(dev, brk) == (3, "bag_break")
+    assert S.failure_point(dev, brk) == (3, "bag_break")
 
 
 def test_links_broken_from_the_start_do_not_count():
     # the count is cumulative: only an increase after record 0 is a break during the run
     dev = [0, 50, 80, 70]
-    assert R.failure_point(dev, [2, 2, 2, 2]) == (2, "peak")
+    assert S.failure_point(dev, [2, 2, 2, 2]) == (2, "peak")
 
 
 def test_empty_series():
-    assert R.failure_point([], []) == (None, None)
+    assert S.failure_point([], []) == (None, None)
 
 
 def test_numpy_inputs_and_int_index():
-    i, kind = R.failure_point(np.array([1.0, 3.0, 2.0]), np.zeros(3, int))
+    i, kind = S.failure_point(np.array([1.0, 3.0, 2.0]), np.zeros(3, int))
     assert (i, kind) == (1, "peak") and type(i) is int
 
 
@@ -83,22 +84,37 @@ def test_atomic_write_text_failure_keeps_old_content(tmp_path):
 
 # ---------------------------------------------------------------- CSV and JSON
 
-def test_csv_round_trip_with_provenance_line(tmp_path):
+def test_csv_round_trip_header_first(tmp_path):
+    """series.csv begins with its header row: csv.DictReader and numpy.genfromtxt(names=True)
+    read it as written, and read_csv gives the exact floats back."""
+    import csv
     path = str(tmp_path / "series.csv")
     cols = {"eps1": np.linspace(0, 0.15, 7), "deviator_kPa": np.array([0, 1 / 3, 2e-17, 1e12, -5.5, 7, math.pi]),
-            "broken_links": np.array([0, 0, 1, 1, 2, 3, 3]), "phase": ["a", "b", "c", "d", "e", "f", "g"]}
-    R.write_csv(path, cols, header_comment="git abc123, preset smoke")
+            "broken_links": np.array([0, 0, 1, 1, 2, 3, 3])}
+    R.write_csv(path, cols)
     lines = open(path).read().splitlines()
-    assert lines[0] == "# git abc123, preset smoke"
-    assert lines[1] == "eps1,deviator_kPa,broken_links,phase"
-    assert len(lines) == 2 + 7
+    assert lines[0] == "eps1,deviator_kPa,broken_links"
+    assert len(lines) == 1 + 7
     back = R.read_csv(path)
     assert list(back) == list(cols)
     for name in ("eps1", "deviator_kPa"):
         assert np.array_equal(back[name], cols[name])            # repr(float): exact round trip
     np.testing.assert_array_equal(back["broken_links"], [0, 0, 1, 1, 2, 3, 3])
-    assert back["phase"].tolist() == cols["phase"]
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert list(rows[0]) == list(cols) and len(rows) == 7
+    assert float(rows[3]["deviator_kPa"]) == 1e12
+    arr = np.genfromtxt(path, names=True, delimiter=",")
+    assert arr.dtype.names == tuple(cols) and arr.shape == (7,)
+    np.testing.assert_array_equal(arr["eps1"], cols["eps1"])
     assert not [f for f in os.listdir(tmp_path) if f != "series.csv"]
+
+
+def test_read_csv_skips_comment_lines_of_older_runs(tmp_path):
+    path = tmp_path / "old.csv"
+    path.write_text("# preset=smoke\nx,y\n1.0,2.0\n")
+    back = R.read_csv(str(path))
+    assert back["x"].tolist() == [1.0] and back["y"].tolist() == [2.0]
 
 
 def test_csv_without_comment_and_nan(tmp_path):

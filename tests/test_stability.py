@@ -16,7 +16,6 @@ import pytest
 from matplotlib.path import Path
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, ROOT)
 from bagmodel.records import read_csv  # noqa: E402
 
 YADE = shutil.which("yade")

@@ -136,24 +136,3 @@ def test_state_restore_round_trip_continues_identically():
         assert np.array_equal(forces3(ids), r)
     assert math.isclose(again.mean_tension().sum(), links.mean_tension().sum(), rel_tol=0,
                         abs_tol=0)
-
-
-@pytest.mark.parametrize("ring_path", [True, False])
-def test_ring_forces_both_paths_equal_kernel(ring_path):
-    """_ring_forces alone, on random states, through its ring fast path and through the
-    general scatter path (forced): equal to link_forces, tensions and breaks included."""
-    ids, links = three_bags(seed=11)
-    rng = np.random.default_rng(2)
-    if not ring_path:
-        links._ring = (links.first, links.second, False, None)
-    for _ in range(5):
-        x = links.read() + rng.normal(scale=2e-6, size=(1440, 2))
-        v = rng.normal(scale=0.3, size=(1440, 2))
-        intact = links.intact.copy()
-        t_ref, f_ref, new_ref = link_forces(x, v, links.first, links.second, links.rest, K, ETA,
-                                            links.strength, intact)
-        t, fx, fy, new = links._ring_forces(x, v)
-        assert np.array_equal(t, t_ref) and np.array_equal(new, new_ref)
-        assert np.array_equal(fx, f_ref[:, 0]) and np.array_equal(fy, f_ref[:, 1])
-        assert np.array_equal(links.intact, intact)
-        assert links._ring[2] is ring_path

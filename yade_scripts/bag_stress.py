@@ -22,8 +22,10 @@ import json
 import os
 import sys
 
-_me = __file__ if __file__.endswith(".py") else sys.argv[0]
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(_me)))
+# `yade -n -x <this file>` puts /usr/bin, not this folder, first on sys.path (and sets
+# __file__ to /usr/bin/yade): put the repository root there, so bagmodel and yade_scripts import
+_here = __file__ if __file__.endswith(".py") else sys.argv[0]
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(_here)))
 if ROOT not in sys.path:
     sys.path.insert(0, ROOT)
 
@@ -69,10 +71,9 @@ def live(args):
     """Run a case afresh and probe the middle bag at every shear record up to eps1_stop."""
     from bagmodel.parameters import load_preset
     from bagmodel.records import write_csv
-    sys.path.insert(0, os.path.join(ROOT, "yade_scripts"))
-    from scene import BiaxialTest
+    from yade_scripts.scene import BiaxialTest
     from yade import O
-    from biaxial import parse_overrides
+    from yade_scripts.biaxial import parse_overrides
     p = load_preset(args.preset, overrides=parse_overrides(args.set))
     os.makedirs(args.out, exist_ok=True)
     test = BiaxialTest(p, args.delta, args.sigma3, n_bags=3, seed=args.seed, log=print)
@@ -83,12 +84,12 @@ def live(args):
     g = p.geometry
     mid = 1
     rows = []
-    while test.records["eps1"][-1] < args.eps1_stop:
+    while test.state.records["eps1"][-1] < args.eps1_stop:
         test.run(p.numerics.record_every, "shear")
-        test.shear_done += p.numerics.record_every
+        test.state.shear_done += p.numerics.record_every
         test.record()
-        R = test.records
-        sig = bag_soil_stress(test.bag_particle_ids[mid], test.bag_disc_ids[mid], g.thickness_m)
+        R = test.state.records
+        sig = bag_soil_stress(test.state.bag_particle_ids[mid], test.state.bag_disc_ids[mid], g.thickness_m)
         row = dict(eps1=R["eps1"][-1], deviator_kPa=R["deviator_kPa"][-1],
                    broken_links=R["broken_links"][-1],
                    **compare_row(sig, R["T_mid_N_per_m"][-1], g.bag_width_m, g.bag_height_m,

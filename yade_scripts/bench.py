@@ -12,8 +12,10 @@ state into one YADE scene per variant (O.addScene / O.switchToScene):
                       under the discs' pressure and the scene loses contacts, so this
                       scene is also cheaper for that reason; the engine's own cost is
                       its execTime (engine_share in the output)
-    python_reference  the Python link engine as it was before optimisation
-                      (commit 8dd0d29, kept here as reference_step)
+    python_reference  the Python link engine as it was before optimisation: the
+                      BagLinks of git revision 8dd0d29, its bagmodel package
+                      extracted with `git archive` and imported under another name
+                      (reference_links; needs a git checkout)
     python            the Python link engine as it is (BagLinks.step)
     native            YADE's WirePM between the same pairs (yade_scripts/native_links.py;
                       the Python engine's PyRunner is dead)
@@ -37,14 +39,13 @@ import sys
 import tempfile
 import time
 import timeit
-import types
 
-_me = __file__ if __file__.endswith(".py") else sys.argv[0]
-HERE = os.path.dirname(os.path.abspath(_me))
-ROOT = os.path.dirname(HERE)
-for p in (ROOT, HERE):
-    if p not in sys.path:
-        sys.path.insert(0, p)
+# `yade -n -x <this file>` puts /usr/bin, not this folder, first on sys.path (and sets
+# __file__ to /usr/bin/yade): put the repository root there, so bagmodel and yade_scripts import
+_here = __file__ if __file__.endswith(".py") else sys.argv[0]
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(_here)))
+if ROOT not in sys.path:
+    sys.path.insert(0, ROOT)
 
 import numpy as np  # noqa: E402
 
@@ -69,27 +70,41 @@ def finish(code):
     os._exit(code)
 
 
-def reference_step(self):
-    """BagLinks.step as of commit 8dd0d29, before optimisation (for comparison only)."""
-    from yade import O
-    from bagmodel.links import link_forces
-    if not self.active:
-        return
-    pos = np.array([(p[0], p[1]) for p in [s.pos for s in self._states]])
-    if self.prev_pos is None:
-        vel = np.zeros_like(pos)
-    else:
-        vel = (pos - self.prev_pos) / O.dt
-    self.prev_pos = pos
-    tension, force, new = link_forces(pos, vel, self.first, self.second, self.rest,
-                                      self.k, self.eta, self.strength, self.intact)
-    self.tension = tension
-    self.tension_sum += tension
-    self.n_sum += 1
-    self.new_breaks += int(new.sum())
-    addF = O.forces.addF
-    for i, f in zip(self._ids_list, force.tolist()):
-        addF(i, (f[0], f[1], 0.0))
+REFERENCE_REV = "8dd0d29"      # the link engine before optimisation (docs/benchmarks.md)
+
+
+def reference_links(links, rev=REFERENCE_REV):
+    """A BagLinks of git revision ``rev`` carrying the state of ``links`` (a BagLinks).
+
+    The revision's bagmodel package is extracted with ``git archive`` into a temporary
+    folder as the package ``bagmodel_<rev>`` and imported from there, so the benchmark's
+    "before" engine is the code of that revision itself, not a copy kept here."""
+    import importlib
+    import io
+    import subprocess
+    import tarfile
+    pkg = f"bagmodel_{rev}"
+    if pkg not in sys.modules:
+        try:
+            data = subprocess.run(["git", "-C", ROOT, "archive", rev, "bagmodel"], capture_output=True,
+                                  check=True, timeout=60).stdout
+        except (OSError, subprocess.SubprocessError) as exc:
+            raise RuntimeError(f"variant python_reference needs git revision {rev} of the repository "
+                               f"({exc}); leave it out with --variants") from None
+        tmp = tempfile.mkdtemp(prefix="soilbag-bench-")
+        with tarfile.open(fileobj=io.BytesIO(data)) as tf:
+            tf.extractall(tmp)
+        os.rename(os.path.join(tmp, "bagmodel"), os.path.join(tmp, pkg))
+        sys.path.insert(0, tmp)
+    old = importlib.import_module(f"{pkg}.yade_adapter")
+    bag_ids, off = [], 0
+    for n in links.n_per_bag:
+        bag_ids.append(links.ids[off:off + n].tolist())
+        off += n
+    rests = [links.rest[sum(links.n_per_bag[:k]):sum(links.n_per_bag[:k + 1])] for k in range(len(bag_ids))]
+    ref = old.BagLinks(bag_ids, rests, links.k, links.eta, links.strength)
+    ref.restore(links.state())
+    return ref
 
 
 def machine_info():
@@ -118,7 +133,7 @@ def prepare(preset_name, delta, sigma3, overrides, log):
 
     Returns (test, path of the saved scene, deep copy of the Python-side state, seconds)."""
     from bagmodel.parameters import load_preset
-    from scene import BiaxialTest
+    from yade_scripts.scene import BiaxialTest
     from yade import O
     preset = load_preset(preset_name, overrides=overrides)
     test = BiaxialTest(preset, delta, sigma3, log=log)
@@ -147,14 +162,16 @@ def engine_times(O):
 def load_variant(test, path, state, variant):
     """Load the saved state into the current scene and set it up as ``variant``."""
     from yade import O
-    import native_links
+    from yade_scripts import native_links
     O.load(path)
     test.restore_state(copy.deepcopy(state))
     links = test.links
     if variant == "nolinks":
         links.active = False
     elif variant == "python_reference":
-        links.step = types.MethodType(reference_step, links)
+        from bagmodel import yade_adapter as ya
+        links = test.links = reference_links(links)
+        ya.register("bag_links", links)
     elif variant == "native":
         native_links.install(links)
     return links
@@ -169,7 +186,7 @@ class Scenes:
 
     def __init__(self, preset, delta, sigma3, path, state, variants, log):
         import __main__
-        from scene import BiaxialTest
+        from yade_scripts.scene import BiaxialTest
         from yade import O
         self.index, self.tests, self.objects = {}, {}, {}
         for k, v in enumerate(variants):
@@ -235,9 +252,9 @@ def engine_breakdown(links, number=200):
         for i, f in zip(links._ids_list, fl):
             addF(i, (f[0], f[1], 0.0))
     out["reference"]["addF_us"] = t(apply_ref)
-    out["optimised"] = dict(read_us=t(links.read), law_us=t(lambda: links._ring_forces(pos, vel)))
+    out["optimised"] = dict(read_us=t(links.read), law_us=t(lambda: links.forces(pos, vel)))
     links.restore(st)
-    _, fx, fy, _ = links._ring_forces(pos, vel)
+    _, fx, fy, _ = links.forces(pos, vel)
     links.restore(st)
     out["optimised"]["addF_us"] = t(lambda: links._add_forces(fx, fy))
     out["optimised"]["particles_with_force"] = int(((fx != 0) | (fy != 0)).sum())
@@ -338,10 +355,10 @@ def run(args):
     share = {v: breakdown[v].get("bagLinkEngine", 0.0) / med[v] for v in med}
     res = dict(
         preset=args.preset, preset_used=preset_name, delta_deg=args.delta, sigma3_kPa=args.sigma3,
-        steps=chunk * rounds, chunk_steps=chunk, rounds=rounds, warmup_steps=warmup, dt_s=test.dt,
+        steps=chunk * rounds, chunk_steps=chunk, rounds=rounds, warmup_steps=warmup, dt_s=test.state.dt,
         prep_overrides=overrides, prep_wall_s=prep_s,
         n_bodies=n_bodies, n_links=n_links, n_bag_particles=len(test.links.ids),
-        n_discs=len(test.disc_ids), real_interactions=n_real,
+        n_discs=len(test.state.disc_ids), real_interactions=n_real,
         ms_per_step_definition="sum over engines of execTime per step (O.timingEnabled), median of the turns",
         ms_per_step=med, ms_per_step_samples=samples, ms_per_step_mean=mean,
         wall_ms_per_step_mean=wall_tot, wall_ms_per_step_samples=wall_samples,
@@ -389,7 +406,7 @@ def run(args):
         if res.get(k) is not None:
             log(f"{k} = {res[k]:.3f}")
     if args.docs:
-        import bench_doc
+        from yade_scripts import bench_doc
         path_doc = bench_doc.write(os.path.join(ROOT, "docs", "benchmarks.md"), by_preset, args.out)
         log(f"wrote {path_doc}")
     os.unlink(path)

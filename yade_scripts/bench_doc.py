@@ -276,6 +276,4 @@ def main(argv):
 
 
 if __name__ == "__main__":
-    if ROOT not in sys.path:
-        sys.path.insert(0, ROOT)
     main(sys.argv[1:])

@@ -16,13 +16,12 @@ import sys
 import time
 import traceback
 
-# under yade, __file__ is /usr/bin/yade and sys.argv[0] is this script
-_me = __file__ if __file__.endswith(".py") else sys.argv[0]
-HERE = os.path.dirname(os.path.abspath(_me))
-ROOT = os.path.dirname(HERE)
-for p in (ROOT, HERE):
-    if p not in sys.path:
-        sys.path.insert(0, p)
+# `yade -n -x <this file>` puts /usr/bin, not this folder, first on sys.path (and sets
+# __file__ to /usr/bin/yade): put the repository root there, so bagmodel and yade_scripts import
+_here = __file__ if __file__.endswith(".py") else sys.argv[0]
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(_here)))
+if ROOT not in sys.path:
+    sys.path.insert(0, ROOT)
 
 from bagmodel.parameters import ParameterError, load_preset, preset_names  # noqa: E402
 
@@ -176,7 +175,7 @@ def main(argv):
     except (ArgError, ParameterError) as exc:
         print(f"biaxial.py: error: {exc}", file=sys.stderr)
         finish(2)
-    from run_case import run_case
+    from yade_scripts.run_case import run_case
     code = run_case(args, preset)
     finish(code)
 

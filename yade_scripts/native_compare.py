@@ -19,12 +19,12 @@ import os
 import sys
 import time
 
-_me = __file__ if __file__.endswith(".py") else sys.argv[0]
-HERE = os.path.dirname(os.path.abspath(_me))
-ROOT = os.path.dirname(HERE)
-for p in (ROOT, HERE):
-    if p not in sys.path:
-        sys.path.insert(0, p)
+# `yade -n -x <this file>` puts /usr/bin, not this folder, first on sys.path (and sets
+# __file__ to /usr/bin/yade): put the repository root there, so bagmodel and yade_scripts import
+_here = __file__ if __file__.endswith(".py") else sys.argv[0]
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(_here)))
+if ROOT not in sys.path:
+    sys.path.insert(0, ROOT)
 
 import numpy as np  # noqa: E402
 
@@ -45,12 +45,12 @@ def shear_from(test, path, state, variant):
     """
     from yade import O, Vector3
     from bagmodel import yade_adapter as ya
-    import native_links as nl
+    from yade_scripts import native_links as nl
     from bagmodel.strength import failure_state
     O.load(path)
     test.restore_state(copy.deepcopy(state))
     if variant == "python_perturbed":
-        b = O.bodies[test.disc_ids[len(test.disc_ids) // 2]]
+        b = O.bodies[test.state.disc_ids[len(test.state.disc_ids) // 2]]
         b.state.pos = b.state.pos + Vector3(1e-9, 0.0, 0.0)
     elif variant == "python_eta0":
         test.links.eta = 0.0
@@ -64,7 +64,7 @@ def shear_from(test, path, state, variant):
     t0 = time.time()
     test.shear()
     wall = time.time() - t0
-    R = {k: np.asarray(v, float) for k, v in test.records.items()}
+    R = {k: np.asarray(v, float) for k, v in test.state.records.items()}
     f = failure_state(R)                      # the quasi-static failure point (bagmodel/strength.py)
     w = (R["eps1"] >= WINDOW[0]) & (R["eps1"] <= WINDOW[1])
     return dict(strength_kPa=f["strength_kPa"], eps1_at_failure=f["eps1_at_failure"], failure=f["failure"],
@@ -74,7 +74,7 @@ def shear_from(test, path, state, variant):
                 T_mid_at_failure_N_per_m=f["T_mid_at_failure_N_per_m"],
                 T_bags_at_failure_N_per_m=f["T_bags_at_failure_N_per_m"],
                 broken_links_final=int(R["broken_links"][-1]), shear_wall_s=wall,
-                shear_steps=int(test.shear_done),
+                shear_steps=int(test.state.shear_done),
                 series=dict(eps1=R["eps1"], deviator_kPa=R["deviator_kPa"], broken_links=R["broken_links"],
                             T_mid_N_per_m=R["T_mid_N_per_m"]))
 
@@ -101,8 +101,8 @@ def main(argv):
     bad = [v for v in args.variants if v not in VARIANTS]
     if bad:
         ap.error(f"unknown variants {bad}")
-    from bench import prepare, machine_info
-    from biaxial import ArgError, parse_overrides
+    from yade_scripts.bench import prepare, machine_info
+    from yade_scripts.biaxial import ArgError, parse_overrides
     from bagmodel.parameters import ParameterError, load_preset
     try:
         overrides = parse_overrides(args.set)
@@ -156,7 +156,7 @@ def main(argv):
     cost = os.path.join(args.out, "step_cost.json")
     if args.docs and os.path.exists(cost):
         import json
-        import bench_doc
+        from yade_scripts import bench_doc
         with open(cost) as fh:
             by_preset = json.load(fh).get("by_preset", {})
         log(f"wrote {bench_doc.write(os.path.join(ROOT, 'docs', 'benchmarks.md'), by_preset, args.out)}")

@@ -52,11 +52,6 @@ from __future__ import annotations
 import os
 import sys
 
-_me = __file__ if __file__.endswith(".py") else sys.argv[0]
-HERE = os.path.dirname(os.path.abspath(_me))
-ROOT = os.path.dirname(HERE)
-if ROOT not in sys.path:
-    sys.path.insert(0, ROOT)
 
 import numpy as np  # noqa: E402
 

@@ -1,4 +1,9 @@
-"""Run one biaxial case and write its outputs (called by biaxial.py)."""
+"""Run one biaxial case and write its outputs (called by biaxial.py).
+
+The case's phases (yade_scripts/scene.py), its checkpoints (:class:`Checkpointer`),
+the lock on its folder, and the files of the output contract (docs/design.md,
+"Output contract"): series.csv, summary.json, profiles.csv, contacts_final.npz.
+"""
 import hashlib
 import json
 import math
@@ -11,9 +16,10 @@ import numpy as np
 
 from bagmodel import contacts as ct
 from bagmodel.records import git_revision, write_csv, write_json
-from bagmodel.strength import failure_state
+from bagmodel.strength import failure_summary
 
-# exit status of biaxial.py (README, "One case")
+# exit status of biaxial.py: 0 ok (or nothing to do), 1 unexpected error, 2 bad input,
+# 3 blow-up (partial outputs kept), 4 --out locked by another run
 EXIT_OK, EXIT_FAIL, EXIT_BAD_INPUT, EXIT_BLOWUP, EXIT_LOCKED = 0, 1, 2, 3, 4
 
 
@@ -42,7 +48,7 @@ def estimate_cost(test, preset):
     """(steps, wall seconds) expected for the whole run: growth + consolidation + shear."""
     from yade import O
     n = preset.numerics
-    shear = n.eps1_max / (n.axial_strain_rate_per_s * test.dt)
+    shear = n.eps1_max / (n.axial_strain_rate_per_s * test.state.dt)
     steps = int(n.growth_steps + 0.5 * n.consolidation_max_steps + shear)
     return steps, steps * len(O.bodies) * COST_PER_BODY_STEP_S
 
@@ -76,7 +82,8 @@ class Checkpointer:
         self.log = log
 
     def load(self):
-        """(scene path, state) of the last checkpoint of this case, or None."""
+        """(scene path, state) of the last checkpoint of this case, or None; state is
+        BiaxialTest.checkpoint_state() as saved (its "case" a CaseState)."""
         try:
             with open(self.pointer) as fh:
                 ptr = json.load(fh)
@@ -96,11 +103,11 @@ class Checkpointer:
         return scene, state
 
     def due(self, test):
-        return self.every > 0 and (len(test.records["step"]) - 1) % self.every == 0
+        return self.every > 0 and (len(test.state.records["step"]) - 1) % self.every == 0
 
     def save(self, test, wall_elapsed, force=False):
         """Save (when due or forced), then reload what was saved into the running scene."""
-        from yade import O
+        from bagmodel import yade_adapter as ya
         if self.every <= 0 or not (force or self.due(test)):
             return
         os.makedirs(self.folder, exist_ok=True)
@@ -110,7 +117,7 @@ class Checkpointer:
         except (OSError, ValueError):
             slot = "a"
         scene, state = f"scene_{slot}.yade.gz", f"state_{slot}.pkl"
-        O.save(os.path.join(self.folder, scene))
+        ya.save_scene(os.path.join(self.folder, scene))
         st = test.checkpoint_state()
         st["wall_elapsed"] = wall_elapsed
         tmp = os.path.join(self.folder, f".tmp-{state}")
@@ -118,9 +125,9 @@ class Checkpointer:
             pickle.dump(st, fh, protocol=4)
         os.replace(tmp, os.path.join(self.folder, state))
         write_json(self.pointer, dict(slot=slot, scene=scene, state=state, iter=st["iter"],
-                                      fingerprint=self.fp, phase=st.get("phase_done")))
+                                      fingerprint=self.fp, phase=st["case"].phase_done))
         scene_path, state = self.load()
-        O.load(scene_path)
+        ya.load_scene(scene_path)
         test.restore_state(state)
 
     def clear(self):
@@ -191,13 +198,13 @@ def unsafe_dt_message(preset):
 
 def estimate_only(args, preset):
     """--estimate: build the scene and print the time step and cost; the folder is not touched."""
-    from scene import BiaxialTest
+    from yade_scripts.scene import BiaxialTest
     log = Logger(None)
     test = BiaxialTest(preset, args.delta, args.sigma3, n_bags=args.bags, seed=args.seed, log=log)
     test.build()
     dtc, limiting = ct.critical_dt(preset)
     steps_est, wall_est = estimate_cost(test, preset)
-    log(f"preset {preset.name}: dt={test.dt:.3e} s (critical {dtc:.3e} s, limited by {limiting}); "
+    log(f"preset {preset.name}: dt={test.state.dt:.3e} s (critical {dtc:.3e} s, limited by {limiting}); "
         f"estimated {steps_est:.3g} steps, {wall_est / 3600:.3g} h of wall time at one thread")
     return EXIT_OK
 
@@ -225,8 +232,8 @@ def run_case(args, preset):
               f"(lock {os.path.join(args.out, '.lock')}); wait for it or stop it", file=sys.stderr)
         return EXIT_LOCKED
     args._lock = lock
-    from scene import BiaxialTest, BlowUp
-    from bagmodel.yade_adapter import yade_version
+    from yade_scripts.scene import BiaxialTest, BlowUp
+    from bagmodel import yade_adapter as ya
     from yade import O
 
     out = args.out
@@ -247,34 +254,35 @@ def run_case(args, preset):
         found = ck.load()
         if found:
             scene, state = found
-            O.load(scene)
+            ya.load_scene(scene)
             test.restore_state(state)
             wall_before = state.get("wall_elapsed", 0.0)
-            log(f"resumed from checkpoint at step {O.iter} (phase done: {state.get('phase_done')}, "
-                f"shear {state.get('shear_done', 0)}/{state.get('shear_total', '?')} steps)")
+            cs = test.state
+            log(f"resumed from checkpoint at step {O.iter} (phase done: {cs.phase_done}, "
+                f"shear {cs.shear_done}/{cs.shear_total} steps)")
         else:
             test.build()
             dtc, limiting = ct.critical_dt(preset)
             steps_est, wall_est = estimate_cost(test, preset)
-            log(f"preset {preset.name}: dt={test.dt:.3e} s (critical {dtc:.3e} s, limited by {limiting}); "
+            log(f"preset {preset.name}: dt={test.state.dt:.3e} s (critical {dtc:.3e} s, limited by {limiting}); "
                 f"estimated {steps_est:.3g} steps, {wall_est / 3600:.3g} h of wall time at one thread")
             test.grow()
             test.consolidate()
             test.start_shear()
-            test.phase_done = "consolidation"
+            test.state.phase_done = "consolidation"
             ck.save(test, time.time() - t0, force=True)
         test.shear(checkpoint=lambda: ck.save(test, wall_before + time.time() - t0))
-        test.phase_done = "shear"
+        test.state.phase_done = "shear"
     except BlowUp as exc:
         status, message, code = "blowup", str(exc), EXIT_BLOWUP
         log(f"BLOW-UP: {exc}")
     wall = wall_before + time.time() - t0
     summary = summarise(test, preset, args, status, message, wall)
-    summary["yade_version"] = yade_version()
+    summary["yade_version"] = ya.yade_version()
     summary["resumed"] = wall_before > 0
     write_outputs(test, out, summary)
     if status == "complete":
-        O.save(os.path.join(out, "final.yade.gz"))   # open with `yade final.yade.gz` to inspect
+        ya.save_scene(os.path.join(out, "final.yade.gz"))   # open with `yade final.yade.gz` to inspect
         ck.clear()
     log(f"{status}: strength {summary.get('strength_kPa')} kPa ({summary.get('failure')}), "
         f"T_mid at failure {summary.get('T_mid_at_failure_N_per_m')} N/m, "
@@ -285,61 +293,59 @@ def run_case(args, preset):
 
 def summarise(test, preset, args, status, message, wall):
     from yade import O
-    R = {k: np.asarray(v, float) for k, v in test.records.items()}
+    st = test.state
+    R = {k: np.asarray(v, float) for k, v in st.records.items()}
     rev, dirty = git_revision()
     s = dict(delta_deg=args.delta, sigma3_kPa=args.sigma3, preset=preset.name, n_bags=args.bags,
              seed=args.seed, status=status, message=message, steps=int(O.iter),
-             dt_s=getattr(test, "dt", None), wall_s=wall, git_rev=rev, git_dirty=dirty,
+             dt_s=st.dt, wall_s=wall, git_rev=rev, git_dirty=dirty,
              threads=int(os.environ.get("OMP_NUM_THREADS", "1")),
              overrides=getattr(args, "overrides", {}), parameters=preset.as_dict(),
-             phase_steps=test.phase_steps, growth_scale=getattr(test, "growth_scale", None),
+             phase_steps=st.phase_steps, growth_scale=st.growth_scale,
              allow_unsafe_dt=bool(getattr(args, "allow_unsafe_dt", False)),
              bag_axial_stiffness_N_per_m=preset.bag.axial_stiffness_N_per_m,
              bag_tensile_strength_N_per_m=preset.bag.tensile_strength_N_per_m,
              bag_link_kn_N_per_m2=preset.bag.link_kn, bag_link_rest_length_m=preset.bag.link_rest_length_m,
              axial_strain_rate_per_s=preset.numerics.axial_strain_rate_per_s,
              specimen=preset.geometry.specimen)
-    if hasattr(test, "layout"):
-        L = test.layout
+    if st.built:
+        L = st.layout
         s["n_bodies"] = len(O.bodies)
-        s["n_discs"] = len(test.disc_ids)
-        s["n_fill_discs"] = len(test.fill_ids)
-        s["n_bag_particles"] = sum(len(i) for i in test.bag_particle_ids)
+        s["n_discs"] = len(st.disc_ids)
+        s["n_fill_discs"] = len(st.fill_ids)
+        s["n_bag_particles"] = sum(len(i) for i in st.bag_particle_ids)
         s["area_fraction_bag"] = L.area_fraction_bag
         s["area_fraction_fill"] = L.area_fraction_fill
         s["specimen_width_m"], s["specimen_height_m"] = L.width, L.height
-        s["bag_area_fraction_of_specimen"] = L.bag_area_fraction_of_specimen
-        ps = getattr(test, "prepared_state", None)
+        ps = st.prepared_state
+        # the bags' share of the specimen: as prepared (start of shear), else as laid out
+        s["bag_area_fraction_of_specimen"] = (
+            ps["bag_area_fraction_of_specimen"] if ps and ps.get("bag_area_fraction_of_specimen") is not None
+            else L.bag_area_fraction_of_specimen)
         if ps:
             s["prepared"] = ps
             s["bag_area_fraction_after_preparation"] = ps["bag_area_fraction"]
             s["fill_area_fraction_after_consolidation"] = ps["fill_area_fraction"]
             s["T_start_of_shear_N_per_m"] = ps["T_start_N_per_m"]
             s["slack_link_fraction_start_of_shear"] = ps["slack_link_fraction"]
-            if ps.get("bag_area_fraction_of_specimen") is not None:
-                s["bag_area_fraction_of_specimen"] = ps["bag_area_fraction_of_specimen"]
-        s["fill_frictionless_stage"] = getattr(test, "fill_state_frictionless", None)
+        s["fill_frictionless_stage"] = st.fill_state_frictionless
         dtc, limiting = ct.critical_dt(preset)
         s["dt_critical_s"], s["dt_limited_by"] = dtc, limiting
         s["contact_pairs_used"] = ct.pair_table(preset.contacts, preset.geometry.thickness_m)
     if R["eps1"].size:
-        f = failure_state(R)                # quasi-static failure point, bagmodel/strength.py
-        i = f.pop("failure_index")
+        f = failure_summary(R)                # the one failure rule, bagmodel/strength.py
+        f.pop("failure_index")
         s.update(f)
         s["failure"] = f["failure"] if status == "complete" else "blowup"
         s["broken_links_final"] = int(R["broken_links"][-1])
-        s["broken_links_at_failure"] = int(R["broken_links"][i])
         if "T_link_max_N_per_m" in R and R["T_link_max_N_per_m"].size:
             s["T_link_max_N_per_m"] = float(R["T_link_max_N_per_m"].max())
-            s["T_link_max_to_failure_N_per_m"] = float(R["T_link_max_N_per_m"][:i + 1].max())
         if "slack_links" in R and s.get("n_bag_particles"):
             k2 = int(np.searchsorted(R["eps1"], 0.02))
             if k2 < R["eps1"].size:
                 s["slack_link_fraction_at_eps1_2pct"] = float(R["slack_links"][k2]) / s["n_bag_particles"]
         s["eps1_final"] = R["eps1"][-1]
-        s["inertial_number"] = R["inertial_number"][i]
         s["inertial_number_max"] = R["inertial_number"].max()
-        s["unbalanced_force_at_failure"] = R["unbalanced_force"][i]
         if args.sigma3 > 0:
             err = np.maximum(np.abs(R["sigma3_left_kPa"] - args.sigma3),
                              np.abs(R["sigma3_right_kPa"] - args.sigma3)) / args.sigma3 * 100
@@ -365,15 +371,14 @@ def summarise(test, preset, args, status, message, wall):
 
 
 def write_outputs(test, out, summary):
-    prov = (f"preset={summary['preset']} delta_deg={summary['delta_deg']} sigma3_kPa={summary['sigma3_kPa']} "
-            f"bags={summary['n_bags']} seed={summary['seed']} git_rev={summary['git_rev']} "
-            f"yade={summary.get('yade_version')}")
-    if test.records["step"]:
-        write_csv(os.path.join(out, "series.csv"), test.records, header_comment=prov)
-    if test.profiles:
+    """series.csv, profiles.csv, contacts_final.npz and summary.json (last) into ``out``."""
+    st = test.state
+    if st.records["step"]:
+        write_csv(os.path.join(out, "series.csv"), st.records)
+    if st.profiles:
         cols = {k: [] for k in ("eps1_target", "eps1", "bag", "link", "s_m", "x_m", "y_m",
                                 "T_N_per_m", "intact")}
-        for pr in test.profiles:
+        for pr in st.profiles:
             for k in np.unique(pr["bag"]):
                 m = pr["bag"] == k
                 mid = pr["mid"][m]
@@ -389,8 +394,8 @@ def write_outputs(test, out, summary):
                     cols["y_m"].append(mid[j, 1])
                     cols["T_N_per_m"].append(pr["tension"][m][j])
                     cols["intact"].append(int(pr["intact"][m][j]))
-        write_csv(os.path.join(out, "profiles.csv"), cols, header_comment=prov)
-    if hasattr(test, "layout"):
+        write_csv(os.path.join(out, "profiles.csv"), cols)
+    if st.built:
         try:
             snap = test.contact_snapshot()
             tmp = os.path.join(out, ".tmp-contacts_final.npz")

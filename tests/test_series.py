@@ -1,0 +1,37 @@
+"""The record row schema (bagmodel.series): column names, units, strains."""
+import pytest
+
+from bagmodel import series
+
+
+def test_columns_in_file_order_with_bag_columns():
+    cols = series.columns(3)
+    assert cols[:3] == ["step", "time_s", "eps1"]
+    assert cols[-3:] == ["T_bag0_N_per_m", "T_bag1_N_per_m", "T_bag2_N_per_m"]
+    assert len(cols) == len(set(cols)) == len(series.COLUMNS) + 3
+    assert series.columns(0) == [c.name for c in series.COLUMNS]
+
+
+def test_units_are_named_in_the_columns():
+    """Every dimensional column carries its unit in its name (docs/design.md, output contract)."""
+    suffix = {"kPa": "_kPa", "N/m": "_N_per_m", "s": "_s", "J": "_J"}
+    for c in series.COLUMNS:
+        if c.unit in suffix:
+            assert c.name.endswith(suffix[c.unit]), c.name
+        else:
+            assert c.unit == "-", c
+
+
+def test_shear_strains():
+    e1, ev = series.shear_strains(0.39, 0.19, 0.4, 0.2)
+    assert e1 == pytest.approx(0.05)
+    assert ev == pytest.approx(1 - 0.39 * 0.19 / 0.08)
+
+
+def test_check_row_names_the_difference():
+    row = dict.fromkeys(series.columns(1), 0.0)
+    series.check_row(row, 1)
+    del row["eps1"]
+    row["eps_1"] = 0.0
+    with pytest.raises(ValueError, match=r"missing \['eps1'\], unexpected \['eps_1'\]"):
+        series.check_row(row, 1)
