@@ -41,7 +41,7 @@ import numpy as np
 
 from bagmodel.cases import DELTAS, SIGMA3S, case_name
 from bagmodel.records import read_csv
-from bagmodel.strength import STRAIN_WINDOW, failure_state
+from bagmodel.strength import STRAIN_WINDOW, failure_summary
 
 __all__ = ["Case", "ResultSet", "load_results", "parse_case_name", "COMPLETE"]
 
@@ -238,16 +238,12 @@ def _read_case(root, name, kind, delta, sigma3):
         # recorded under an older definition (the raw largest record, or an earlier version
         # of bagmodel/strength.py), is read with the one definition of bagmodel/strength.py
         try:
-            f = failure_state(case.series, STRAIN_WINDOW) if case.series is not None else {}
+            f = failure_summary(case.series, STRAIN_WINDOW) if case.series is not None else {}
         except (KeyError, ValueError) as exc:
             return Case(status="failed", message=f"series.csv cannot give the failure point: {exc}",
                         summary=summary, **base)
         if f:
-            i = f.pop("failure_index")
-            for key, col in (("inertial_number", "inertial_number"),
-                             ("unbalanced_force_at_failure", "unbalanced_force")):
-                if col in case.series:                   # raw values at the failure record
-                    f[key] = float(case.series[col][i])
+            f.pop("failure_index")
             changed = not math.isclose(float(summary.get("strength_kPa") or math.nan), f["strength_kPa"],
                                        rel_tol=1e-12)
             case.summary = dict(summary, **f, strength_recomputed_from_series=changed)
