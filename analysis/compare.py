@@ -1,7 +1,8 @@
 """Simulated apparent cohesion against the closed form (paper Eqs. 4, 14, 19; Fig. 15).
 
-Per inclination delta, with the tensions measured in the same runs
-(DESIGN §1: T is per metre of out-of-plane thickness, N/m, so T/B is a stress):
+Per inclination delta, with the tensions measured in the same runs (T is per metre
+of out-of-plane thickness, N/m, so T/B is a stress: docs/design.md, "2D by
+constrained spheres"):
 
 * T(delta) = mean over sigma3 of ``T_mid_at_failure_N_per_m`` of the complete
   delta cases (middle bag);
@@ -33,7 +34,7 @@ __all__ = ["Comparison", "bag_geometry", "mean_tension_at_failure", "compare", "
 
 PAPER_C_KPA = {0.0: 88.0, 30.0: 25.0, 45.0: 5.0}     # §4.4, Fig. 9 (phi = 24 deg)
 PAPER_LAMBDA = {30.0: 0.47, 45.0: 0.13}              # §4.4, Fig. 13
-PAPER_TV_N = 110.0                                    # §4.4, Fig. 15 ("110 N")
+PAPER_TV_N = 110.0                                    # §4.4, text on Fig. 15 ("110 N", read from Fig. 11)
 
 
 def bag_geometry(results):

@@ -1,4 +1,4 @@
-"""The analysis report of one preset: ``report.md`` and ``envelopes.json`` (DESIGN §3).
+"""The analysis report of one preset: ``report.md`` and ``envelopes.json`` (docs/design.md, "envelopes.json").
 
 Both go to ``results/<preset>/analysis/`` beside the figures.
 
@@ -192,7 +192,8 @@ def _statements(study):
     if any_c is not None and math.isfinite(any_c.T_v_N_per_m):
         out.append(f"- T_v (mean T_mid at failure at δ = 0) = {any_c.T_v_N_per_m:.0f} N per metre of "
                    f"thickness; the paper quotes T_v = {PAPER_TV_N:g} N, which with B = 0.4 m and φ = 24° "
-                   "gives c ≈ 1.5 kPa by Eq. (17), not its 88 kPa (DESIGN §1: T ≈ 6.4 kN/m would).")
+                   "gives c ≈ 1.5 kPa by Eq. (17), not its 88 kPa (T ≈ 6.4 kN/m would; "
+                   "docs/design.md, \"The paper's inconsistency\").")
     return out
 
 

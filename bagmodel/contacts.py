@@ -78,7 +78,7 @@ def disc_inertia(mass, radius):
 
 
 def stable_dt(k, eta, m_eff):
-    """Largest stable leapfrog step (s) of a damped oscillator (DESIGN §1).
+    """Largest stable leapfrog step (s) of a damped oscillator (docs/design.md, "The damping-limited time step").
 
     dt ≤ (2/ω0)(√(1+ζ²) − ζ), ω0 = √(k/m_eff), ζ = η / (2√(k m_eff)).  k in N/m,
     η in N s/m, m_eff in kg.  Returns inf for k = 0.

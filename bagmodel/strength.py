@@ -1,4 +1,4 @@
-"""Strength of a run: the failure point of the quasi-static deviator (DESIGN §1, issue 5).
+"""Strength of a run: the failure point of the quasi-static deviator (docs/design.md, "The test and the specimen").
 
 The recorded deviator (σ1 − σ3, interval means of ``record_every`` steps) carries
 dynamic fluctuations: force chains that build and collapse within a fraction of a

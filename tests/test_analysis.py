@@ -1,4 +1,4 @@
-"""Tests of the analysis package (issue 4) on recorded smoke runs and synthetic results; no YADE.
+"""Tests of the analysis package on recorded smoke runs and synthetic results; no YADE.
 
 Fixtures: tests/fixtures/smoke/ (made by tests/fixtures/make_smoke_fixtures.sh).
 Synthetic results folders are written into tmp_path with known c, phi and lambda.

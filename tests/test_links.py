@@ -1,4 +1,4 @@
-"""Tests of bagmodel.links: the tension-only bag-link kernel (DESIGN §1).
+"""Tests of bagmodel.links: the tension-only bag-link kernel (docs/design.md, "The bag and its link law").
 
 Expected values are computed by hand in the comments (Pythagorean triples so that
 lengths and unit vectors are exact decimals).  Float tolerance: rel 1e-12 (abs

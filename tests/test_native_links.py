@@ -1,6 +1,7 @@
 """The native (WirePM) bag-link option, yade_scripts/native_links.py, in tiny YADE scenes.
 
-What it must give (DESIGN §1 "a faster backend ... whose accuracy cost is measured"):
+What it must give (a faster backend is an option whose accuracy cost is measured, never a silent
+substitute: docs/design.md, "The bag and its link law"):
 k ΔL in tension along the line of centres, exactly 0 in compression, breaking for good
 at k ΔL > S, an interaction that persists while the spheres are far apart, and the
 kernel's forces when the kernel has no dashpot (η = 0).  What it leaves out (no

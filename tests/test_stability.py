@@ -1,4 +1,4 @@
-"""Numerical stability at the extremes (issue 5 §3), at the `tiny` preset.
+"""Numerical stability at the extremes (docs/stability.md), at the `tiny` preset.
 
 Every extreme either completes with sane, physically ordered results or stops
 with the blow-up message (exit 3, summary status "blowup") -- never NaN in the

@@ -82,7 +82,7 @@ def test_additional_stresses_eq1():
 
 
 def test_eq17_gives_88_kPa_for_6400_N_per_m():
-    # DESIGN §1: T_v ~ 6.4 kN/m gives the paper's c = 88 kPa (B = 0.4, m = 4, phi = 24).
+    # docs/design.md, "The paper's inconsistency": T_v ~ 6.4 kN/m gives the paper's c = 88 kPa (B = 0.4, m = 4, phi = 24).
     # Hand value: 16000 Pa * (5 tan 24 + 3 / cos 24) = 88160.7 Pa (rtol 1e-5).
     c = th.apparent_cohesion_vertical_eq17(6400.0, 0.4, 0.1, 24.0)
     assert c == pytest.approx(88160.7, rel=1e-5)

@@ -86,7 +86,7 @@ def test_undamped_limit():
     assert stable_dt(0.0, 1.0, 1.0) == math.inf
 
 
-# ---------------------------------------------------------------- DESIGN §1 table
+# ---------------------------------------------------------------- the damping-limited time step table
 
 def _m_disc(d):
     return RHO * math.pi * (d / 2) ** 2 * 1.0
@@ -95,8 +95,9 @@ def _m_disc(d):
 M_BAG = _m_disc(0.0009)        # 2700 pi 0.00045^2 = 1.7177e-3 kg
 M_DISC4 = _m_disc(0.004)       # 0.033929 kg
 
-# (Table 1 pair, m_eff, zeta, stable dt, undamped 2 sqrt(m/k)) as printed in DESIGN §1
-DESIGN_ROWS = [
+# (Table 1 pair, m_eff, zeta, stable dt, undamped 2 sqrt(m/k)) as printed in docs/design.md,
+# "The damping-limited time step"
+STABILITY_TABLE_ROWS = [
     ("bag_bag", M_BAG / 2, 2.45, 3.8e-7, 2.0e-6),           # bag link, two 0.9 mm bag particles
     ("particle_particle", M_DISC4 / 2, 3.20, 4.2e-7, 2.7e-6),
     ("particle_wall", M_DISC4, 2.23, 5.9e-7, 2.7e-6),
@@ -111,7 +112,7 @@ def test_bag_particle_mass_by_hand():
     assert disc_mass(0.00045, RHO) == pytest.approx(M_BAG, rel=1e-14)
 
 
-@pytest.mark.parametrize("pair, m_eff, zeta, dt_design, dt0_design", DESIGN_ROWS)
+@pytest.mark.parametrize("pair, m_eff, zeta, dt_design, dt0_design", STABILITY_TABLE_ROWS)
 def test_design_table_rows(pair, m_eff, zeta, dt_design, dt0_design):
     k, eta = TABLE1_KN[pair], TABLE1_ETA_N[pair]
     z = eta / (2 * math.sqrt(k * m_eff))
@@ -126,8 +127,9 @@ def test_design_table_rows(pair, m_eff, zeta, dt_design, dt0_design):
     ("bag_bag", M_BAG / 2, False), ("particle_particle", M_DISC4 / 2, False),
     ("particle_wall", M_DISC4, True), ("particle_bag", M_BAG, True), ("bag_wall", M_BAG, False)])
 def test_paper_dt_literal_table1(pair, m_eff, stable_at_paper_dt):
-    # DESIGN §1: at dt = 5e-7 s the literal Table 1 oscillators of the bag link, the 4 mm
-    # disc pair and the bag-wall pair blow up; disc-wall and bag-disc do not
+    # docs/design.md, "The damping-limited time step": at dt = 5e-7 s the literal
+    # Table 1 oscillators of the bag link, the 4 mm disc pair and the bag-wall pair
+    # blow up; disc-wall and bag-disc do not
     amp = leapfrog_amplitudes(TABLE1_KN[pair], TABLE1_ETA_N[pair], m_eff, 5e-7, 4000)
     if stable_at_paper_dt:
         assert len(amp) == 4000 and amp[-1] < 1e-3

@@ -1,6 +1,6 @@
 """The bag-link engine (bagmodel.yade_adapter.BagLinks) inside tiny YADE scenes.
 
-Paper §4.2, DESIGN §1: tension-only links, F = k ΔL + η dL/dt along the line of
+Paper §4.2, docs/design.md ("The bag and its link law"): tension-only links, F = k ΔL + η dL/dt along the line of
 centres, never compressive, no shear, breaking for good above the strength.
 
 The scenes run inside the pytest process: ``register`` puts the engine into
