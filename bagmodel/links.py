@@ -1,4 +1,4 @@
-"""The tension-only bag-link law (paper §4.2; docs/design.md, "The bag"): the one home of the law.
+"""The tension-only bag-link law (paper §4.2; docs/design.md, "The bag and its link law").
 
 A bag is a closed chain of bag particles; link i joins particle ``i`` and particle
 ``nxt[i]``.  With L the current centre distance, L0 the rest length and

@@ -419,7 +419,7 @@ def main(argv):
                                  description=__doc__.split("\n")[0])
     ap.add_argument("--preset", default="fast",
                     help="preset of the scene (default fast); paper-counts: the paper's particle "
-                         "counts with fast's numerics (size_scale=1), the scene of the issue's numbers")
+                         "counts with fast's numerics (size_scale=1), the paper's scene size")
     ap.add_argument("--chunk", type=int, default=None,
                     help=f"shear steps per turn of a variant (default {CHUNK}; paper 100)")
     ap.add_argument("--rounds", type=int, default=None,

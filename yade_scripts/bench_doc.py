@@ -242,7 +242,7 @@ def write(path, by_preset, folder):
               "## The native option (`yade_scripts/native_links.py`) and what it leaves out", "",
               "WirePM with a one-segment force–displacement curve gives F = k (L − L0) for L > L0, 0 "
               "otherwise, along the line of centres, breaking for good when k (L − L0) > S.  Compared "
-              "with the law of DESIGN §1 it leaves out:", "",
+              "with the law of docs/design.md (\"The bag and its link law\") it leaves out:", "",
               "- **the link dashpot** η dL/dt (and with it the dashpot's share of the breaking test);",
               "- **the bag–bag contact between linked neighbours**: a linked pair has one YADE "
               "interaction, the link, so two neighbours pressed together overlap without the Table 1 "
@@ -260,7 +260,7 @@ def write(path, by_preset, folder):
               "preparations leave a loose state with almost no contacts (127 real interactions in a "
               "trial), whose steps are unrepresentatively cheap.  Step costs follow the numbers of "
               "bodies and contacts, which are reported.",
-              "- The one-bag prototype of the issue (1.9 vs 0.95 ms/step, 480 links) is a different, "
+              "- An earlier one-bag prototype, not kept in the repository (1.9 vs 0.95 ms/step, 480 links), is a different, "
               "smaller scene: with three bags and the fill, the links are a smaller share of the step.",
               ""]
     from bagmodel.records import atomic_write_text

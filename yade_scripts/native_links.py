@@ -1,4 +1,5 @@
-"""Native bag links: YADE's WirePM law between the linked bag-particle pairs (DESIGN §1).
+"""Native bag links: YADE's WirePM law between the linked bag-particle pairs
+(docs/design.md, "The bag and its link law").
 
 An *option*, never a silent substitute for the Python link engine
 (``bagmodel.yade_adapter.BagLinks``).  :func:`install` gives every intact link of a

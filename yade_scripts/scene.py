@@ -1,4 +1,4 @@
-"""The biaxial test on stacked soilbags as a YADE scene (paper §4.3; docs/design.md, "The test").
+"""The biaxial test on stacked soilbags as a YADE scene (paper §4.3; docs/design.md, "The test and the specimen").
 
 :class:`BiaxialTest` runs one case, in phases that each live in their own module:
 
