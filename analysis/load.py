@@ -1,4 +1,4 @@
-"""Load a preset's results folder into case records (DESIGN §3 output contract).
+"""Load a preset's results folder into case records (the output contract: docs/design.md).
 
 A preset's folder ``results/<preset>/`` holds one sub-folder per case:
 
@@ -34,31 +34,17 @@ from __future__ import annotations
 import json
 import math
 import os
-import re
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from bagmodel.cases import DELTAS, SIGMA3S, case_name
+from bagmodel.cases import DELTAS, SIGMA3S, case_name, parse_case_name
 from bagmodel.records import read_csv
 from bagmodel.strength import STRAIN_WINDOW, failure_state
 
 __all__ = ["Case", "ResultSet", "load_results", "parse_case_name", "COMPLETE"]
 
 COMPLETE = "complete"
-_BAGGED = re.compile(r"^d(\d+(?:\.\d+)?)_s(\d+(?:\.\d+)?)$")
-_CALIB = re.compile(r"^calib_s(\d+(?:\.\d+)?)$")
-
-
-def parse_case_name(name):
-    """('bagged', delta_deg, sigma3_kPa) or ('calib', None, sigma3_kPa) or None for other names."""
-    m = _BAGGED.match(name)
-    if m:
-        return "bagged", float(m.group(1)), float(m.group(2))
-    m = _CALIB.match(name)
-    if m:
-        return "calib", None, float(m.group(1))
-    return None
 
 
 def _finite(x):
@@ -258,7 +244,7 @@ def load_results(root, deltas=None, sigma3s=None, include_present=True):
     """Read every expected case of the results folder ``root`` (``results/<preset>``).
 
     deltas, sigma3s : expected inclinations (deg) and confining stresses (kPa);
-        default the matrix of DESIGN §3 (0, 5, 15, 30, 45 deg; 100, 200, 300 kPa).
+        default the paper's matrix (0, 5, 15, 30, 45 deg; 100, 200, 300 kPa).
         ``deltas="present"`` expects only the inclinations found on disk.
     include_present : also expect any other delta / sigma3 found on disk.
 
