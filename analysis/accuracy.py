@@ -1,4 +1,4 @@
-"""The accuracy map: one knob at a time around a reference setting (issue 5 §2).
+"""The accuracy map: one knob at a time around a reference setting.
 
     /usr/bin/python3 -m analysis.accuracy results/accuracy [--doc docs/accuracy-speed.md]
 
@@ -8,10 +8,14 @@ holding the cases that setting needs at one confining stress σ3 (normally 100 k
 * ``calib_s<σ3>``  the fill alone (no bags), which gives the fill's friction angle;
 * ``d<δ>_s<σ3>``   three bags inclined at δ.
 
-``ref`` is the reference setting; ``seed_*`` repeat it with other packing seeds and
-give the statistical spread; every other folder moves one knob.  A setting without its
-own calibration (a knob that does not touch the fill: bag particles, bag density)
-borrows that of the reference run with the same seed (``ref`` or ``seed_N``).
+The settings are the ``accuracy`` study of ``bagmodel/studies.toml``, which declares for
+each its knob and seed, the reference (``ref``), and which settings borrow a calibration.
+Settings of the reference's knob at other seeds (``seed_N``) give the statistical spread;
+every other setting moves one knob, and a knob at seed N (``<knob>_seed_N``) is paired
+with the reference at seed N.  A setting declared with ``borrow_calibration`` (a knob
+that does not touch the fill: bag particles, bag density) borrows the calibration of the
+reference setting with the same seed.  A folder the study does not declare is still
+read, as a knob of its own at seed 1 that borrows nothing.
 
 Quantities per setting (SI inside, kPa and N/m in the outputs):
 
@@ -42,12 +46,11 @@ import numpy as np
 
 from analysis.load import load_results
 from analysis.tension import lambda_table
+from bagmodel import studies
 
-TOL_C_FRACTION = 0.10          # |Δc| ≤ 10 % of the reference c(0°)   (issue 5)
-TOL_LAMBDA = 0.05              # |Δλ(30°)| ≤ 0.05                     (issue 5)
+TOL_C_FRACTION = 0.10          # |Δc| ≤ 10 % of the reference c(0°)
+TOL_LAMBDA = 0.05              # |Δλ(30°)| ≤ 0.05
 TOL_RATE_STRENGTH_PCT = 5.0    # halving the rate moves strength < 5 % (our statement)
-REFERENCE = "ref"
-RATE_HALF = "rate_half"
 DELTAS_C = (0.0, 30.0, 45.0)
 
 
@@ -100,8 +103,30 @@ def _num(x):
     return v if math.isfinite(v) else None
 
 
-# knobs that do not touch the fill: they may borrow the reference's calibration
-FILL_NEUTRAL = ("bag_particles", "bag_density")
+def accuracy_study(study=None):
+    """The accuracy study (bagmodel.studies.Study): ``study`` itself, or the file's ``accuracy``."""
+    return study if study is not None else studies.get("accuracy")
+
+
+def role(name, study=None):
+    """(knob, seed) of a setting as the study declares it; a setting the study does not
+    declare is a knob of its own at seed 1."""
+    r = accuracy_study(study).role(name)
+    return r if r is not None else (name, 1)
+
+
+def lender(name, study=None):
+    """The setting whose calibration ``name`` borrows (declared in the study), or None."""
+    return accuracy_study(study).lender(name)
+
+
+def _ref(ref, study):
+    return ref if ref is not None else accuracy_study(study).reference
+
+
+def _ref_repeats(metrics, ref, study):
+    """The reference's own seed repeats present in ``metrics`` (its knob, another seed), sorted."""
+    return sorted(k for k in metrics if k != ref and role(k, study)[0] == ref)
 
 
 def _case_summary(rs, delta, sigma3):
@@ -127,7 +152,7 @@ def setting_metrics(rs, ref_rs=None):
     or a value is not a finite number.
 
     ref_rs: the reference's ResultSet, whose calibration is borrowed when ``rs`` has none
-    (pass it only for knobs that leave the fill unchanged, FILL_NEUTRAL)."""
+    (pass it only for a setting the study declares with borrow_calibration)."""
     sig = sorted(rs.sigma3s)
     s3 = sig[0] if sig else math.nan
     d0 = _case_summary(rs, 0.0, s3)
@@ -182,9 +207,9 @@ def _pct(a, b):
     return None if a is None or b is None or not b else 100.0 * (a - b) / b
 
 
-def compare(metrics, ref="ref"):
+def compare(metrics, ref=None, study=None):
     """Add differences from the reference and the cost ratio to every setting's metrics (in place)."""
-    r = metrics[ref]
+    r = metrics[_ref(ref, study)]
     c_ref0 = r["c_kPa"].get(0.0)
     for m in metrics.values():
         m["d_strength_pct"] = _pct(m["strength_kPa"], r["strength_kPa"])
@@ -199,10 +224,11 @@ def compare(metrics, ref="ref"):
     return metrics
 
 
-def seed_spread(metrics, ref="ref"):
+def seed_spread(metrics, ref=None, study=None):
     """Sample mean and std over the reference and its seed_* repeats of strength, T at failure,
     c(0°), c(45°) and λ(30°), each where at least two repeats have it; None if none has."""
-    keys = [ref] + sorted(k for k in metrics if k.startswith("seed_"))
+    ref = _ref(ref, study)
+    keys = [ref] + _ref_repeats(metrics, ref, study)
     out = {}
     for q, get in (("strength_kPa", lambda m: m["strength_kPa"]), ("T_N_per_m", lambda m: m["T_N_per_m"]),
                    ("c0_kPa", lambda m: m["c_kPa"].get(0.0)), ("c45_kPa", lambda m: m["c_kPa"].get(45.0)),
@@ -214,15 +240,17 @@ def seed_spread(metrics, ref="ref"):
     return out or None
 
 
-def rate_convergence(metrics, tol_pct=TOL_RATE_STRENGTH_PCT, ref="ref", half=RATE_HALF):
+def rate_convergence(metrics, tol_pct=TOL_RATE_STRENGTH_PCT, ref=None, half=None, study=None):
     """Halving the loading rate at the reference: Δ strength (%) at δ = 0 against tol_pct, and
     Δc(δ) (kPa) where both have it.  With seed repeats (rate_half_seed_N) the differences are the
     paired means over the seeds (:func:`paired`), with their sample std.  None when either run
-    is missing."""
+    is missing.  ``half``: default the study's ``rate_half`` setting."""
+    ref = _ref(ref, study)
+    half = half if half is not None else accuracy_study(study).rate_half
     if half not in metrics or metrics[half]["strength_kPa"] is None or metrics[ref]["strength_kPa"] is None:
         return None
     h = metrics[half]
-    p = paired(metrics, ref).get(half)
+    p = paired(metrics, ref, study).get(half)
     d = p["d_strength_pct"] if p and p["d_strength_pct"] is not None else h["d_strength_pct"]
     return dict(d_strength_pct=d, d_strength_sd_pct=p["d_strength_sd_pct"] if p else None,
                 n_seeds=p["n"] if p else 1, tol_pct=tol_pct, converged=bool(abs(d) < tol_pct),
@@ -251,26 +279,18 @@ def passes(m, c_ref0, tol_c=TOL_C_FRACTION, tol_lambda=TOL_LAMBDA):
     return (not why), why
 
 
-def _seed_of(name):
-    """('ref', N) for seed_N, (knob, N) for <knob>_seed_N, (name, 1) otherwise."""
-    if name.startswith("seed_") and name[5:].isdigit():
-        return REFERENCE, int(name[5:])
-    head, sep, tail = name.rpartition("_seed_")
-    if sep and tail.isdigit():
-        return head, int(tail)
-    return name, 1
-
-
-def paired(metrics, ref="ref"):
-    """Paired differences knob − reference over the seeds both have: <knob>_seed_N is paired with
-    seed_N (same packing and consolidated state), <knob> with ref.  dict knob -> dict(n, seeds,
+def paired(metrics, ref=None, study=None):
+    """Paired differences knob − reference over the seeds both have, by the (knob, seed) the study
+    declares: a knob's setting at seed N is paired with the reference's at seed N (same packing and
+    consolidated state), e.g. rate_x2_seed_2 with seed_2 and rate_x2 with ref.  dict knob -> dict(n, seeds,
     d_c_kPa {δ: mean}, d_c_sd_kPa {δ: sd}, d_c_n {δ: seeds averaged}, d_lambda30, d_lambda30_sd,
     d_lambda30_n, d_strength_pct, d_strength_sd_pct, cost_ratio); each mean is over the seeds
     that measured that quantity; sd is the sample std of the paired differences (None with one)."""
+    ref = _ref(ref, study)
     refs = {}
     groups = {}
     for k in metrics:
-        base, seed = _seed_of(k)
+        base, seed = role(k, study)
         (refs if base == ref else groups.setdefault(base, {}))[seed] = k
     out = {}
     for base, by_seed in groups.items():
@@ -306,13 +326,14 @@ def paired(metrics, ref="ref"):
     return out
 
 
-def reference_c0(metrics, ref="ref"):
-    """c(0°) of the reference: the mean over ref and its seed_* repeats where they have it, kPa."""
-    v = [m["c_kPa"][0.0] for k, m in metrics.items() if _seed_of(k)[0] == ref and 0.0 in m["c_kPa"]]
+def reference_c0(metrics, ref=None, study=None):
+    """c(0°) of the reference: the mean over ref and its seed repeats where they have it, kPa."""
+    ref = _ref(ref, study)
+    v = [m["c_kPa"][0.0] for k, m in metrics.items() if role(k, study)[0] == ref and 0.0 in m["c_kPa"]]
     return float(np.mean(v)) if v else None
 
 
-def choose(metrics, ref="ref", tol_c=TOL_C_FRACTION, tol_lambda=TOL_LAMBDA):
+def choose(metrics, ref=None, tol_c=TOL_C_FRACTION, tol_lambda=TOL_LAMBDA, study=None):
     """The cheapest setting cheaper than the reference (cost ratio < 1) that passes (:func:`passes`);
     the reference itself when none does.  A knob run with several seeds is judged on
     its paired differences averaged over the seeds (:func:`paired`), a knob with one seed on
@@ -321,10 +342,11 @@ def choose(metrics, ref="ref", tol_c=TOL_C_FRACTION, tol_lambda=TOL_LAMBDA):
     (passes, reasons, cost_ratio, n_seeds), n_seeds being the fewest seeds behind any judged
     quantity.  λ(30°) enters whether or not its plateau was flagged stabilised (the table
     marks a drifting one with *)."""
-    c_ref0 = reference_c0(metrics, ref)
+    ref = _ref(ref, study)
+    c_ref0 = reference_c0(metrics, ref, study)
     if c_ref0 is None:
         raise ValueError("the reference has no c(0°): it needs calib and d0 cases")
-    pairs = paired(metrics, ref)
+    pairs = paired(metrics, ref, study)
     verdicts = {}
     for k, p in pairs.items():
         if p["cost_ratio"] is None:
@@ -385,7 +407,7 @@ def link_markdown(lb):
     return "\n".join(out)
 
 
-def frontier_plot(metrics, spread, path, ref="ref"):
+def frontier_plot(metrics, spread, path, ref=None, study=None):
     """Error against cost: |Δ strength|, |Δc(0°)|, |Δc(45°)| (% of the reference c(0°)) and
     |Δλ(30°)|; a knob with seed repeats is drawn at its paired means, the reference's own seed
     repeats (x) show the packing spread."""
@@ -393,11 +415,12 @@ def frontier_plot(metrics, spread, path, ref="ref"):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.5))
-    c_ref0 = abs(reference_c0(metrics, ref) or math.nan)
-    pairs = paired(metrics, ref)
+    ref = _ref(ref, study)
+    c_ref0 = abs(reference_c0(metrics, ref, study) or math.nan)
+    pairs = paired(metrics, ref, study)
     points = {}
     for k, m in metrics.items():
-        base, seed = _seed_of(k)
+        base, seed = role(k, study)
         if base == ref and seed != 1:
             points[k] = m                    # a packing repeat of the reference: the spread
         elif base != ref and seed == 1:      # a knob: its paired seed means where it has seeds
@@ -408,7 +431,7 @@ def frontier_plot(metrics, spread, path, ref="ref"):
         x = m["cost_ratio"]
         if x is None:
             continue
-        mk = "x" if k.startswith("seed_") else "o"
+        mk = "x" if role(k, study)[0] == ref else "o"
         pts = [(m["d_strength_pct"], "C0"),
                (None if m["d_c_kPa"].get(0.0) is None else 100 * m["d_c_kPa"][0.0] / c_ref0, "C1"),
                (None if m["d_c_kPa"].get(45.0) is None else 100 * m["d_c_kPa"][45.0] / c_ref0, "C3")]
@@ -448,15 +471,16 @@ def _f(v, fmt):
     return "–" if v is None else format(v, fmt)
 
 
-def markdown(metrics, spread, rate, chosen, verdicts, ref="ref"):
+def markdown(metrics, spread, rate, chosen, verdicts, ref=None, study=None):
+    ref = _ref(ref, study)
     r = metrics[ref]
     head = ("| setting | overrides vs reference | cases | strength δ=0 (kPa) | Δ (%) | raw peak (kPa) | Δ raw (%) "
             "| T at failure (N/m) | Δ (%) "
             "| φ fill (°) | c(0°) (kPa) | Δc(0°) | c(30°) | c(45°) | Δc(45°) | λ(30°) | Δλ(30°) | λ_f(30°) "
             "| cost / ref | wall δ=0 (s) | I | fast? |")
     out = [head, "|" + "---|" * (head.count("|") - 1)]
-    order = [ref] + sorted(k for k in metrics if k.startswith("seed_")) + \
-        sorted(k for k in metrics if k != ref and not k.startswith("seed_"))
+    repeats = _ref_repeats(metrics, ref, study)
+    order = [ref] + repeats + sorted(k for k in metrics if k != ref and k not in repeats)
     for k in order:
         m = metrics[k]
         ov = ", ".join(f"{a}={b}" for a, b in differences(m["params"], r["params"]).items()) or "–"
@@ -480,7 +504,7 @@ def markdown(metrics, spread, rate, chosen, verdicts, ref="ref"):
     out.append(f"σ3 = {r['sigma3_kPa']:g} kPa. c from the bagged and the fill strength at that σ3 "
                "(`single_stress_cohesion`); Δc in kPa. * λ still drifting at the end of the run. "
                f"Tolerances: |Δc| ≤ {100 * TOL_C_FRACTION:.0f} % of c_ref(0°) = "
-               f"{_f(None if reference_c0(metrics, ref) is None else TOL_C_FRACTION * abs(reference_c0(metrics, ref)), '.1f')} kPa "
+               f"{_f(None if reference_c0(metrics, ref, study) is None else TOL_C_FRACTION * abs(reference_c0(metrics, ref, study)), '.1f')} kPa "
                f"for c(0°) and c(45°); |Δλ(30°)| ≤ {TOL_LAMBDA}.")
     if spread:
         parts = []
@@ -505,7 +529,7 @@ def markdown(metrics, spread, rate, chosen, verdicts, ref="ref"):
                    + f" (the raw largest record, seed 1: {_f(rate['d_strength_raw_pct'], '+.1f')} %)."
                    + "".join(f" Δc({d:g}°) = {v:+.1f}" + ("" if dcs.get(d) is None else f" ± {dcs[d]:.1f}") + " kPa."
                              for d, v in sorted(rate["d_c_kPa"].items())))
-    pairs = paired(metrics, ref)
+    pairs = paired(metrics, ref, study)
     multi = {k: p for k, p in pairs.items() if p["n"] > 1}
     if multi:
         out += ["", "Paired differences over seeds (knob at seed N minus the reference at seed N: the same "
@@ -538,44 +562,50 @@ def main(argv=None):
     ap = argparse.ArgumentParser(prog="python3 -m analysis.accuracy", description=__doc__.split("\n\n")[0])
     ap.add_argument("folder")
     ap.add_argument("--doc", help="also write the table into this markdown file (between markers)")
+    ap.add_argument("--studies", default=studies.STUDIES_FILE,
+                    help="the studies file declaring the `accuracy` study (default bagmodel/studies.toml)")
     args = ap.parse_args(argv)
     if not os.path.isdir(args.folder):
         print(f"error: {args.folder!r} is not a folder", file=sys.stderr)
         return 2
+    try:
+        study = studies.get("accuracy", studies.load(args.studies))
+    except (OSError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    reference = study.reference
     settings = load_settings(args.folder)
-    if REFERENCE not in settings:
-        print(f"error: no reference setting (folder {REFERENCE!r}) in {args.folder!r}", file=sys.stderr)
+    if reference not in settings:
+        print(f"error: no reference setting (folder {reference!r}) in {args.folder!r}", file=sys.stderr)
         return 2
     pending = sorted(k for k, rs in settings.items() if not rs.complete())
-    if REFERENCE in pending:
-        print(f"error: the reference setting {os.path.join(args.folder, REFERENCE)!r} has no complete case yet",
+    if reference in pending:
+        print(f"error: the reference setting {os.path.join(args.folder, reference)!r} has no complete case yet",
               file=sys.stderr)
         return 2
     metrics, unusable = {}, []
     for k, rs in settings.items():
         if k in pending:
             continue
-        base, seed = _seed_of(k)
-        # a fill-neutral knob borrows the calibration of the reference run with its own seed
-        lender = REFERENCE if seed == 1 else f"seed_{seed}"
-        borrow = base != REFERENCE and base.startswith(FILL_NEUTRAL) and lender in settings
+        # a setting declared fill-neutral borrows the calibration of the reference at its seed
+        lend = lender(k, study)
         try:
-            metrics[k] = setting_metrics(rs, settings[lender] if borrow else None)
+            metrics[k] = setting_metrics(rs, settings[lend] if lend in settings else None)
         except ValueError as exc:
             unusable.append(f"{k} ({exc})")
-    if REFERENCE not in metrics:
+    if reference not in metrics:
         print(f"error: the reference setting is unusable: {'; '.join(unusable)}", file=sys.stderr)
         return 2
     try:
-        compare(metrics)
-        chosen, verdicts = choose(metrics)
+        compare(metrics, study=study)
+        chosen, verdicts = choose(metrics, study=study)
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    spread = seed_spread(metrics)
-    rate = rate_convergence(metrics)
-    frontier_plot(metrics, spread, os.path.join(args.folder, "frontier.png"))
-    table = markdown(metrics, spread, rate, chosen, verdicts)
+    spread = seed_spread(metrics, study=study)
+    rate = rate_convergence(metrics, study=study)
+    frontier_plot(metrics, spread, os.path.join(args.folder, "frontier.png"), study=study)
+    table = markdown(metrics, spread, rate, chosen, verdicts, study=study)
     if pending:
         table += "\n\nNo complete case yet (not run, running or failed): " + ", ".join(pending) + "."
     if unusable:
@@ -587,7 +617,7 @@ def main(argv=None):
         fh.write(table + "\n")
     with open(os.path.join(args.folder, "accuracy.json"), "w") as fh:
         json.dump(_jsonable(dict(settings=metrics, seed_spread=spread, rate_convergence=rate, chosen=chosen,
-                                 paired=paired(metrics),
+                                 paired=paired(metrics, study=study),
                                  verdicts={k: dict(passes=v[0], reasons=v[1], cost_ratio=v[2], n_seeds=v[3])
                                            for k, v in verdicts.items()},
                                  link_backend=link_backend(args.folder),
