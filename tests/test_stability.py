@@ -1,9 +1,9 @@
-"""Numerical stability at the extremes (issue 5 §3), at the `tiny` preset.
+"""Numerical stability at the extremes, at the `tiny` preset.
 
 Every extreme either completes with sane, physically ordered results or stops
 with the blow-up message (exit 3, summary status "blowup") -- never NaN in the
-outputs, never a disc outside an intact bag.  What happened at each extreme is
-recorded in docs/stability.md.
+outputs, never a disc outside an intact bag.  The extremes are the `stability` study
+of bagmodel/studies.toml; what happened at each is recorded in docs/stability.md.
 """
 import json
 import os
@@ -17,26 +17,17 @@ from matplotlib.path import Path
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
+from bagmodel import studies  # noqa: E402
 from bagmodel.records import read_csv  # noqa: E402
 
 YADE = shutil.which("yade")
 pytestmark = pytest.mark.skipif(YADE is None, reason="yade is not installed")
 SCRIPT = os.path.join(ROOT, "yade_scripts", "biaxial.py")
 
-CASES = {
-    # name: (delta, sigma3, bags, extra --set overrides)
-    "delta0": (0, 100, 3, []),
-    "delta45": (45, 100, 3, []),
-    "delta60": (60, 100, 3, []),
-    "delta90": (90, 100, 3, []),
-    "unconfined": (0, 0, 1, []),
-    "sigma3_10": (0, 10, 3, []),
-    "sigma3_1000": (0, 1000, 3, []),
-    "weak_bag": (0, 100, 3, ["bag.tensile_strength_N_per_m=300"]),
-    "unbreakable_bag": (0, 1000, 3, ["bag.tensile_strength_N_per_m=1e12"]),
-    "dt_0.3": (0, 100, 3, ["dt_safety=0.3"]),
-    "dt_1.0": (0, 100, 3, ["dt_safety=1.0"]),
-}
+STUDY = studies.get("stability")
+# name: (delta, sigma3, bags, extra --set overrides)
+CASES = {name: (c["delta"], c["sigma3"], c["bags"], list(c["set"])) for name, c in STUDY.cases.items()}
+MUST_COMPLETE = tuple(name for name, c in STUDY.cases.items() if c["must_complete"])
 _results = {}
 
 
@@ -46,7 +37,7 @@ def run_case(name, tmp_path_factory):
     delta, s3, bags, sets = CASES[name]
     out = tmp_path_factory.mktemp(name.replace(".", "_"))
     cmd = [YADE, "-n", "-x", SCRIPT, "--delta", str(delta), "--sigma3", str(s3), "--bags", str(bags),
-           "--preset", "tiny", "--out", str(out)]
+           "--preset", STUDY.preset, "--out", str(out)]
     for s in sets:
         cmd += ["--set", s]
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=900,
@@ -128,8 +119,7 @@ def check_sane(name, p, out, summary):
 def test_extreme_completes_sanely_or_stops_cleanly(name, tmp_path_factory):
     p, out, summary = run_case(name, tmp_path_factory)
     completed = check_sane(name, p, out, summary)
-    if name in ("delta0", "delta45", "delta60", "delta90", "sigma3_10", "sigma3_1000", "unconfined",
-                "dt_0.3", "unbreakable_bag"):
+    if name in MUST_COMPLETE:
         assert completed, f"{name} should complete at the tiny preset: {summary.get('message')}"
 
 
