@@ -13,6 +13,7 @@ key, the value and what is accepted.
 """
 from __future__ import annotations
 
+import math
 import os
 import re
 import tomllib
@@ -412,7 +413,8 @@ def expand(study, preset=None, results="results", deltas=None, sigma3s=None):
     """The runs of ``study`` (a Study or its name) in run order, with folders under ``results``.
 
     preset: default the study's; deltas, sigma3s: replace a grid study's (ValueError for
-    another kind of study)."""
+    another kind of study).  They are checked only for being distinct numbers >= 0: the
+    range of a case is biaxial.py's to judge, so that a case it rejects fails alone."""
     if isinstance(study, str):
         study = get(study)
     preset = preset or study.preset
@@ -422,8 +424,8 @@ def expand(study, preset=None, results="results", deltas=None, sigma3s=None):
                          "chosen only for a grid study")
     if study.kind == "grid":
         w = f"study {study.name!r}"
-        d = study.deltas if deltas is None else _numbers(w, "deltas", list(deltas), 0, 90)
-        s = study.sigma3s if sigma3s is None else _numbers(w, "sigma3s", list(sigma3s), 0, 10000, empty_ok=False)
+        d = study.deltas if deltas is None else _numbers(w, "deltas", list(deltas), 0, math.inf)
+        s = study.sigma3s if sigma3s is None else _numbers(w, "sigma3s", list(sigma3s), 0, math.inf, empty_ok=False)
         return _grid_runs(study, preset, root, d, s)
     if study.kind == "settings":
         return _settings_runs(study, preset, root)

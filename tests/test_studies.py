@@ -1,0 +1,323 @@
+"""bagmodel/studies.toml and its runner, no YADE: validation, the folders and arguments each
+study expands into (today's layout), the yade-batch table, and yade_scripts/study.py run
+against a stub yade (skip, one line per case, summary, exit status, SIGTERM)."""
+import copy
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+import tomllib
+
+import pytest
+
+from bagmodel import studies as S
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+PY = sys.executable
+with open(S.STUDIES_FILE, "rb") as _fh:
+    RAW = tomllib.load(_fh)
+
+
+# ------------------------------------------------------------------ load and validate
+
+def test_every_study_loads_and_expands():
+    st = S.load()
+    assert set(st) == {"matrix", "demo", "calibration", "square", "strength-sweep", "accuracy", "stability"}
+    for name in st:
+        runs = S.expand(name)
+        assert runs and len({r.folder for r in runs}) == len(runs), name
+
+
+def test_unknown_study_is_one_line_naming_it_and_the_accepted():
+    with pytest.raises(ValueError) as e:
+        S.get("matrx")
+    msg = str(e.value)
+    assert "\n" not in msg and "'matrx'" in msg and "accepted: matrix, demo" in msg
+
+
+def bad(mutate):
+    data = copy.deepcopy(RAW)
+    mutate(data)
+    with pytest.raises(ValueError) as e:
+        S.parse(data, source="studies.toml")
+    assert "\n" not in str(e.value)
+    return str(e.value)
+
+
+@pytest.mark.parametrize("mutate, needles", [
+    (lambda d: d["matrix"].update(kind="lattice"), ["[matrix]", "kind = 'lattice'", "grid, settings, named"]),
+    (lambda d: d["matrix"].update(deltas=[0, 120]), ["[matrix]", "deltas = [0, 120]", "[0, 90]"]),
+    (lambda d: d["matrix"].update(deltass=[0]), ["[matrix]", "unknown key 'deltass'", "accepted: description"]),
+    (lambda d: d["strength-sweep"].update(case_folder="{case}"),
+     ["[strength-sweep]", "case_folder = '{case}'", "{seed} when there is more than one seed"]),
+    (lambda d: d["square"].update(set=["geometry.specimen square"]),
+     ["[square]", "set = ['geometry.specimen square']", "'KEY=VALUE'"]),
+    (lambda d: d["accuracy"]["settings"]["ref"].update(cases=["calib", "x30"]),
+     ["[accuracy].settings.ref", "cases = 'x30'", "'calib' or 'd<δ>'"]),
+    (lambda d: d["accuracy"]["order"].remove("dt_0.7"), ["[accuracy]", "order = ", "missing dt_0.7"]),
+    (lambda d: d["accuracy"]["settings"]["bag_density_1"].update(cases=["calib", "d0"]),
+     ["settings.bag_density_1", "cases = ['calib', 'd0']", "no 'calib' when borrow_calibration"]),
+    (lambda d: d["accuracy"]["settings"]["rate_x2_seed_2"].update(knob="rate_x3"),
+     ["settings.rate_x2_seed_2", "knob = 'rate_x3'", "its own knob"]),
+    (lambda d: d["accuracy"]["settings"]["seed_3"].update(seed=2),
+     ["settings.seed_3", "seed = 2", "not already run for knob 'ref' (by seed_2)"]),
+    (lambda d: d["stability"]["cases"]["delta0"].update(bags=2), ["cases.delta0", "bags = 2", "one of 0, 1, 3"]),
+])
+def test_bad_entry_names_key_value_and_what_is_accepted(mutate, needles):
+    msg = bad(mutate)
+    for n in needles:
+        assert n in msg, (n, msg)
+
+
+def test_deltas_override_is_validated_and_only_for_grids():
+    with pytest.raises(ValueError, match=r"deltas = \[-5\.0\] is not accepted \(a list of distinct numbers in \[0, inf\]\)"):
+        S.expand("matrix", deltas=[-5.0])
+    with pytest.raises(ValueError, match=r"sigma3s = \[\] is not accepted"):
+        S.expand("matrix", sigma3s=[])
+    with pytest.raises(ValueError, match="only for a grid study"):
+        S.expand("accuracy", deltas=[0])
+
+
+# ------------------------------------------------------------------ expansion: today's folders and args
+
+def args_of(r):
+    return " ".join(r.args)
+
+
+def test_matrix_expands_to_the_makefile_folders_and_commands():
+    runs = S.expand("matrix", preset="fast", results="results")
+    names = [r.name for r in runs]
+    assert names == [f"d{d}_s{s}" for d in (0, 5, 15, 30, 45) for s in (100, 200, 300)] + \
+        ["calib_s100", "calib_s200", "calib_s300"]
+    assert runs[0].folder == "results/fast/d0_s100"
+    assert args_of(runs[0]) == "--delta 0 --sigma3 100 --preset fast --bags 3 --seed 1 --out results/fast/d0_s100"
+    assert args_of(runs[-1]) == "--delta 0 --sigma3 300 --preset fast --bags 0 --seed 1 --out results/fast/calib_s300"
+    assert all(r.script == "yade_scripts/biaxial.py" and r.done == "summary.json" for r in runs)
+    part = S.expand("matrix", preset="tiny", results="/r", deltas=[999, 0], sigma3s=[100])
+    assert [r.folder for r in part] == ["/r/tiny/d999_s100", "/r/tiny/d0_s100", "/r/tiny/calib_s100"]
+
+
+def test_demo_square_sweep_and_calibration_folders():
+    demo = S.expand("demo")
+    assert [r.folder for r in demo] == [f"results/smoke/d{d}_s{s}" for d in (0, 45) for s in (100, 200, 300)] + \
+        [f"results/smoke/calib_s{s}" for s in (100, 200, 300)]
+    assert all("--preset smoke" in args_of(r) for r in demo)
+    sq = S.expand("square", preset="fast")
+    assert sorted(r.folder for r in sq) == sorted(f"results/fast-square/{c}_s{s}" for c in ("d0", "calib")
+                                                  for s in (100, 200, 300))
+    assert all(args_of(r).endswith(f"--set geometry.specimen=square --out {r.folder}") for r in sq)
+    sw = S.expand("strength-sweep", preset="fast")
+    assert [r.name for r in sw] == [f"seed{n}/d0_s{s}" for n in (1, 2) for s in (100, 200, 300)]
+    assert args_of(sw[3]) == ("--delta 0 --sigma3 100 --preset fast --bags 3 --seed 2 "
+                              "--set bag.tensile_strength_N_per_m=1e12 "
+                              "--out results/strength-sweep/fast/seed2/d0_s100")
+    assert [r.name for r in S.expand("calibration")] == ["calib_s100", "calib_s200", "calib_s300"]
+
+
+# the accuracy map as the Makefile listed it (ACC_SETTINGS, ACC_CASES_*, ACC_SET_*), in its order
+C, D0, D30, D45 = "calib_s100", "d0_s100", "d30_s100", "d45_s100"
+OLD_ACCURACY = [
+    ("ref", [C, D0, D30, D45], ""), ("rate_half", [D0, C, D45], "--set axial_strain_rate_per_s=0.2"),
+    ("rate_x2", [C, D0, D30, D45], "--set axial_strain_rate_per_s=0.8"),
+    ("seed_2", [D0, C, D30, D45], "--seed 2"), ("seed_3", [D0, C, D30, D45], "--seed 3"),
+    ("dt_0.25", [D0, C], "--set dt_safety=0.25"), ("damping_0.10", [D0, C], "--set damping_scale=0.10"),
+    ("bag_particles_x1.5", [D0], "--set geometry.bag_particles=480"),
+    ("bag_density_1", [D0, D30, D45], "--set bag_density_scale=1.0"),
+    ("rate_x2_seed_2", [C, D0, D30, D45], "--set axial_strain_rate_per_s=0.8 --seed 2"),
+    ("rate_x2_seed_3", [C, D0, D30, D45], "--set axial_strain_rate_per_s=0.8 --seed 3"),
+    ("rate_half_seed_2", [D0, C], "--set axial_strain_rate_per_s=0.2 --seed 2"),
+    ("rate_half_seed_3", [D0, C], "--set axial_strain_rate_per_s=0.2 --seed 3"),
+    ("bag_density_1_seed_2", [D0], "--set bag_density_scale=1.0 --seed 2"),
+    ("bag_density_1_seed_3", [D0], "--set bag_density_scale=1.0 --seed 3"),
+    ("size_2", [C, D0, D30, D45], "--set size_scale=2.0"),
+    ("link_backend", None, None),
+    ("dt_0.7", [C, D0, D30, D45], "--set dt_safety=0.7"),
+]
+
+
+def test_accuracy_expands_to_the_old_makefile_runs_in_order():
+    runs = S.expand("accuracy", preset="fast", results="results")
+    expected = []
+    for setting, cases, _ in OLD_ACCURACY:
+        expected += [setting] if cases is None else [f"{setting}/{c}" for c in cases]
+    assert [r.name for r in runs] == expected
+    assert len([r for r in runs if r.is_case]) == 49
+    by = {r.name: r for r in runs}
+    for setting, cases, extra in OLD_ACCURACY:
+        if cases is None:
+            continue
+        seed = re.search(r"--seed (\d)", extra)
+        sets = " ".join(re.findall(r"--set \S+", extra))
+        for c in cases:
+            a = args_of(by[f"{setting}/{c}"])
+            assert f"--seed {seed.group(1) if seed else 1} " in a, (setting, a)
+            assert a.endswith((sets + " " if sets else "") + f"--out results/accuracy/{setting}/{c}"), (setting, a)
+            assert ("--bags 0" in a) == (c == C) and f"--delta {c[1:].split('_')[0] if c != C else 0} " in a
+    lb = by["link_backend"]
+    assert lb.script == "yade_scripts/native_compare.py" and lb.done == "native_vs_python_fast_d0_s100.json"
+    assert args_of(lb) == ("--preset fast --delta 0 --sigma3 100 --variants python_perturbed,native --no-docs "
+                           "--out results/accuracy/link_backend")
+
+
+def test_accuracy_roles_pairing_and_borrowing_are_declared():
+    a = S.get("accuracy")
+    assert a.reference == "ref" and a.rate_half == "rate_half"
+    assert a.role("seed_3") == ("ref", 3) and a.role("rate_x2_seed_2") == ("rate_x2", 2)
+    assert a.role("size_2") == ("size_2", 1) and a.role("not_declared") is None
+    borrowers = sorted(k for k in a.settings if a.lender(k))
+    assert borrowers == ["bag_density_1", "bag_density_1_seed_2", "bag_density_1_seed_3", "bag_particles_x1.5"]
+    assert a.lender("bag_density_1_seed_3") == "seed_3" and a.lender("bag_particles_x1.5") == "ref"
+    assert a.lender("rate_x2") is None
+
+
+def test_matrix_table_is_the_generated_one():
+    with open(os.path.join(ROOT, "yade_scripts", "matrix.table")) as fh:
+        committed = fh.read()
+    assert committed == S.table("matrix", "fast"), \
+        "regenerate: python3 -m yade_scripts.study table matrix --preset fast > yade_scripts/matrix.table"
+    p = subprocess.run([PY, "-m", "yade_scripts.study", "table", "matrix", "--preset", "fast"], cwd=ROOT,
+                       capture_output=True, text=True)
+    assert p.returncode == 0 and p.stdout == committed
+    rows = [ln.split() for ln in committed.splitlines() if ln and not ln.startswith("#")]
+    assert rows[0] == ["description", "delta", "sigma3", "preset", "bags", "seed"] and len(rows) == 19
+    assert rows[-1] == ["calib_s300", "0", "300", "'fast'", "0", "1"]
+    with pytest.raises(ValueError, match="not accepted for a yade-batch table"):
+        S.table("square")
+
+
+# ------------------------------------------------------------------ the runner, with a stub yade
+
+STUB = """#!/usr/bin/env python3
+import json, os, sys, time
+a = sys.argv[1:]
+out = a[a.index("--out") + 1]
+delta = float(a[a.index("--delta") + 1])
+print("stub", os.environ.get("OMP_NUM_THREADS"), " ".join(a), flush=True)
+with open(os.path.join(out, "stub.pid"), "w") as fh:
+    fh.write(str(os.getpid()))
+time.sleep(float(os.environ.get("STUB_SLEEP", "0")))
+if delta == 45:
+    sys.exit(3)
+with open(os.path.join(out, "summary.json"), "w") as fh:
+    json.dump(dict(status="complete", strength_kPa=200.0 + delta + float(a[a.index("--sigma3") + 1]) / 100,
+                   failure="peak"), fh)
+"""
+
+
+@pytest.fixture
+def stub(tmp_path):
+    path = tmp_path / "fake-yade"
+    path.write_text(STUB)
+    path.chmod(0o755)
+    return dict(env=dict(os.environ, YADE=str(path)), res=str(tmp_path / "res"))
+
+
+def runner(stub, *args, timeout=60, extra_env=None):
+    env = dict(stub["env"], **(extra_env or {}))
+    return subprocess.run([PY, "-m", "yade_scripts.study", "run", *args, "--results", stub["res"]],
+                          cwd=ROOT, capture_output=True, text=True, env=env, timeout=timeout)
+
+
+def write_summary(folder, status="complete"):
+    os.makedirs(folder, exist_ok=True)
+    with open(os.path.join(folder, "summary.json"), "w") as fh:
+        fh.write('{"status": "%s", "strength_kPa": 1.0}' % status)
+
+
+def test_runner_skips_reports_each_case_and_fails_on_a_failed_case(stub):
+    res = stub["res"]
+    write_summary(os.path.join(res, "smoke", "d0_s100"))
+    write_summary(os.path.join(res, "smoke", "calib_s300"))
+    before = os.stat(os.path.join(res, "smoke", "d0_s100", "summary.json")).st_mtime_ns
+    p = runner(stub, "demo", "--jobs", "2")
+    lines = p.stdout.splitlines()
+    assert p.returncode == 1, p.stdout + p.stderr
+    assert lines[0] == "2 of 9 finished already, skipped"
+    case_lines = lines[1:-1]
+    assert [ln.split()[0] for ln in case_lines] == [f"[{i}/9]" for i in range(3, 10)]
+    done = {ln.split()[1]: ln for ln in case_lines}
+    assert set(done) == {"d0_s200", "d0_s300", "d45_s100", "d45_s200", "d45_s300", "calib_s100", "calib_s200"}
+    assert re.fullmatch(r"\[\d/9\] d0_s300 complete in \d+ s: strength 203\.0 kPa, peak", done["d0_s300"])
+    f = os.path.join(res, "smoke", "d45_s200")
+    assert re.fullmatch(rf"\[\d/9\] d45_s200 failed \(exit 3\) in \d+ s: see {re.escape(f)}/run.log and stdout.log",
+                        done["d45_s200"])
+    assert re.fullmatch(r"9 cases: 6 complete, 3 failed, wall \d+ s", lines[-1])
+    # skipped: untouched; run: its own stdout.log, one thread, the study's arguments
+    assert os.stat(os.path.join(res, "smoke", "d0_s100", "summary.json")).st_mtime_ns == before
+    assert not os.path.exists(os.path.join(res, "smoke", "d0_s100", "stdout.log"))
+    with open(os.path.join(res, "smoke", "calib_s200", "stdout.log")) as fh:
+        log = fh.read()
+    assert log.startswith("stub 1 -n -x ") and "yade_scripts/biaxial.py --delta 0 --sigma3 200 --preset smoke " \
+        "--bags 0 --seed 1 --out " in log
+    # again: only the failed ones run, and fail again
+    p = runner(stub, "demo", "--jobs", "1")
+    assert p.returncode == 1 and p.stdout.splitlines()[0] == "6 of 9 finished already, skipped", p.stdout
+    assert p.stdout.count(" failed (exit 3)") == 3 and "[7/9] d45_s100 failed" in p.stdout
+
+
+def test_runner_all_complete_exits_0_and_an_earlier_blowup_is_not_hidden(stub):
+    p = runner(stub, "calibration", "--preset", "tiny")
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert re.search(r"^3 cases: 3 complete, 0 failed, wall \d+ s$", p.stdout, re.M)
+    p = runner(stub, "calibration", "--preset", "tiny")
+    assert p.returncode == 0 and p.stdout.splitlines()[0] == "3 of 3 finished already, skipped"
+    write_summary(os.path.join(stub["res"], "tiny", "calib_s200"), status="blowup")
+    p = runner(stub, "calibration", "--preset", "tiny")
+    assert p.returncode == 1 and "calib_s200 (blowup)" in p.stdout.splitlines()[0], p.stdout
+    assert "3 cases: 2 complete, 1 failed" in p.stdout
+
+
+def test_runner_runs_jobs_in_parallel(stub):
+    t0 = time.time()
+    p = runner(stub, "calibration", "--preset", "tiny", "--sigma3s", "100 200 300", "--jobs", "3",
+               extra_env=dict(STUB_SLEEP="2"))
+    wall = time.time() - t0
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert wall < 5.5, wall                     # serial would take 6 s and more
+
+
+def test_runner_bad_input_is_one_line_exit_2(stub):
+    for args, needle in ((["nosuch"], "study 'nosuch' is not defined"),
+                         (["matrix", "--preset", "nosuch"], "--preset='nosuch' is not defined"),
+                         (["matrix", "--jobs", "0"], "--jobs=0 is not accepted")):
+        p = runner(stub, *args)
+        err = p.stderr.strip().splitlines()
+        assert p.returncode == 2 and len(err) == 1 and needle in err[0], (args, p.stderr)
+    assert not os.path.exists(stub["res"])
+
+
+def test_sigterm_stops_the_running_cases(stub):
+    env = dict(stub["env"], STUB_SLEEP="120")
+    proc = subprocess.Popen([PY, "-m", "yade_scripts.study", "run", "calibration", "--preset", "tiny",
+                             "--jobs", "2", "--results", stub["res"]], cwd=ROOT, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    pidfiles = [os.path.join(stub["res"], "tiny", c, "stub.pid") for c in ("calib_s100", "calib_s200")]
+    t0 = time.time()
+    while not all(os.path.exists(f) and open(f).read() for f in pidfiles):
+        assert time.time() - t0 < 30 and proc.poll() is None, "the stubs did not start"
+        time.sleep(0.1)
+    pids = [int(open(f).read()) for f in pidfiles]
+    proc.send_signal(signal.SIGTERM)
+    out, err = proc.communicate(timeout=30)
+    assert proc.returncode == 128 + signal.SIGTERM, out + err
+    assert "interrupted: stopped 2 running case(s): calib_s100, calib_s200" in out
+    for pid in pids:
+        t0 = time.time()
+        while os.path.exists(f"/proc/{pid}") and time.time() - t0 < 5:
+            time.sleep(0.1)
+        assert not os.path.exists(f"/proc/{pid}"), f"stub {pid} still running"
+    assert not os.path.exists(os.path.join(stub["res"], "tiny", "calib_s300"))     # never started
+
+
+def test_list_root_and_folder_subcommands():
+    def run(*a):
+        p = subprocess.run([PY, "-m", "yade_scripts.study", *a], cwd=ROOT, capture_output=True, text=True)
+        assert p.returncode == 0, p.stderr
+        return p.stdout.split()
+    assert run("list", "strength-sweep", "--preset", "tiny")[:2] == [
+        "results/strength-sweep/tiny/seed1/d0_s100", "results/strength-sweep/tiny/seed1/d0_s200"]
+    assert run("root", "square", "--preset", "fast", "--results", "/x") == ["/x/fast-square"]
+    assert run("folder", "--delta", "30.0", "--sigma3", "100", "--preset", "fast") == ["results/fast/d30_s100"]
+    assert run("folder", "--delta", "7", "--sigma3", "100", "--bags", "0", "--preset", "p") == ["results/p/calib_s100"]
