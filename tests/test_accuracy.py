@@ -175,3 +175,99 @@ def test_fill_neutral_seed_repeat_borrows_the_same_seed_calibration(study):
     assert s["bag_density_1_seed_2"]["c_kPa"]["0"] == pytest.approx(s["seed_2"]["c_kPa"]["0"], rel=1e-9)
     assert s["seed_2"]["phi_fill_deg"] == pytest.approx(s["bag_density_1_seed_2"]["phi_fill_deg"])
     assert s["seed_2"]["phi_fill_deg"] < s["ref"]["phi_fill_deg"] - 1.0   # ... from seed_2, not ref
+
+
+CUSTOM_STUDY = """
+[accuracy]
+description = "a map whose names say nothing of knobs or seeds"
+kind = "settings"
+preset = "fast"
+folder = "accuracy"
+sigma3 = 100
+reference = "base"
+rate_half = "slow"
+[accuracy.settings.base]
+cases = ["calib", "d0", "d30", "d45"]
+[accuracy.settings.other_packing]
+knob = "base"
+seed = 2
+cases = ["calib", "d0", "d30", "d45"]
+[accuracy.settings.quick]
+set = ["axial_strain_rate_per_s=0.8"]
+cases = ["calib", "d0", "d30", "d45"]
+[accuracy.settings.quick_again]
+knob = "quick"
+seed = 2
+set = ["axial_strain_rate_per_s=0.8"]
+cases = ["calib", "d0", "d30", "d45"]
+[accuracy.settings.slow]
+set = ["axial_strain_rate_per_s=0.2"]
+cases = ["calib", "d0"]
+[accuracy.settings.heavy_bags]
+set = ["bag_density_scale=1.0"]
+seed = 2
+cases = ["d0"]
+borrow_calibration = true
+"""
+
+
+@pytest.fixture
+def custom(tmp_path):
+    """Settings named freely: the pairing, the spread and the borrowing can only come from the study."""
+    from bagmodel import studies
+    path = tmp_path / "studies.toml"
+    path.write_text(CUSTOM_STUDY)
+    root = str(tmp_path / "accuracy")
+    T = {0: 10000.0, 30: 5000.0, 45: 2000.0}
+    write_setting(root, "base", {0: 40.0, 30: 15.0, 45: 1.0}, T, steps=1000)
+    write_setting(root, "other_packing", {0: 46.0, 30: 21.0, 45: 7.0}, T, steps=1000)
+    write_case(os.path.join(root, "other_packing"), "calib_s100", 100.0, 0.9 * KP * 100.0 - 100.0, 0.0)
+    write_setting(root, "quick", {0: 37.0, 30: 14.0, 45: -1.0}, T, steps=500, rate=0.5)
+    write_setting(root, "quick_again", {0: 43.0, 30: 20.0, 45: 5.0}, T, steps=500, rate=0.5)
+    write_setting(root, "slow", {0: 39.0}, T, steps=2000)
+    write_setting(root, "heavy_bags", {0: 46.0}, T, steps=1300)
+    import shutil
+    shutil.rmtree(os.path.join(root, "heavy_bags", "calib_s100"))
+    write_setting(root, "stray_seed_2", {0: 40.0}, T, steps=900)      # not in the study
+    return dict(study=studies.get("accuracy", studies.load(str(path))), root=root, path=str(path))
+
+
+def test_pairing_spread_and_borrowing_come_from_the_study(custom):
+    st, root = custom["study"], custom["root"]
+    assert A.role("quick_again", st) == ("quick", 2) and A.role("stray_seed_2", st) == ("stray_seed_2", 1)
+    settings = A.load_settings(root)
+    m = {k: A.setting_metrics(rs, settings[A.lender(k, st)] if A.lender(k, st) else None)
+         for k, rs in settings.items()}
+    A.compare(m, study=st)
+    p = A.paired(m, study=st)
+    # quick_again (seed 2) is paired with other_packing (the reference at seed 2), not with base
+    assert p["quick"]["n"] == 2 and p["quick"]["seeds"] == [1, 2]
+    c0 = {k: m[k]["c_kPa"][0.0] for k in ("base", "other_packing", "quick", "quick_again")}
+    paired_mean = ((c0["quick"] - c0["base"]) + (c0["quick_again"] - c0["other_packing"])) / 2
+    unpaired_mean = ((c0["quick"] - c0["base"]) + (c0["quick_again"] - c0["base"])) / 2
+    assert p["quick"]["d_c_kPa"][0.0] == pytest.approx(paired_mean, rel=1e-12)
+    assert abs(paired_mean - unpaired_mean) > 1.0
+    assert "other_packing" not in p and "quick_again" not in p
+    # a folder the study does not declare is a knob of its own at seed 1, paired with base
+    assert p["stray_seed_2"]["seeds"] == [1]
+    spread = A.seed_spread(m, study=st)
+    assert spread["c0_kPa"]["n"] == 2                                     # base and other_packing
+    assert spread["c0_kPa"]["mean"] == pytest.approx((c0["base"] + c0["other_packing"]) / 2)
+    assert A.rate_convergence(m, study=st)["d_strength_pct"] < 0          # slow, the study's rate_half
+    # heavy_bags borrows the seed-2 reference's (weaker) fill, as declared
+    assert m["heavy_bags"]["calib_from"] == "other_packing"
+    assert m["heavy_bags"]["phi_fill_deg"] == pytest.approx(m["other_packing"]["phi_fill_deg"])
+    assert m["heavy_bags"]["phi_fill_deg"] < m["base"]["phi_fill_deg"] - 1.0
+
+
+def test_main_reads_the_study_file_and_keeps_undeclared_folders(custom, capsys):
+    assert A.main([custom["root"], "--studies", custom["path"]]) == 0
+    data = json.load(open(os.path.join(custom["root"], "accuracy.json")))
+    assert data["settings"]["heavy_bags"]["calib_from"] == "other_packing"
+    assert data["paired"]["quick"]["n"] == 2
+    assert "stray_seed_2" in data["verdicts"] and "quick_again" not in data["verdicts"]
+    # with the repository's study the reference 'ref' is absent: one line, exit 2
+    capsys.readouterr()
+    assert A.main([custom["root"]]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no reference setting (folder 'ref')" in err[0]
