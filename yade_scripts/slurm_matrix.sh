@@ -6,8 +6,10 @@
 #   SOILBAG_PRESET=tiny sbatch --array=1-18 yade_scripts/slurm_matrix.sh     # same table, another preset
 #
 # Task i runs data line i (1-based; comment lines, blank lines and the header are
-# not counted) of the table (default yade_scripts/matrix.table) with the command
-# `make matrix` uses, into <results_dir>/<preset>/<case_name>/ (default results/),
+# not counted) of the table (default yade_scripts/matrix.table, generated from
+# bagmodel/studies.toml by `python3 -m yade_scripts.study table matrix`) with the
+# command `make matrix` uses (yade_scripts/study.py), into
+# <results_dir>/<preset>/<case_name>/ (default results/; the name from bagmodel.cases),
 # with the case's output in stdout.log and its log in run.log.  A case whose
 # summary.json exists is skipped (exit 0), so resubmitting the same array after a
 # killed or timed-out job reruns only the unfinished cases, which resume from
