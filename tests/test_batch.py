@@ -1,11 +1,13 @@
-"""`make matrix` as a batch: -j2 gives the serial results, finished cases are skipped,
-unfinished ones rerun, and a failing case neither stops the others nor goes unreported.
+"""`make matrix` as a batch (yade_scripts/study.py): two cases at a time give the serial
+results, finished cases are skipped, unfinished ones rerun, and a failing case neither stops
+the others nor goes unreported.
 
 Uses the `tiny` preset on one δ and one σ3 (two cases: d0_s100 and calib_s100),
 each into its own results folder; about 80 s on this machine's 2 cores.
 """
 import json
 import os
+import re
 import shutil
 import subprocess
 import time
@@ -22,8 +24,10 @@ pytestmark = pytest.mark.skipif(shutil.which("yade") is None or shutil.which("ma
 
 
 def make(results, *extra, deltas="0", jobs=1, timeout=600):
+    # JOBS runs cases side by side; make's own -j is passed too, and must change nothing
     cmd = ["make", "-C", ROOT, "--no-print-directory"] + (["-j%d" % jobs] if jobs > 1 else []) + \
-          ["matrix", "PRESET=tiny", f"DELTAS={deltas}", "SIGMA3S=100", f"RESULTS={results}"] + list(extra)
+          ["matrix", "PRESET=tiny", f"DELTAS={deltas}", "SIGMA3S=100", f"RESULTS={results}", f"JOBS={jobs}"] \
+        + list(extra)
     t0 = time.time()
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, stdin=subprocess.DEVNULL)
     p.wall = time.time() - t0
@@ -60,8 +64,12 @@ def batches(tmp_path_factory):
     return dict(serial=serial, parallel=parallel, ps=ps, pp=pp)
 
 
+def line(case, what):
+    return re.compile(rf"^\[\d+/\d+\] {re.escape(case)} {what} in \d+ (s|min)", re.M)
+
+
 def test_serial_and_parallel_batches_agree(batches):
-    """(a) at one thread per case the code is deterministic: -j2 changes nothing."""
+    """(a) at one thread per case the code is deterministic: JOBS=2 changes nothing."""
     for p in (batches["ps"], batches["pp"]):
         assert p.returncode == 0, out(p)
     for case in CASES:
@@ -70,8 +78,10 @@ def test_serial_and_parallel_batches_agree(batches):
         for k in SAME:
             assert a.get(k) == b.get(k), (case, k, a.get(k), b.get(k))
         assert series_body(batches["serial"], case) == series_body(batches["parallel"], case), case
-    for case in CASES:
-        assert f"{case:<16} complete" in batches["ps"].stdout, out(batches["ps"])
+    for p in (batches["ps"], batches["pp"]):
+        for case in CASES:
+            assert line(case, r"complete").search(p.stdout), out(p)
+        assert re.search(r"^2 cases: 2 complete, 0 failed, wall", p.stdout, re.M), out(p)
 
 
 def test_rerun_skips_finished_cases(batches):
@@ -80,6 +90,7 @@ def test_rerun_skips_finished_cases(batches):
     p = make(batches["serial"])
     assert p.returncode == 0, out(p)
     assert "biaxial.py" not in p.stdout, out(p)          # no case command was issued
+    assert p.stdout.startswith("2 of 2 finished already, skipped"), out(p)
     assert {c: stamp(batches["serial"], c) for c in CASES} == before
     assert p.wall < 30, p.wall
 
@@ -94,20 +105,21 @@ def test_unfinished_case_reruns_and_failure_is_isolated(batches):
     calib0 = stamp(res, "calib_s100")
     p = make(res, deltas="999 0")
     assert p.returncode != 0, out(p)
-    # (d) the failure is reported by make, then by the batch status with its log path
+    # (d) the failure is reported in its line, with its logs, and in the summary
     bad = os.path.join(res, "tiny", "d999_s100")
-    assert f"case {bad} failed" in p.stdout, out(p)
-    assert f"{'d999_s100':<16} INCOMPLETE log: {bad}{os.sep}" in p.stdout, out(p)   # run.log or stdout.log
-    assert "1 case(s) not complete" in p.stderr, out(p)
+    fail = line("d999_s100", r"failed \(exit 2\)")
+    assert fail.search(p.stdout), out(p)
+    assert f"see {bad}/run.log and stdout.log" in p.stdout, out(p)
+    assert re.search(r"^3 cases: 2 complete, 1 failed, wall", p.stdout, re.M), out(p)
     with open(os.path.join(bad, "stdout.log")) as fh:
         assert "--delta=999 is outside the accepted range" in fh.read()
     # ... and did not stop the case listed after it: (c) d0_s100 ran again
-    assert p.stdout.index(f"case {bad} failed") < p.stdout.index("--out " + os.path.join(res, "tiny", "d0_s100")), out(p)
+    assert fail.search(p.stdout).start() < line("d0_s100", "complete").search(p.stdout).start(), out(p)
     s = summary(res, "d0_s100")
     assert s["status"] == "complete"
     assert os.path.getsize(os.path.join(res, "tiny", "d0_s100", "run.log")) > log0
     ref = summary(batches["serial"], "d0_s100")
     for k in SAME:
         assert s.get(k) == ref.get(k), (k, s.get(k), ref.get(k))
-    assert f"{'d0_s100':<16} complete" in p.stdout, out(p)
+    assert p.stdout.startswith("1 of 3 finished already, skipped"), out(p)
     assert stamp(res, "calib_s100") == calib0            # finished: not rerun
