@@ -54,11 +54,6 @@ VARIANTS = ("nolinks", "python_reference", "python", "native")
 # the paper's full preparation (40 000 growth steps, up to 2e6 consolidation steps at
 # dt = 5e-7 s would take hours).  Recorded in the output.
 PREP_OVERRIDES = {"paper": {"growth_steps": 8000, "consolidation_max_steps": 6000}}
-# "paper-counts": the paper's particle counts (921 discs per bag, 480 bag particles, the
-# fill at full size) with the numerics of `fast` (size_scale = 1).  The step cost
-# depends on the numbers of bodies and contacts, not on stiffness or dt; and unlike the
-# `paper` preset itself (dt = 5e-7 s), it can be consolidated in a minute or two.
-ALIASES = {"paper-counts": ("fast", {"size_scale": 1.0})}
 DEFAULTS = {"paper": dict(chunk=100, rounds=12, warmup=50),
             "paper-counts": dict(chunk=100, rounds=16, warmup=50)}
 CHUNK, ROUNDS, WARMUP = 250, 16, 100
@@ -285,7 +280,7 @@ def run(args):
     def log(msg):
         print(f"[bench {time.time() - t_start:7.1f} s] {msg}", flush=True)
 
-    preset_name, overrides = ALIASES.get(args.preset, (args.preset, {}))
+    preset_name, overrides = args.preset, {}
     overrides = dict(overrides)
     overrides.update(PREP_OVERRIDES.get(args.preset, {}))
     overrides.update(args.overrides)

@@ -165,7 +165,15 @@ class BiaxialTest(BuildPhase, PreparePhase, ShearPhase, SceneChecks):
         return control.wall_stresses(F, w, h, self.p.geometry.thickness_m, confined=not self.unconfined)
 
     def run(self, n, phase):
-        O.run(int(n), True)
+        """Run n steps in this thread and count them to ``phase``.
+
+        A loop of O.step(), not O.run(n, True): O.run returns on YADE's 40 ms polling
+        grid, so a call costs at least 40 ms whatever n (measured: 11 steps of an empty
+        scene 40.8 ms by O.run, 0.02 ms by O.step; docs/benchmarks.md).  The engines and
+        their order are the same, and so are the results (tests/test_preparation.py)."""
+        step = O.step
+        for _ in range(int(n)):
+            step()
         self.state.phase_steps[phase] = self.state.phase_steps.get(phase, 0) + int(n)
 
     def failure(self):
