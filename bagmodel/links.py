@@ -12,7 +12,7 @@ acting along the line of centres only (no tangential component, zero friction):
 link breaks for good.  Forces are per metre of thickness (N/m) when k and η are
 per unit thickness and the scene thickness is 1 m.
 
-Two forms of the same arithmetic, bit for bit (tests/test_links.py):
+Two forms of one law, bit for bit (tests/test_links.py):
 
 * :func:`link_forces` -- any set of chains or rings, (n, dim) arrays;
 * :func:`ring_forces` -- the fast form for closed rings (first = 0..n-1, second a
@@ -23,11 +23,52 @@ Two forms of the same arithmetic, bit for bit (tests/test_links.py):
 YADE engine (``bagmodel.yade_adapter.BagLinks``) only reads positions and adds the
 forces it returns.
 
+The law is written once (``_law``); the two forms only shape its input and output.
+
 Index: link_forces, ring_forces, ring_plan, BagChains, check_links, chain_indices.
 """
 from __future__ import annotations
 
 import numpy as np
+
+
+def _law(x, v, first, second, plan, rest_length, k, eta, strength, intact):
+    """The law itself, written once: x, v are lists of 1-D arrays, one per coordinate.
+
+    Returns (tension, [force per coordinate], newly_broken); updates intact in place."""
+    is_ring, prev = plan
+    if is_ring:
+        xf, vf = x, v
+    else:
+        xf, vf = [c[first] for c in x], [c[first] for c in v]
+    d = [c[second] - cf for c, cf in zip(x, xf)]
+    sq = d[0] * d[0]
+    for dj in d[1:]:
+        sq = sq + dj * dj
+    length = np.sqrt(sq)
+    unit = [dj / length for dj in d]
+    rate = (v[0][second] - vf[0]) * unit[0]
+    for c, cf, u in zip(v[1:], vf[1:], unit[1:]):
+        rate = rate + (c[second] - cf) * u
+    stretch = length - rest_length
+    tension = k * stretch + eta * rate
+    tension[(stretch <= 0.0) | (tension < 0.0) | ~intact] = 0.0
+    newly_broken = tension > strength
+    if newly_broken.any():
+        intact[newly_broken] = False
+        tension[newly_broken] = 0.0
+    forces = []
+    for u in unit:
+        f_link = tension * u
+        if is_ring:
+            # force = 0; force[first] += f; force[second] -= f, as a gather
+            forces.append((f_link + 0.0) - f_link[prev])
+        else:
+            f = np.zeros(len(x[0]))
+            f[first] += f_link          # indices unique within first, and within second
+            f[second] -= f_link
+            forces.append(f)
+    return tension, forces, newly_broken
 
 
 def link_forces(pos, vel, first, second, rest_length, k, eta, strength, intact):
@@ -43,23 +84,15 @@ def link_forces(pos, vel, first, second, rest_length, k, eta, strength, intact):
 
     Returns (tension (n_links,) in N, force (n_particles, dim) in N,
     newly_broken (n_links,) bool).  Broken and slack links carry zero tension.
+
+    Example: two particles 1.001 m apart with L0 = 1 m, k = 1000 N/m, at rest: T = 1 N,
+    +1 N along the link on the first particle, −1 N on the second.
     """
-    d = pos[second] - pos[first]
-    length = np.sqrt((d * d).sum(axis=1))
-    unit = d / length[:, None]
-    rate = ((vel[second] - vel[first]) * unit).sum(axis=1)
-    stretch = length - rest_length
-    tension = k * stretch + eta * rate
-    tension[(stretch <= 0.0) | (tension < 0.0) | ~intact] = 0.0
-    newly_broken = tension > strength
-    if newly_broken.any():
-        intact[newly_broken] = False
-        tension[newly_broken] = 0.0
-    f_link = tension[:, None] * unit
-    force = np.zeros_like(pos)
-    force[first] += f_link          # indices unique within first, and within second
-    force[second] -= f_link
-    return tension, force, newly_broken
+    pos, vel = np.asarray(pos, float), np.asarray(vel, float)
+    dim = pos.shape[1]
+    tension, f, newly_broken = _law([pos[:, j] for j in range(dim)], [vel[:, j] for j in range(dim)],
+                                    first, second, (False, None), rest_length, k, eta, strength, intact)
+    return tension, np.column_stack(f).reshape(pos.shape), newly_broken
 
 
 def check_links(n_particles, first, second):
@@ -97,43 +130,13 @@ def ring_plan(first, second):
 
 
 def ring_forces(x, y, vx, vy, first, second, plan, rest_length, k, eta, strength, intact):
-    """:func:`link_forces` on 1-D coordinate arrays (2D): the same floating-point operations
-    in the same order, hence the same bits; fast for rings (``plan`` from :func:`ring_plan`).
+    """:func:`link_forces` in 2D on 1-D coordinate arrays (the same law, hence the same bits),
+    fast for rings (``plan`` from :func:`ring_plan`): what a scene runs every step.
 
     x, y (m), vx, vy (m/s): (n_particles,) arrays; other arguments as in link_forces
     (intact updated in place).  Returns (tension (N), fx (N), fy (N), newly_broken)."""
-    is_ring, prev = plan
-    if is_ring:
-        xf, yf, vxf, vyf = x, y, vx, vy
-    else:
-        xf, yf, vxf, vyf = x[first], y[first], vx[first], vy[first]
-    dx = x[second] - xf
-    dy = y[second] - yf
-    length = np.sqrt(dx * dx + dy * dy)
-    ux = dx / length
-    uy = dy / length
-    rate = (vx[second] - vxf) * ux + (vy[second] - vyf) * uy
-    stretch = length - rest_length
-    tension = k * stretch + eta * rate
-    tension[(stretch <= 0.0) | (tension < 0.0) | ~intact] = 0.0
-    newly_broken = tension > strength
-    if newly_broken.any():
-        intact[newly_broken] = False
-        tension[newly_broken] = 0.0
-    flx = tension * ux
-    fly = tension * uy
-    if is_ring:
-        # link_forces: force = 0; force[first] += f; force[second] -= f
-        fx = (flx + 0.0) - flx[prev]
-        fy = (fly + 0.0) - fly[prev]
-    else:
-        n = len(x)
-        fx = np.zeros(n)
-        fy = np.zeros(n)
-        fx[first] += flx
-        fy[first] += fly
-        fx[second] -= flx
-        fy[second] -= fly
+    tension, (fx, fy), newly_broken = _law([x, y], [vx, vy], first, second, plan, rest_length, k, eta,
+                                           strength, intact)
     return tension, fx, fy, newly_broken
 
 

@@ -1,6 +1,6 @@
 """The biaxial driver end to end: a smoke case per the output contract, and bad input.
 
-The smoke case runs once per session (module fixture, ~45 s on this machine) in a
+The smoke case runs once per module (fixture, ~40 s on this machine) in a
 `yade -n -x` subprocess, exactly as a user would start it.
 """
 import json
@@ -120,18 +120,106 @@ def test_help_lists_options_with_units():
     assert "degrees" in p.stdout and "kPa" in p.stdout
 
 
-def test_kill_and_resume_matches_uninterrupted(smoke_case, tmp_path):
-    """SIGKILL in mid-shear, rerun the same command: it resumes and ends as the uninterrupted run.
+@pytest.fixture(scope="module")
+def tiny_vtk_case(tmp_path_factory):
+    """One uninterrupted tiny case with --vtk (tiny checkpoints every 5 records, so its VTK
+    writes straddle checkpoint reloads).  Plumbing, not physics: hence tiny."""
+    out = tmp_path_factory.mktemp("tiny") / "d30_s100"
+    p = run(["--delta", "30", "--sigma3", "100", "--preset", "tiny", "--vtk", "--out", str(out)])
+    assert p.returncode == 0, p.stdout[-1500:] + p.stderr[-1500:]
+    return out
 
-    Checkpoints fall on fixed records and the running case reloads each one, so
-    at one thread the resumed run is identical to the uninterrupted one, not
-    merely close (docs/troubleshooting: resume).
+
+def read_legacy_vtk(path):
+    """Parse a legacy ASCII VTK file as YADE's VTKExporter writes it, and assert it is complete:
+    the POINTS, CELLS and data blocks hold as many values as their headers announce.
+    Returns dict(points=n, cells=n, fields={name: values})."""
+    lines = path.read_text().split("\n")
+    assert lines[0].startswith("# vtk DataFile"), path
+    words = " ".join(lines[1:]).split()
+    out = dict(points=0, cells=0, fields={})
+    pos = [0]
+    n_data = [None]
+
+    def take(k):
+        i = pos[0]
+        vals = words[i:i + k]
+        assert len(vals) == k, (path.name, "truncated")
+        pos[0] = i + k
+        return [float(v) for v in vals]
+    while pos[0] < len(words):
+        i = pos[0]
+        w = words[i]
+        if w == "POINTS":
+            n = int(words[i + 1])
+            pos[0] = i + 3
+            take(3 * n)
+            out["points"] = n
+        elif w in ("CELLS", "POLYGONS", "LINES"):
+            n, size = int(words[i + 1]), int(words[i + 2])
+            pos[0] = i + 3
+            take(size)
+            out["cells"] = n
+        elif w == "CELL_TYPES":
+            pos[0] = i + 2
+            take(int(words[i + 1]))
+        elif w in ("POINT_DATA", "CELL_DATA"):
+            n_data[0] = int(words[i + 1])
+            pos[0] = i + 2
+        elif w == "SCALARS":
+            name = words[i + 1]
+            pos[0] = i + 3
+            if words[pos[0]] == "1":
+                pos[0] += 1
+            if words[pos[0]] == "LOOKUP_TABLE":
+                pos[0] += 2
+            out["fields"][name] = take(n_data[0])
+        elif w == "VECTORS":
+            name = words[i + 1]
+            pos[0] = i + 3
+            out["fields"][name] = take(3 * n_data[0])
+        else:
+            pos[0] = i + 1
+    return out
+
+
+def check_vtk_folder(folder, n_bodies):
+    """Every file a run wrote parses completely: spheres with one point per body and a radius
+    each, contacts with one force per contact cell; spheres and contacts pair up by step."""
+    spheres = sorted(folder.glob("soilbag-spheres-*.vtk"))
+    intrs = sorted(folder.glob("soilbag-intrs-*.vtk"))
+    assert len(spheres) >= 3 and len(intrs) == len(spheres)
+    assert not [f for f in folder.iterdir() if f.name.startswith(".")], "temporary files left"
+    for f in spheres:
+        v = read_legacy_vtk(f)
+        assert v["points"] == n_bodies and len(v["fields"]["radius_m"]) == n_bodies, f
+    for f in intrs:
+        v = read_legacy_vtk(f)
+        assert v["cells"] > 0 and len(v["fields"]["fn_N"]) == v["cells"], f
+    return [f.name for f in spheres + intrs]
+
+
+def test_vtk_output_survives_checkpoint_reloads(tiny_vtk_case):
+    """--vtk through checkpoint reloads: the run completes and every VTK file it wrote is
+    complete and readable (YADE's VTKRecorder engine segfaulted at its first write after
+    a checkpoint reload; the files are now written from Python, each via a rename)."""
+    s = json.loads((tiny_vtk_case / "summary.json").read_text())
+    check_vtk_folder(tiny_vtk_case / "vtk", s["n_discs"] + s["n_bag_particles"])
+
+
+def test_kill_and_resume_matches_uninterrupted(tiny_vtk_case, tmp_path):
+    """SIGKILL in mid-shear, rerun the same command: it resumes and ends as the uninterrupted
+    run: records, summary and VTK files alike.
+
+    Checkpoints fall on fixed records and the running case reloads each one, so at one
+    thread the resumed run is identical to the uninterrupted one, not merely close
+    (docs/troubleshooting.md: resume).  Plumbing, so at the tiny preset.
     """
     import signal
     import time
-    _, ref = smoke_case
+    ref = tiny_vtk_case
     out = tmp_path / "d30_s100"
-    args = ["--delta", "30", "--sigma3", "100", "--preset", "smoke", "--out", str(out)]
+    args = ["--delta", "30", "--sigma3", "100", "--preset", "tiny", "--vtk", "--out", str(out)]
     cmd = [YADE, "-n", "-x", SCRIPT] + args
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             env=dict(os.environ, OMP_NUM_THREADS="1"), start_new_session=True)
@@ -139,7 +227,7 @@ def test_kill_and_resume_matches_uninterrupted(smoke_case, tmp_path):
     first_iter, killed = None, False
     deadline = time.time() + 400
     while time.time() < deadline and proc.poll() is None:
-        time.sleep(0.5)
+        time.sleep(0.1)
         try:
             it = json.loads(pointer.read_text())["iter"]
         except (OSError, ValueError, KeyError):
@@ -163,9 +251,14 @@ def test_kill_and_resume_matches_uninterrupted(smoke_case, tmp_path):
               "broken_links_final", "failure"):
         assert a[k] == b[k], (k, a[k], b[k])
     A, B = read_csv(out / "series.csv"), read_csv(ref / "series.csv")
-    np.testing.assert_array_equal(A["deviator_kPa"], B["deviator_kPa"])
-    np.testing.assert_array_equal(A["T_mid_N_per_m"], B["T_mid_N_per_m"])
+    assert list(A) == list(B)
+    for col in A:
+        np.testing.assert_array_equal(A[col], B[col], err_msg=col)
     assert not (out / "checkpoint").exists()          # cleared after completion
+    names = check_vtk_folder(out / "vtk", a["n_discs"] + a["n_bag_particles"])
+    assert names == check_vtk_folder(ref / "vtk", b["n_discs"] + b["n_bag_particles"])
+    for n in names:                                    # the resumed run rewrote the same files
+        assert (out / "vtk" / n).read_bytes() == (ref / "vtk" / n).read_bytes(), n
 
 
 def test_second_run_on_same_folder_refuses(tmp_path):
@@ -215,21 +308,3 @@ def test_finished_case_is_never_lost(smoke_case, tmp_path):
         line = p.stderr.strip().splitlines()[-1]
         assert "holds a finished run of another case or other settings" in line and "--rerun" in line
         assert digest() == before
-
-
-def test_vtk_output_survives_checkpoint_reloads(tmp_path):
-    """--vtk with checkpoints (tiny checkpoints every 5 records) completes and writes
-    readable legacy VTK files: spheres with one point per body, contacts with their forces.
-    (YADE's VTKRecorder engine segfaulted at its first write after a checkpoint reload.)"""
-    out = tmp_path / "vtk_case"
-    p = run(["--delta", "30", "--sigma3", "100", "--preset", "tiny", "--vtk", "--out", str(out)])
-    assert p.returncode == 0, p.stdout[-1500:] + p.stderr[-1500:]
-    s = json.loads((out / "summary.json").read_text())
-    spheres = sorted((out / "vtk").glob("soilbag-spheres-*.vtk"))
-    intrs = sorted((out / "vtk").glob("soilbag-intrs-*.vtk"))
-    assert len(spheres) >= 3 and len(intrs) == len(spheres)
-    text = spheres[-1].read_text().splitlines()
-    assert text[0].startswith("# vtk DataFile")
-    npts = int(next(ln for ln in text if ln.startswith("POINTS")).split()[1])
-    assert npts == s["n_discs"] + s["n_bag_particles"]
-    assert any(ln.startswith("SCALARS fn_N") for ln in intrs[-1].read_text().splitlines())

@@ -166,17 +166,30 @@ class ShearPhase:
 
     def write_vtk(self):
         """Spheres (radius, kind) and sphere–sphere contacts (normal force, N) as legacy VTK
-        files <vtk_dir>/soilbag-{spheres,intrs}-<step>.vtk, for ParaView."""
+        files <vtk_dir>/soilbag-{spheres,intrs}-<step>.vtk, for ParaView.
+
+        Each file is written in a hidden temporary folder and renamed into place, so a file
+        in vtk_dir is always complete, also after a kill (a resumed run rewrites the
+        records after its checkpoint, the same files with the same bytes)."""
+        import shutil
+        import tempfile
         from yade.export import VTKExporter
         os.makedirs(self.vtk_dir, exist_ok=True)
-        ex = VTKExporter(os.path.join(self.vtk_dir, "soilbag"))
-        ids = self.state.disc_ids + [i for b in self.state.bag_particle_ids for i in b]
-        ex.exportSpheres(ids=ids, what={"radius_m": "b.shape.radius", "is_bag_particle": "b.material.label == 'bag'"},
-                         numLabel=O.iter)
-        idset = set(ids)
-        pairs = [(i.id1, i.id2) for i in O.interactions if i.isReal and i.id1 in idset and i.id2 in idset]
-        if pairs:
-            ex.exportInteractions(ids=pairs, what={"fn_N": "i.phys.normalForce.norm()"}, numLabel=O.iter)
+        tmp = tempfile.mkdtemp(prefix=".tmp-", dir=self.vtk_dir)
+        try:
+            ex = VTKExporter(os.path.join(tmp, "soilbag"))
+            ids = self.state.disc_ids + [i for b in self.state.bag_particle_ids for i in b]
+            ex.exportSpheres(ids=ids, what={"radius_m": "b.shape.radius",
+                                            "is_bag_particle": "b.material.label == 'bag'"},
+                             numLabel=O.iter)
+            idset = set(ids)
+            pairs = [(i.id1, i.id2) for i in O.interactions if i.isReal and i.id1 in idset and i.id2 in idset]
+            if pairs:
+                ex.exportInteractions(ids=pairs, what={"fn_N": "i.phys.normalForce.norm()"}, numLabel=O.iter)
+            for name in sorted(os.listdir(tmp)):
+                os.replace(os.path.join(tmp, name), os.path.join(self.vtk_dir, name))
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
 
     def d50(self):
         """Median disc diameter d50 (m) of the scene's discs at full size."""
