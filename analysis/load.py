@@ -46,6 +46,10 @@ __all__ = ["Case", "ResultSet", "load_results", "parse_case_name", "COMPLETE"]
 
 COMPLETE = "complete"
 
+# the record columns the analysis reads (names and units from bagmodel.series)
+ANALYSED_COLUMNS = ("eps1", "eps_v", "sigma1_kPa", "sigma3_kPa", "deviator_kPa", "T_mid_N_per_m",
+                    "broken_links")
+
 
 def _finite(x):
     try:
@@ -223,6 +227,10 @@ def _read_case(root, name, kind, delta, sigma3):
         # the failure point is always recomputed from series.csv, so that every run, also one
         # recorded under an older definition (the raw largest record, or an earlier version
         # of bagmodel/strength.py), is read with the one definition of bagmodel/strength.py
+        missing = [c for c in ANALYSED_COLUMNS if case.series is not None and c not in case.series]
+        if missing:
+            return Case(status="failed", message=f"series.csv lacks the columns {missing} "
+                        f"(bagmodel/series.py defines them)", summary=summary, **base)
         try:
             f = failure_summary(case.series, STRAIN_WINDOW) if case.series is not None else {}
         except (KeyError, ValueError) as exc:

@@ -13,14 +13,13 @@ import numpy as np
 import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from bagmodel import series  # noqa: E402
 from bagmodel.records import read_csv  # noqa: E402
 
 YADE = shutil.which("yade")
 pytestmark = pytest.mark.skipif(YADE is None, reason="yade is not installed")
 SCRIPT = os.path.join(ROOT, "yade_scripts", "biaxial.py")
 
-SERIES_COLUMNS = ("eps1", "eps_v", "sigma1_kPa", "sigma3_kPa", "deviator_kPa", "T_mid_N_per_m",
-                  "broken_links", "unbalanced_force", "inertial_number", "kinetic_energy_J")
 SUMMARY_KEYS = ("delta_deg", "sigma3_kPa", "preset", "strength_kPa", "eps1_at_failure", "failure",
                 "T_mid_at_failure_N_per_m", "steps", "dt_s", "wall_s", "n_bodies", "inertial_number",
                 "seed", "yade_version", "git_rev", "parameters", "sigma3_error_max_pct",
@@ -53,9 +52,11 @@ def test_smoke_case_exits_zero_and_writes_contract(smoke_case):
     assert s["preset"] == "smoke" and s["delta_deg"] == 30 and s["sigma3_kPa"] == 100
     assert len(s["git_rev"]) == 40
     assert s["yade_version"].startswith("2023")
+    # series.csv: the header row first, exactly the schema's columns in its order
+    assert (out / "series.csv").read_text().split("\n", 1)[0].split(",") == series.columns(3)
     R = read_csv(out / "series.csv")
-    for c in SERIES_COLUMNS:
-        assert c in R and np.all(np.isfinite(R[c])), c
+    for c in series.columns(3):
+        assert np.all(np.isfinite(R[c])), c
     assert R["eps1"][-1] == pytest.approx(0.15, abs=0.005)   # sheared to 15 %
 
 

@@ -35,3 +35,21 @@ def test_check_row_names_the_difference():
     row["eps_1"] = 0.0
     with pytest.raises(ValueError, match=r"missing \['eps1'\], unexpected \['eps_1'\]"):
         series.check_row(row, 1)
+
+
+def test_analysis_reads_schema_columns_and_rejects_a_series_without_them(tmp_path):
+    """analysis.load names what it reads from series.csv after the schema, and a complete
+    case whose series.csv lacks one of them is reported failed, naming the columns."""
+    import json
+
+    from analysis.load import ANALYSED_COLUMNS, load_results
+    from bagmodel.records import write_csv
+    assert set(ANALYSED_COLUMNS) <= set(series.UNITS)
+    folder = tmp_path / "d0_s100"
+    folder.mkdir()
+    cols = {c: [0.0, 0.01, 0.02] for c in series.columns(3) if c != "eps_v"}
+    write_csv(str(folder / "series.csv"), cols)
+    (folder / "summary.json").write_text(json.dumps(dict(status="complete", strength_kPa=1.0,
+                                                         delta_deg=0, sigma3_kPa=100)))
+    case = load_results(str(tmp_path), deltas=(0,), sigma3s=(100,)).case(0, 100)
+    assert case.status == "failed" and "['eps_v']" in case.message
