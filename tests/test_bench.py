@@ -14,7 +14,7 @@ pytestmark = pytest.mark.skipif(YADE is None, reason="yade is not installed")
 
 KEYS = ("ms_per_step", "ratio_python_vs_native", "ratio_python_vs_nolinks", "breakdown_ms_per_step",
         "preset", "n_bodies", "n_links", "machine", "yade_version", "git_rev", "cpu_ms_per_step",
-        "python_engine_pieces_us", "by_preset")
+        "python_engine_pieces_us", "by_preset", "run_call_overhead_ms")
 
 
 def test_bench_tiny_writes_contract(tmp_path):

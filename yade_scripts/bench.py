@@ -262,6 +262,32 @@ def engine_breakdown(links, number=200):
     return out
 
 
+def run_call_overhead(repeats=20):
+    """Wall time (ms) of advancing a scene with only a ForceResetter by n steps, one
+    ``O.run(n, True)`` call against n ``O.step()`` calls, for n = 11 and 200 (the
+    sizes of a growth sample and of a record interval of the small presets), each the
+    mean of ``repeats`` calls.  O.run returns on YADE's 40 ms polling grid; this is
+    why BiaxialTest.run loops O.step().  Resets the current scene."""
+    from yade import O
+    from yade.wrapper import ForceResetter
+    O.reset()
+    O.engines = [ForceResetter()]
+    out = {}
+    for n in (11, 200):
+        t0 = time.perf_counter()
+        for _ in range(repeats):
+            O.run(n, True)
+        t_run = (time.perf_counter() - t0) / repeats
+        t0 = time.perf_counter()
+        for _ in range(repeats):
+            for _ in range(n):
+                O.step()
+        t_step = (time.perf_counter() - t0) / repeats
+        out[str(n)] = dict(o_run_ms=t_run * 1e3, o_step_loop_ms=t_step * 1e3)
+    O.reset()
+    return out
+
+
 def ratio(med, a, b):
     return med[a] / med[b] if a in med and b in med else None
 
@@ -293,6 +319,9 @@ def run(args):
     rounds = args.rounds or d.get("rounds", ROUNDS)
     warmup = args.warmup if args.warmup is not None else d.get("warmup", WARMUP)
     machine_start = machine_info()
+    overhead = run_call_overhead()
+    log("advancing n steps: " + ", ".join(f"n={n}: O.run {v['o_run_ms']:.2f} ms, O.step loop "
+                                           f"{v['o_step_loop_ms']:.3f} ms" for n, v in overhead.items()))
     test, path, state, prep_s = prepare(preset_name, args.delta, args.sigma3, overrides, log)
     n_links = len(test.links.rest)
     log(f"state saved after {prep_s:.0f} s of preparation ({O.iter} steps); loading it into "
@@ -373,7 +402,7 @@ def run(args):
         ratio_python_vs_python_without_engine=(
             med["python"] / (med["python"] - breakdown["python"]["bagLinkEngine"])
             if "python" in med else None),
-        breakdown_ms_per_step=breakdown, python_engine_pieces_us=pieces,
+        breakdown_ms_per_step=breakdown, python_engine_pieces_us=pieces, run_call_overhead_ms=overhead,
         python_identical_to_reference=same,
         machine=machine_start, loadavg_end=machine_info()["loadavg_1_5_15"],
         yade_version=yade_version(), git_rev=rev, git_dirty=dirty,

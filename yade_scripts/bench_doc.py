@@ -120,6 +120,14 @@ def preset_section(name, r):
               f"| law (numpy) | {p['reference']['law_us']:.0f} | {p['optimised']['law_us']:.0f} |",
               f"| O.forces.addF | {p['reference']['addF_us']:.0f} | {p['optimised']['addF_us']:.0f} |",
               f"| total | {p['reference']['total_us']:.0f} | {p['optimised']['total_us']:.0f} |", ""]
+    oh = r.get("run_call_overhead_ms")
+    if oh:
+        lines += ["Advancing a scene (a ForceResetter only) by n steps, the same run (ms per call, "
+                  "mean of 20): one `O.run(n, True)` returns on YADE's 40 ms polling grid, n `O.step()` "
+                  "calls do not; `BiaxialTest.run` therefore loops `O.step()`.", "",
+                  "| n | O.run(n, True) | n × O.step() |", "|---|---|---|"]
+        lines += [f"| {n} | {v['o_run_ms']:.2f} | {v['o_step_loop_ms']:.3f} |" for n, v in oh.items()]
+        lines.append("")
     return lines
 
 

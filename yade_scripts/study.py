@@ -26,12 +26,10 @@ import subprocess
 import sys
 import time
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-if ROOT not in sys.path:
-    sys.path.insert(0, ROOT)
+from bagmodel import studies as S
+from bagmodel.cases import case_name
 
-from bagmodel import studies as S  # noqa: E402
-from bagmodel.cases import case_name  # noqa: E402
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 class Interrupted(Exception):
