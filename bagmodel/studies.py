@@ -213,6 +213,16 @@ def _parse_case_key(where, c):
     return c
 
 
+def _tables(where, group, raw, keys):
+    """(name, where, table) of each sub-table [<where>.<group>.<name>], its keys checked."""
+    for name, c in raw.items():
+        if not isinstance(c, dict):
+            raise _bad(where, f"{group}.{name}", c, "a table")
+        w = f"{where}.{group}.{name}"
+        _check_keys(w, c, keys)
+        yield name, w, c
+
+
 def _parse_settings(where, t, base):
     sigma3 = _number(where, "sigma3", t.get("sigma3"), 0, 10000)
     if not sigma3 > 0:
@@ -221,11 +231,7 @@ def _parse_settings(where, t, base):
     if not isinstance(raw, dict) or not raw:
         raise _bad(where, "settings", raw, "a table of settings, [<study>.settings.<name>]")
     settings = {}
-    for name, s in raw.items():
-        w = f"{where}.settings.{name}"
-        if not isinstance(s, dict):
-            raise _bad(where, f"settings.{name}", s, "a table")
-        _check_keys(w, s, _SETTING_KEYS)
+    for name, w, s in _tables(where, "settings", raw, _SETTING_KEYS):
         cases = s.get("cases")
         if not isinstance(cases, list) or not cases or len(set(map(str, cases))) != len(cases):
             raise _bad(w, "cases", cases, "a non-empty list of distinct 'calib' or 'd<δ>'")
@@ -255,11 +261,7 @@ def _parse_settings(where, t, base):
             raise _bad(f"{where}.settings.{s.name}", "borrow_calibration", True,
                        f"only when the reference is run at seed {s.seed} too")
     comps = {}
-    for name, c in (t.get("comparisons") or {}).items():
-        w = f"{where}.comparisons.{name}"
-        if not isinstance(c, dict):
-            raise _bad(where, f"comparisons.{name}", c, "a table")
-        _check_keys(w, c, _COMPARISON_KEYS)
+    for name, w, c in _tables(where, "comparisons", t.get("comparisons") or {}, _COMPARISON_KEYS):
         if name in settings:
             raise _bad(w, "name", name, "a name that is not also a setting")
         comps[name] = dict(script=_str(w, "script", c.get("script")), args=_strings(w, "args", c.get("args", [])),
@@ -281,11 +283,7 @@ def _parse_named(where, t, base):
     if not isinstance(raw, dict) or not raw:
         raise _bad(where, "cases", raw, "a table of cases, [<study>.cases.<name>]")
     cases = {}
-    for name, c in raw.items():
-        w = f"{where}.cases.{name}"
-        if not isinstance(c, dict):
-            raise _bad(where, f"cases.{name}", c, "a table")
-        _check_keys(w, c, _NAMED_KEYS)
+    for name, w, c in _tables(where, "cases", raw, _NAMED_KEYS):
         cases[name] = dict(delta=_number(w, "delta", c.get("delta"), 0, 90),
                            sigma3=_number(w, "sigma3", c.get("sigma3"), 0, 10000),
                            bags=_int(w, "bags", c.get("bags", 3), allowed=(0, 1, 3)),
