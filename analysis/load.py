@@ -46,9 +46,9 @@ __all__ = ["Case", "ResultSet", "load_results", "parse_case_name", "COMPLETE"]
 
 COMPLETE = "complete"
 
-# the record columns the analysis reads (names and units from bagmodel.series)
-ANALYSED_COLUMNS = ("eps1", "eps_v", "sigma1_kPa", "sigma3_kPa", "deviator_kPa", "T_mid_N_per_m",
-                    "broken_links")
+# the record columns without which a case cannot be analysed (failure point, envelopes,
+# tension; names and units from bagmodel.series); figures use others where present
+ANALYSED_COLUMNS = ("eps1", "sigma1_kPa", "sigma3_kPa", "deviator_kPa", "T_mid_N_per_m", "broken_links")
 
 
 def _finite(x):

@@ -47,9 +47,9 @@ def test_analysis_reads_schema_columns_and_rejects_a_series_without_them(tmp_pat
     assert set(ANALYSED_COLUMNS) <= set(series.UNITS)
     folder = tmp_path / "d0_s100"
     folder.mkdir()
-    cols = {c: [0.0, 0.01, 0.02] for c in series.columns(3) if c != "eps_v"}
+    cols = {c: [0.0, 0.01, 0.02] for c in series.columns(3) if c != "T_mid_N_per_m"}
     write_csv(str(folder / "series.csv"), cols)
     (folder / "summary.json").write_text(json.dumps(dict(status="complete", strength_kPa=1.0,
                                                          delta_deg=0, sigma3_kPa=100)))
     case = load_results(str(tmp_path), deltas=(0,), sigma3s=(100,)).case(0, 100)
-    assert case.status == "failed" and "['eps_v']" in case.message
+    assert case.status == "failed" and "['T_mid_N_per_m']" in case.message
