@@ -13,8 +13,9 @@
 # with the case's output in stdout.log and its log in run.log.  A case whose
 # summary.json exists is skipped (exit 0), so resubmitting the same array after a
 # killed or timed-out job reruns only the unfinished cases, which resume from
-# their checkpoint/.  The task exits with the case's exit status: 0 ok, 2 bad
-# input, 3 blow-up (partial outputs kept), 1 other.
+# their checkpoint/.  The task exits with the case's exit status: 0 ok, 1 other
+# error, 2 bad input, 3 blow-up (partial outputs kept), 4 case folder locked by
+# another run.
 #
 # Environment: SOILBAG_PRESET overrides the table's preset column; SOILBAG_ROOT the
 # repository (default: the submit directory if it holds the repository, else the
