@@ -6,6 +6,9 @@ PRESET  ?= fast
 DELTA   ?= 0
 SIGMA3  ?= 100
 SEED    ?= 1
+# packings per case of the grid studies, seeds 1..SEEDS (empty: the study's number for
+# the preset, bagmodel/studies.toml: 1 for smoke, 3 for fast); folders name the seed
+SEEDS   ?=
 BAGS    ?= 3
 RESULTS ?= results
 JOBS    ?= 2
@@ -21,6 +24,7 @@ RUN := OMP_NUM_THREADS=1 $(YADE) -n -x yade_scripts/biaxial.py
 # stdout.log and run.log, prints one line per case, and exits non-zero if one failed.
 STUDY := $(PY) -m yade_scripts.study
 GRID   = $(if $(strip $(DELTAS)),--deltas "$(DELTAS)") $(if $(strip $(SIGMA3S)),--sigma3s "$(SIGMA3S)")
+SEEDING = $(if $(strip $(SEEDS)),--seeds $(SEEDS))
 study  = YADE=$(YADE) $(STUDY) run $(1) --preset $(2) --jobs $(JOBS) --results $(RESULTS)
 
 .PHONY: help setup test demo theory-figures case matrix calibration matrix-status analysis paper
@@ -30,11 +34,12 @@ help:
 	@echo "                                  + calibration, the analysis and report, the closed-form figures (about 2 min on 2 cores)"
 	@echo "make test                         install what is missing, run the test suite"
 	@echo "make case DELTA=0 SIGMA3=100 PRESET=fast [BAGS=3] [SEED=1]"
-	@echo "make matrix PRESET=fast           delta 0,5,15,30,45 x sigma3 100,200,300 + calibration, JOBS=2 at a time"
+	@echo "make matrix PRESET=fast [SEEDS=3] delta 0,5,15,30,45 x sigma3 100,200,300 + calibration, each case SEEDS times"
+	@echo "                                  (default 3 for fast, 1 for smoke), JOBS=2 at a time; finished runs are skipped"
 	@echo "make calibration PRESET=fast      unbagged fill at sigma3 100,200,300"
 	@echo "make theory-figures               closed-form figures in results/theory/"
 	@echo "make analysis PRESET=fast         envelopes, lambda, theory comparison, figures -> results/<preset>/analysis/"
-	@echo "make paper PRESET=fast            matrix + calibration + analysis"
+	@echo "make paper PRESET=fast [SEEDS=3]  matrix + calibration + analysis (intervals over seeds)"
 	@echo "make square PRESET=fast           delta 0 in the earlier fixed square, with its own calibration"
 	@echo "make strength-sweep PRESET=fast   unbreakable delta 0 runs, seeds 1 2: the bag strengths of the paper's breakage pattern"
 	@echo "make bench                        link cost per step, Python vs native vs none -> docs/benchmarks.md"
@@ -62,23 +67,23 @@ theory-figures: setup
 # A few minutes on 2 cores.
 DEMO_PRESET ?= smoke
 demo: setup theory-figures
-	@$(call study,demo,$(DEMO_PRESET)); status=$$?; \
+	@$(call study,demo,$(DEMO_PRESET)) $(SEEDING); status=$$?; \
 	$(PY) -m analysis.run $$($(STUDY) root demo --preset $(DEMO_PRESET) --results $(RESULTS)) --deltas 0,45 || status=$$?; \
 	echo "report: $(RESULTS)/$(DEMO_PRESET)/analysis/report.md"; exit $$status
 
 # ---------------------------------------------------------------- DEM runs
 # One case into the folder bagmodel.cases.case_name gives it.
 case: setup
-	@out=$$($(STUDY) folder --delta $(DELTA) --sigma3 $(SIGMA3) --bags $(BAGS) --preset $(PRESET) \
+	@out=$$($(STUDY) folder --delta $(DELTA) --sigma3 $(SIGMA3) --bags $(BAGS) --seed $(SEED) --preset $(PRESET) \
 	  --results $(RESULTS)) || exit 2; \
 	echo "$(RUN) --delta $(DELTA) --sigma3 $(SIGMA3) --preset $(PRESET) --bags $(BAGS) --seed $(SEED) --out $$out"; \
 	$(RUN) --delta $(DELTA) --sigma3 $(SIGMA3) --preset $(PRESET) --bags $(BAGS) --seed $(SEED) --out $$out
 
 matrix: setup
-	@$(call study,matrix,$(PRESET)) $(GRID)
+	@$(call study,matrix,$(PRESET)) $(GRID) $(SEEDING)
 
 calibration: setup
-	@$(call study,calibration,$(PRESET)) $(if $(strip $(SIGMA3S)),--sigma3s "$(SIGMA3S)")
+	@$(call study,calibration,$(PRESET)) $(if $(strip $(SIGMA3S)),--sigma3s "$(SIGMA3S)") $(SEEDING)
 
 matrix-status:
 	@$(PY) -m analysis.batch_status $(RESULTS)/$(PRESET)
@@ -89,7 +94,7 @@ analysis: setup
 # matrix + calibration, then the analysis even if some cases failed (the report
 # lists them); the exit status says whether every case completed.
 paper: setup
-	@$(call study,matrix,$(PRESET)) $(GRID); status=$$?; \
+	@$(call study,matrix,$(PRESET)) $(GRID) $(SEEDING); status=$$?; \
 	$(PY) -m analysis.run $$($(STUDY) root matrix --preset $(PRESET) --results $(RESULTS)) || status=$$?; exit $$status
 
 # ---------------------------------------------------------------- the square specimen
@@ -97,7 +102,7 @@ paper: setup
 # measures how much the fill around the bags dilutes c (docs/model.md).
 .PHONY: square
 square: setup
-	@$(call study,square,$(PRESET)); status=$$?; \
+	@$(call study,square,$(PRESET)) $(SEEDING); status=$$?; \
 	$(PY) -m analysis.run $$($(STUDY) root square --preset $(PRESET) --results $(RESULTS)) --deltas 0 || status=$$?; \
 	exit $$status
 

@@ -193,8 +193,10 @@ def setting_metrics(rs, ref_rs=None):
     c30 = _case_summary(rs, 30.0, s3)
     if d0 is not None and c30 is not None:
         table, _ = lambda_table(rs)
-        if (30.0, s3) in table:
-            _, pl = table[(30.0, s3)]
+        key = next((k for k in sorted(table, key=lambda k: -1 if k[2] is None else k[2])
+                    if k[:2] == (30.0, s3)), None)
+        if key is not None:
+            _, pl = table[key]
             m["lambda30"] = _num(pl.value)
             m["lambda30_stabilised"] = pl.stabilised if m["lambda30"] is not None else None
         T0, T30 = _num(d0.get("T_mid_at_failure_N_per_m")), _num(c30.get("T_mid_at_failure_N_per_m"))

@@ -354,15 +354,18 @@ def fig13_lambda(results, table, path):
         ax.grid(alpha=0.3)
         drawn = 0
         for d in deltas:
-            if (d, s) not in table:
+            keys = sorted((k for k in table if k[:2] == (d, s)), key=lambda k: -1 if k[2] is None else k[2])
+            for j, key in enumerate(keys):
+                ls, p = table[key]
+                col = _delta_colour(d, results.deltas)
+                seed = "" if key[2] is None else f", seed {key[2]}"
+                ax.plot(100 * ls.eps1, ls.lam, color=col, lw=1.2 if j == 0 else 0.8, alpha=1.0 if j == 0 else 0.6,
+                        label=f"δ = {d:g}°{seed}: λ = {_fmt(p.value, '{:.2f}')}"
+                              + ("" if p.stabilised else " (not stable)"))
+                if math.isfinite(p.value):
+                    ax.hlines(p.value, 100 * p.eps_a, 100 * p.eps_end, colors=[col], linestyles="--", lw=1)
+            if not keys:
                 continue
-            ls, p = table[(d, s)]
-            col = _delta_colour(d, results.deltas)
-            ax.plot(100 * ls.eps1, ls.lam, color=col, lw=1.2,
-                    label=f"δ = {d:g}°: λ = {_fmt(p.value, '{:.2f}')}"
-                          + ("" if p.stabilised else " (not stable)"))
-            if math.isfinite(p.value):
-                ax.hlines(p.value, 100 * p.eps_a, 100 * p.eps_end, colors=[col], linestyles="--", lw=1)
             cd = float(theory.reduction_factor(d))
             ax.plot([100 * ls.eps_end], [cd], "<", color=col, ms=6)
             drawn += 1
@@ -398,7 +401,7 @@ def fig14_lambda_vs_delta(summaries, cos_fit, path, table=None):
     sims = [s for s in summaries.values() if s.delta_deg > 0 and math.isfinite(s.mean)]
     if table:
         seen = set()
-        for (d, s), (_, p) in sorted(table.items()):
+        for (d, s, _seed), (_, p) in sorted(table.items(), key=lambda kv: (kv[0][0], kv[0][1], -1 if kv[0][2] is None else kv[0][2])):
             if math.isfinite(p.value):
                 ax.plot(d + 0.8 * (s - 200.0) / 100.0, p.value, "d", color=_s3_colour(s), ms=4,
                         label=None if s in seen else f"σ3 = {s:g} kPa")

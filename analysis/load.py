@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from bagmodel.cases import DELTAS, SIGMA3S, case_name, parse_case_name
+from bagmodel.cases import DELTAS, SIGMA3S, case_name, parse_case, parse_case_name
 from bagmodel.records import read_csv
 from bagmodel.strength import STRAIN_WINDOW, failure_summary
 
@@ -62,13 +62,14 @@ def _finite(x):
 class Case:
     """One case folder.  ``summary`` is the parsed summary.json (None if absent).
 
-    name        folder name (``d30_s100``, ``calib_s200``)
+    name        folder name (``d30_s100_seed2``, ``calib_s200_seed1``; ``d30_s100`` in older runs)
     folder      its path
     kind        'bagged' or 'calib'
     delta_deg   inclination of the bags, deg (None for the calibration)
     sigma3_kPa  nominal confining stress, kPa
     status      see the module docstring
     message     why a case is not complete (empty when it is)
+    seed        the packing seed its folder names (None for a folder without one)
     """
 
     name: str
@@ -79,6 +80,7 @@ class Case:
     status: str
     message: str = ""
     summary: dict | None = None
+    seed: int | None = None
     _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     @property
@@ -143,6 +145,8 @@ class ResultSet:
     deltas   expected inclinations, deg, sorted
     sigma3s  expected confining stresses, kPa, sorted
     ignored  names of sub-folders that are not matrix cases
+    seeds    the seeds of the case folders (None: folders without a seed, as older runs
+             wrote them); every case is expected at every seed
     """
 
     root: str
@@ -151,21 +155,25 @@ class ResultSet:
     deltas: tuple
     sigma3s: tuple
     ignored: tuple = ()
+    seeds: tuple = (None,)
 
     def bagged(self, delta_deg, complete_only=True):
-        """Bagged cases at ``delta_deg``, sorted by sigma3."""
+        """Bagged cases at ``delta_deg`` of every seed, sorted by sigma3, then seed."""
         out = [c for c in self.cases.values() if c.kind == "bagged"
                and abs(c.delta_deg - float(delta_deg)) < 1e-9 and (c.ok or not complete_only)]
-        return sorted(out, key=lambda c: c.sigma3_kPa)
+        return sorted(out, key=lambda c: (c.sigma3_kPa, _seed_key(c.seed)))
 
     def calibration(self, complete_only=True):
-        """Calibration cases, sorted by sigma3."""
+        """Calibration cases of every seed, sorted by sigma3, then seed."""
         out = [c for c in self.cases.values() if c.kind == "calib" and (c.ok or not complete_only)]
-        return sorted(out, key=lambda c: c.sigma3_kPa)
+        return sorted(out, key=lambda c: (c.sigma3_kPa, _seed_key(c.seed)))
 
-    def case(self, delta_deg, sigma3_kPa, bags=3):
-        """The Case of (delta, sigma3), or None if it is not an expected case."""
-        return self.cases.get(case_name(delta_deg, sigma3_kPa, bags))
+    def case(self, delta_deg, sigma3_kPa, bags=3, seed=None):
+        """The Case of (delta, sigma3) at ``seed``, or None if it is not an expected case.
+        seed None: the folder without a seed if there is one, else the lowest seed's."""
+        if seed is not None or None in self.seeds:
+            return self.cases.get(case_name(delta_deg, sigma3_kPa, bags, seed))
+        return self.cases.get(case_name(delta_deg, sigma3_kPa, bags, min(self.seeds)))
 
     def complete(self):
         return [c for c in self.cases.values() if c.ok]
@@ -181,17 +189,21 @@ class ResultSet:
         return sorted(out, key=lambda t: _sort_key(t[0]))
 
 
+def _seed_key(seed):
+    return -1 if seed is None else seed
+
+
 def _sort_key(name):
-    p = parse_case_name(name)
+    p = parse_case(name)
     if p is None:
-        return (2, 0.0, 0.0, name)
-    kind, d, s = p
-    return (0 if kind == "bagged" else 1, d if d is not None else 0.0, s, name)
+        return (2, 0.0, 0.0, -1, name)
+    kind, d, s, seed = p
+    return (0 if kind == "bagged" else 1, d if d is not None else 0.0, s, _seed_key(seed), name)
 
 
-def _read_case(root, name, kind, delta, sigma3):
+def _read_case(root, name, kind, delta, sigma3, seed=None):
     folder = os.path.join(root, name)
-    base = dict(name=name, folder=folder, kind=kind, delta_deg=delta, sigma3_kPa=sigma3)
+    base = dict(name=name, folder=folder, kind=kind, delta_deg=delta, sigma3_kPa=sigma3, seed=seed)
     if not os.path.isdir(folder):
         return Case(status="missing", message="no case folder", **base)
     spath = os.path.join(folder, "summary.json")
@@ -258,19 +270,21 @@ def load_results(root, deltas=None, sigma3s=None, include_present=True):
     """
     if not os.path.isdir(root):
         raise FileNotFoundError(f"results folder {root!r} does not exist")
-    found_d, found_s, ignored = set(), set(), []
+    found_d, found_s, found_seeds, ignored = set(), set(), set(), []
     for name in sorted(os.listdir(root)):
         if not os.path.isdir(os.path.join(root, name)):
             continue
-        p = parse_case_name(name)
+        p = parse_case(name)
         if p is None:
             if name != "analysis" and not name.startswith("."):
                 ignored.append(name)
             continue
-        kind, d, s = p
+        kind, d, s, seed = p
         if kind == "bagged":
             found_d.add(d)
         found_s.add(s)
+        found_seeds.add(seed)
+    seeds = tuple(sorted(found_seeds, key=_seed_key)) or (None,)
     if isinstance(deltas, str) and deltas == "present":
         exp_d = set(found_d)
     else:
@@ -281,15 +295,16 @@ def load_results(root, deltas=None, sigma3s=None, include_present=True):
     if include_present:
         exp_s |= found_s
     cases = {}
-    for d in sorted(exp_d):
+    for seed in seeds:
+        for d in sorted(exp_d):
+            for s in sorted(exp_s):
+                name = case_name(d, s, seed=seed)
+                cases[name] = _read_case(root, name, "bagged", d, s, seed)
         for s in sorted(exp_s):
-            name = case_name(d, s)
-            cases[name] = _read_case(root, name, "bagged", d, s)
-    for s in sorted(exp_s):
-        name = case_name(0, s, bags=0)
-        cases[name] = _read_case(root, name, "calib", None, s)
+            name = case_name(0, s, bags=0, seed=seed)
+            cases[name] = _read_case(root, name, "calib", None, s, seed)
     presets = {c.summary.get("preset") for c in cases.values() if c.summary and c.summary.get("preset")}
     preset = presets.pop() if len(presets) == 1 else (
         "+".join(sorted(presets)) if presets else os.path.basename(os.path.normpath(root)))
     return ResultSet(root=root, preset=preset, cases=cases, deltas=tuple(sorted(exp_d)),
-                     sigma3s=tuple(sorted(exp_s)), ignored=tuple(ignored))
+                     sigma3s=tuple(sorted(exp_s)), ignored=tuple(ignored), seeds=seeds)

@@ -340,13 +340,15 @@ def report_markdown(study, figures=None, figure_errors=None):
           f"λ stays within ±{st['band']:g} of its mean over the last half of the valid range "
           f"(if that plateau is shorter than {100 * st['min_plateau']:.0f} % of the range: 'stable no', "
           "and the value is the mean over the last half).", "",
-          "| δ (°) | σ3 (kPa) | λ start ε1 (%) | ε_a (%) | ε_end (%) | λ stabilised | std | stable |",
-          "|---|---|---|---|---|---|---|---|"]
-    for (d, s), (ls, pl) in sorted(study.lambda_table.items()):
-        L.append(f"| {d:g} | {s:g} | {_f(100 * ls.eps_start)} | {_f(100 * pl.eps_a)} | {_f(100 * pl.eps_end)} "
-                 f"| {_f(pl.value, '{:.3f}')} | {_f(pl.std, '{:.3f}')} | {'yes' if pl.stabilised else 'no'} |")
+          "| δ (°) | σ3 (kPa) | seed | λ start ε1 (%) | ε_a (%) | ε_end (%) | λ stabilised | std | stable |",
+          "|---|---|---|---|---|---|---|---|---|"]
+    for (d, s, seed), (ls, pl) in sorted(study.lambda_table.items(),
+                                         key=lambda kv: (kv[0][0], kv[0][1], -1 if kv[0][2] is None else kv[0][2])):
+        L.append(f"| {d:g} | {s:g} | {'–' if seed is None else seed} | {_f(100 * ls.eps_start)} | {_f(100 * pl.eps_a)} "
+                 f"| {_f(100 * pl.eps_end)} | {_f(pl.value, '{:.3f}')} | {_f(pl.std, '{:.3f}')} "
+                 f"| {'yes' if pl.stabilised else 'no'} |")
     if not study.lambda_table:
-        L.append("| – | – | – | – | – | – | – | – |")
+        L.append("| – | – | – | – | – | – | – | – | – |")
     for d, s, why in study.lambda_skipped:
         L.append(f"- no λ for δ = {d:g}°, σ3 = {s:g} kPa: {why}")
     # cases

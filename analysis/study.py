@@ -38,7 +38,7 @@ class Study:
     phi_source: str                      # where phi_fixed_deg comes from
     envelopes: dict                      # delta -> EnvelopeResult (phi fixed at phi_fixed_deg)
     envelopes_paper_phi: dict            # delta -> EnvelopeResult (phi fixed at 24 deg)
-    lambda_table: dict                   # (delta, sigma3) -> (LambdaSeries, Plateau)
+    lambda_table: dict                   # (delta, sigma3, seed) -> (LambdaSeries, Plateau)
     lambda_skipped: list                 # (delta, sigma3, reason)
     lambda_summary: dict                 # delta -> LambdaSummary
     cos_fit: _tension.CosFit

@@ -203,27 +203,30 @@ def plateau(eps1, lam, band=BAND, min_plateau=MIN_PLATEAU):
 
 def lambda_table(results, start_fraction=START_FRACTION, band=BAND, min_plateau=MIN_PLATEAU,
                  n_grid=N_GRID, cut=CUTS[0]):
-    """dict (delta, sigma3) -> (LambdaSeries, Plateau) for every delta > 0 and sigma3 where both
-    the delta case and the delta = 0 case at that sigma3 are complete.  Pairs that cannot be
-    formed are listed in the second return value as (delta, sigma3, reason)."""
+    """dict (delta, sigma3, seed) -> (LambdaSeries, Plateau) for every delta > 0, sigma3 and
+    packing seed where both the delta case and the delta = 0 case of that sigma3 and seed are
+    complete (seed None for folders without one).  Pairs that cannot be formed are listed
+    in the second return value as (delta, sigma3, reason)."""
     table, skipped = {}, []
+    seeds = getattr(results, "seeds", (None,))
     for d in results.deltas:
         if d == 0:
             continue
         for s in results.sigma3s:
-            c = results.case(d, s)
-            c0 = results.case(0, s)
-            if c is None or not c.ok:
-                skipped.append((d, s, f"{c.name if c else 'case'} not complete"))
-                continue
-            if c0 is None or not c0.ok:
-                skipped.append((d, s, f"d0_s{s:g} not complete"))
-                continue
-            ls = lambda_series(c0, c, start_fraction, n_grid, cut=cut)
-            if ls is None:
-                skipped.append((d, s, "no common strain range"))
-                continue
-            table[(d, s)] = (ls, plateau(ls.eps1, ls.lam, band, min_plateau))
+            for seed in seeds:
+                c = results.case(d, s, seed=seed)
+                c0 = results.case(0, s, seed=seed)
+                if c is None or not c.ok:
+                    skipped.append((d, s, f"{c.name if c else 'case'} not complete"))
+                    continue
+                if c0 is None or not c0.ok:
+                    skipped.append((d, s, f"{c0.name if c0 else 'the δ = 0 case'} not complete"))
+                    continue
+                ls = lambda_series(c0, c, start_fraction, n_grid, cut=cut)
+                if ls is None:
+                    skipped.append((d, s, f"{c.name}: no common strain range"))
+                    continue
+                table[(d, s, seed)] = (ls, plateau(ls.eps1, ls.lam, band, min_plateau))
     return table, skipped
 
 
@@ -238,7 +241,8 @@ class LambdaSummary:
     max: float
     n: int
     all_stabilised: bool
-    per_sigma3: dict        # sigma3_kPa -> stabilised lambda
+    per_sigma3: dict        # sigma3_kPa -> stabilised lambda (mean over seeds)
+    per_seed: dict = None   # seed -> stabilised lambda (mean over sigma3): the samples of a CI
 
 
 def lambda_by_delta(table, deltas):
@@ -246,16 +250,20 @@ def lambda_by_delta(table, deltas):
     out = {}
     for d in deltas:
         if d == 0:
-            out[d] = LambdaSummary(0.0, 1.0, 0.0, 1.0, 1.0, 0, True, {})
+            out[d] = LambdaSummary(0.0, 1.0, 0.0, 1.0, 1.0, 0, True, {}, {})
             continue
-        per = {s: p.value for (dd, s), (_, p) in table.items() if dd == d and math.isfinite(p.value)}
-        stab = all(p.stabilised for (dd, _), (_, p) in table.items() if dd == d)
+        rows = [(s, seed, p.value) for (dd, s, seed), (_, p) in table.items()
+                if dd == d and math.isfinite(p.value)]
+        stab = all(p.stabilised for (dd, _, _), (_, p) in table.items() if dd == d)
+        per = {s: float(np.mean([v for ss, _, v in rows if ss == s])) for s in sorted({r[0] for r in rows})}
+        per_seed = {seed: float(np.mean([v for _, sd, v in rows if sd == seed]))
+                    for seed in sorted({r[1] for r in rows}, key=lambda x: -1 if x is None else x)}
         v = np.array(list(per.values()), float)
         if v.size == 0:
-            out[d] = LambdaSummary(d, math.nan, math.nan, math.nan, math.nan, 0, False, {})
+            out[d] = LambdaSummary(d, math.nan, math.nan, math.nan, math.nan, 0, False, {}, {})
         else:
             out[d] = LambdaSummary(d, float(v.mean()), float(v.std(ddof=1)) if v.size > 1 else 0.0,
-                                   float(v.min()), float(v.max()), int(v.size), stab, per)
+                                   float(v.min()), float(v.max()), int(v.size), stab, per, per_seed)
     return out
 
 

@@ -14,8 +14,8 @@ from .records import REPO
 DELTAS = (0, 5, 15, 30, 45)
 SIGMA3S = (100, 200, 300)
 
-BAGGED_RE = re.compile(r"^d(\d+(?:\.\d+)?)_s(\d+(?:\.\d+)?)$")
-CALIB_RE = re.compile(r"^calib_s(\d+(?:\.\d+)?)$")
+BAGGED_RE = re.compile(r"^d(\d+(?:\.\d+)?)_s(\d+(?:\.\d+)?)(?:_seed(\d+))?$")
+CALIB_RE = re.compile(r"^calib_s(\d+(?:\.\d+)?)(?:_seed(\d+))?$")
 
 
 def _num(x):
@@ -23,25 +23,37 @@ def _num(x):
     return str(int(x)) if x == int(x) else repr(x)
 
 
-def case_name(delta, sigma3, bags=3):
-    """d<delta>_s<sigma3> for three bags; _bags1 for one; calib_s<sigma3> for none."""
+def case_name(delta, sigma3, bags=3, seed=None):
+    """d<delta>_s<sigma3> for three bags; _bags1 for one; calib_s<sigma3> for none; with a
+    packing seed, _seed<N> at the end (d30_s100_seed2, calib_s200_seed1).  δ in degrees,
+    σ3 in kPa.  Names without a seed are the single-packing folders of earlier runs."""
+    tail = "" if seed is None else f"_seed{int(seed)}"
     if int(bags) == 0:
-        return f"calib_s{_num(sigma3)}"
-    tail = "" if int(bags) == 3 else f"_bags{int(bags)}"
-    return f"d{_num(delta)}_s{_num(sigma3)}{tail}"
+        return f"calib_s{_num(sigma3)}{tail}"
+    bags_tail = "" if int(bags) == 3 else f"_bags{int(bags)}"
+    return f"d{_num(delta)}_s{_num(sigma3)}{bags_tail}{tail}"
 
 
-def parse_case_name(name):
-    """('bagged', delta_deg, sigma3_kPa) for d<δ>_s<σ3> (three bags), ('calib', None, sigma3_kPa)
-    for calib_s<σ3>, None for any other name (``d30_s100_bags1``, ``analysis``, ...)."""
+def parse_case(name):
+    """(kind, delta_deg, sigma3_kPa, seed) of a case folder name made by :func:`case_name`:
+    kind 'bagged' for d<δ>_s<σ3>[_seed<N>] (three bags), 'calib' for calib_s<σ3>[_seed<N>]
+    (delta None); seed None when the name has none.  None for any other name
+    (``d30_s100_bags1``, ``analysis``, ...)."""
     m = BAGGED_RE.match(name)
     if m:
-        return "bagged", float(m.group(1)), float(m.group(2))
+        return "bagged", float(m.group(1)), float(m.group(2)), (int(m.group(3)) if m.group(3) else None)
     m = CALIB_RE.match(name)
     if m:
-        return "calib", None, float(m.group(1))
+        return "calib", None, float(m.group(1)), (int(m.group(2)) if m.group(2) else None)
     return None
 
 
-def case_dir(preset, delta, sigma3, bags=3, results=None):
-    return os.path.join(results or os.path.join(REPO, "results"), preset, case_name(delta, sigma3, bags))
+def parse_case_name(name):
+    """(kind, delta_deg, sigma3_kPa) of a case folder name (:func:`parse_case` without the seed)."""
+    p = parse_case(name)
+    return None if p is None else p[:3]
+
+
+def case_dir(preset, delta, sigma3, bags=3, results=None, seed=None):
+    """results/<preset>/<case_name(...)>: where a case of a preset's study is written."""
+    return os.path.join(results or os.path.join(REPO, "results"), preset, case_name(delta, sigma3, bags, seed))

@@ -27,7 +27,7 @@ KINDS = ("grid", "settings", "named")
 
 _COMMON = ("description", "kind", "preset", "folder", "set")
 _KEYS = {
-    "grid": _COMMON + ("deltas", "sigma3s", "calibration", "bags", "seeds", "case_folder"),
+    "grid": _COMMON + ("deltas", "sigma3s", "calibration", "bags", "seeds", "seeds_per_preset", "case_folder"),
     "settings": _COMMON + ("sigma3", "reference", "rate_half", "order", "settings", "comparisons"),
     "named": _COMMON + ("cases",),
 }
@@ -93,6 +93,7 @@ class Study:
     bags: int = 3
     seeds: tuple = (1,)
     case_folder: str = "{case}"
+    seeds_per_preset: dict | None = None     # {preset or "default": N}: seeds 1..N, folders name the seed
     # settings
     sigma3: float | None = None
     reference: str | None = None
@@ -179,7 +180,19 @@ def _strings(where, key, v):
     return tuple(v)
 
 
+def _parse_seeds_per_preset(where, v):
+    if v is None:
+        return None
+    if not isinstance(v, dict) or "default" not in v:
+        raise _bad(where, "seeds_per_preset", v, "a table {default = N, <preset> = N, ...}")
+    return {str(k): _int(where, f"seeds_per_preset.{k}", n, lo=1) for k, n in v.items()}
+
+
 def _parse_grid(where, t, base):
+    per_preset = _parse_seeds_per_preset(where, t.get("seeds_per_preset"))
+    if per_preset is not None and ("seeds" in t or "case_folder" in t):
+        raise _bad(where, "seeds_per_preset", per_preset, "either seeds_per_preset (folders named by "
+                   "bagmodel.cases.case_name with the seed) or seeds/case_folder, not both")
     seeds = tuple(_int(where, "seeds", s, lo=0) for s in t.get("seeds", [1])) \
         if isinstance(t.get("seeds", [1]), list) and t.get("seeds", [1]) else None
     if seeds is None or len(set(seeds)) != len(seeds):
@@ -201,7 +214,7 @@ def _parse_grid(where, t, base):
     if not deltas and not calibration:
         raise _bad(where, "deltas", [], "at least one δ, or calibration = true")
     return Study(deltas=deltas, sigma3s=sigma3s, calibration=calibration, bags=bags, seeds=seeds,
-                 case_folder=case_folder, **base)
+                 case_folder=case_folder, seeds_per_preset=per_preset, **base)
 
 
 def _parse_case_key(where, c):
@@ -362,14 +375,33 @@ def case_args(delta, sigma3, preset, bags=3, seed=1, sets=(), out=None):
     return tuple(args + (["--out", out] if out is not None else []))
 
 
-def _grid_runs(study, preset, root, deltas, sigma3s):
+def study_seeds(study, preset=None, n_seeds=None):
+    """The packing seeds a grid study runs at ``preset``: 1..N for a study with
+    seeds_per_preset (N = n_seeds, else the study's number for that preset, else its
+    default), its fixed ``seeds`` otherwise (n_seeds must then be None)."""
+    preset = preset or study.preset
+    if study.seeds_per_preset is None:
+        if n_seeds is not None:
+            raise ValueError(f"study {study.name!r} runs the fixed seeds {list(study.seeds)}: "
+                             f"SEEDS/--seeds={n_seeds} is not accepted for it")
+        return tuple(study.seeds)
+    n = study.seeds_per_preset.get(preset, study.seeds_per_preset["default"]) if n_seeds is None else n_seeds
+    if not isinstance(n, int) or isinstance(n, bool) or n < 1:
+        raise ValueError(f"SEEDS/--seeds={n!r} is not accepted (accepted: an integer >= 1)")
+    return tuple(range(1, n + 1))
+
+
+def _grid_runs(study, preset, root, deltas, sigma3s, n_seeds=None):
     runs = []
-    for seed in study.seeds:
+    for seed in study_seeds(study, preset, n_seeds):
         cases = [(d, s, study.bags) for d in deltas for s in sigma3s]
         if study.calibration:
             cases += [(0, s, 0) for s in sigma3s]
         for d, s, bags in cases:
-            name = study.case_folder.format(case=case_name(d, s, bags), seed=seed)
+            if study.seeds_per_preset is not None:
+                name = case_name(d, s, bags, seed)
+            else:
+                name = study.case_folder.format(case=case_name(d, s, bags), seed=seed)
             folder = os.path.join(root, name)
             runs.append(Run(name=name, folder=folder, seed=seed,
                             args=case_args(d, s, preset, bags, seed, study.set, folder)))
@@ -407,7 +439,7 @@ def _named_runs(study, preset, root):
     return runs
 
 
-def expand(study, preset=None, results="results", deltas=None, sigma3s=None):
+def expand(study, preset=None, results="results", deltas=None, sigma3s=None, n_seeds=None):
     """The runs of ``study`` (a Study or its name) in run order, with folders under ``results``.
 
     preset: default the study's; deltas, sigma3s: replace a grid study's (ValueError for
@@ -417,6 +449,9 @@ def expand(study, preset=None, results="results", deltas=None, sigma3s=None):
         study = get(study)
     preset = preset or study.preset
     root = study.root(preset, results)
+    if study.kind != "grid" and n_seeds is not None:
+        raise ValueError(f"study {study.name!r} is a {study.kind} study: SEEDS/--seeds={n_seeds} is "
+                         "accepted only for a grid study (its settings name their seeds)")
     if study.kind != "grid" and (deltas is not None or sigma3s is not None):
         raise ValueError(f"study {study.name!r} is a {study.kind} study: deltas and sigma3s can be "
                          "chosen only for a grid study")
@@ -424,7 +459,7 @@ def expand(study, preset=None, results="results", deltas=None, sigma3s=None):
         w = f"study {study.name!r}"
         d = study.deltas if deltas is None else _numbers(w, "deltas", list(deltas), 0, math.inf)
         s = study.sigma3s if sigma3s is None else _numbers(w, "sigma3s", list(sigma3s), 0, math.inf, empty_ok=False)
-        return _grid_runs(study, preset, root, d, s)
+        return _grid_runs(study, preset, root, d, s, n_seeds)
     if study.kind == "settings":
         return _settings_runs(study, preset, root)
     return _named_runs(study, preset, root)
@@ -434,28 +469,28 @@ def expand(study, preset=None, results="results", deltas=None, sigma3s=None):
 
 TABLE_HEADER = """\
 # yade-batch table: yade-batch yade_scripts/matrix.table yade_scripts/biaxial.py
-# Each line is one case of the paper's matrix (plus the unbagged calibration);
+# Each line is one case and packing seed of the paper's matrix (plus the unbagged
+# calibration), seeds 1..N as `make matrix SEEDS=N` runs them (--seeds N below);
 # biaxial.py reads its line with readParamsFromTable and writes
 # results/<preset>/<case>/ exactly as `make case` does.  Generated from
 # bagmodel/studies.toml, do not edit:
-#     /usr/bin/python3 -m yade_scripts.study table matrix --preset fast > yade_scripts/matrix.table
+#     /usr/bin/python3 -m yade_scripts.study table matrix --preset fast [--seeds N] > yade_scripts/matrix.table
 # (--preset for another preset; yade_scripts/slurm_matrix.sh also takes SOILBAG_PRESET).
 # yade-batch evaluates each value as Python, so the preset name is quoted.
 """
 
 
-def table(study, preset=None):
+def table(study, preset=None, n_seeds=None):
     """The yade-batch table of a grid study whose cases land in results/<preset>/<case>/ with
-    no overrides (what biaxial.py can read from a table line)."""
+    no overrides (what biaxial.py can read from a table line): one line per case and seed."""
     if isinstance(study, str):
         study = get(study)
-    if study.kind != "grid" or study.folder != "{preset}" or study.case_folder != "{case}" \
-            or study.set or len(study.seeds) != 1:
+    if study.kind != "grid" or study.folder != "{preset}" or study.set or study.seeds_per_preset is None:
         raise ValueError(f"study {study.name!r} is not accepted for a yade-batch table (accepted: a grid "
-                         "study into results/<preset>/<case>/ with one seed and no --set overrides)")
+                         "study into results/<preset>/<case>/ with seeds_per_preset and no --set overrides)")
     preset = preset or study.preset
-    lines = [TABLE_HEADER + f"{'description':<14}{'delta':<7}{'sigma3':<8}{'preset':<8}{'bags':<6}seed"]
-    for r in expand(study, preset, results=""):
+    lines = [TABLE_HEADER + f"{'description':<20}{'delta':<7}{'sigma3':<8}{'preset':<8}{'bags':<6}seed"]
+    for r in expand(study, preset, results="", n_seeds=n_seeds):
         a = dict(zip(r.args[::2], r.args[1::2]))
-        lines.append(f"{r.name:<14}{a['--delta']:<7}{a['--sigma3']:<8}{repr(preset):<8}{a['--bags']:<6}{a['--seed']}")
+        lines.append(f"{r.name:<20}{a['--delta']:<7}{a['--sigma3']:<8}{repr(preset):<8}{a['--bags']:<6}{a['--seed']}")
     return "\n".join(lines) + "\n"

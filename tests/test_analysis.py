@@ -148,7 +148,7 @@ def test_synthetic_lambda_recovered(synthetic):
     st = study_mod.analyse(synthetic, deltas="present")
     for d, lam in LAMBDA_TRUE.items():
         for s3 in (100.0, 200.0, 300.0):
-            ls, p = st.lambda_table[(d, s3)]
+            ls, p = st.lambda_table[(d, s3, None)]     # the fixtures' folders name no seed
             assert p.stabilised
             assert p.value == pytest.approx(lam, abs=2e-3)
             ef = st.results.case(0, s3).get("eps1_at_failure")       # the grid ends there

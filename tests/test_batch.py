@@ -2,7 +2,7 @@
 results, finished cases are skipped, unfinished ones rerun, and a failing case neither stops
 the others nor goes unreported.
 
-Uses the `tiny` preset on one δ and one σ3 (two cases: d0_s100 and calib_s100),
+Uses the `tiny` preset on one δ and one σ3 (two cases: d0_s100_seed1 and calib_s100_seed1),
 each into its own results folder; about 80 s on this machine's 2 cores.
 """
 import json
@@ -15,7 +15,7 @@ import time
 import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-CASES = ("d0_s100", "calib_s100")
+CASES = ("d0_s100_seed1", "calib_s100_seed1")
 SAME = ("strength_kPa", "eps1_at_failure", "failure", "T_mid_at_failure_N_per_m",
         "T_bags_at_failure_N_per_m", "broken_links_final", "steps", "dt_s", "n_bodies", "status")
 
@@ -100,26 +100,26 @@ def test_unfinished_case_reruns_and_failure_is_isolated(batches):
     (d) a failing case (δ = 999°, rejected as bad input) comes first, yet the
     others still run, the status lists it with its log and the batch exits non-zero."""
     res = batches["parallel"]
-    os.unlink(os.path.join(res, "tiny", "d0_s100", "summary.json"))
-    log0 = os.path.getsize(os.path.join(res, "tiny", "d0_s100", "run.log"))
-    calib0 = stamp(res, "calib_s100")
+    os.unlink(os.path.join(res, "tiny", "d0_s100_seed1", "summary.json"))
+    log0 = os.path.getsize(os.path.join(res, "tiny", "d0_s100_seed1", "run.log"))
+    calib0 = stamp(res, "calib_s100_seed1")
     p = make(res, deltas="999 0")
     assert p.returncode != 0, out(p)
     # (d) the failure is reported in its line, with its logs, and in the summary
-    bad = os.path.join(res, "tiny", "d999_s100")
-    fail = line("d999_s100", r"failed \(exit 2\)")
+    bad = os.path.join(res, "tiny", "d999_s100_seed1")
+    fail = line("d999_s100_seed1", r"failed \(exit 2\)")
     assert fail.search(p.stdout), out(p)
     assert f"see {bad}/run.log and stdout.log" in p.stdout, out(p)
     assert re.search(r"^3 cases: 2 complete, 1 failed, wall", p.stdout, re.M), out(p)
     with open(os.path.join(bad, "stdout.log")) as fh:
         assert "--delta=999 is outside the accepted range" in fh.read()
     # ... and did not stop the case listed after it: (c) d0_s100 ran again
-    assert fail.search(p.stdout).start() < line("d0_s100", "complete").search(p.stdout).start(), out(p)
-    s = summary(res, "d0_s100")
+    assert fail.search(p.stdout).start() < line("d0_s100_seed1", "complete").search(p.stdout).start(), out(p)
+    s = summary(res, "d0_s100_seed1")
     assert s["status"] == "complete"
-    assert os.path.getsize(os.path.join(res, "tiny", "d0_s100", "run.log")) > log0
-    ref = summary(batches["serial"], "d0_s100")
+    assert os.path.getsize(os.path.join(res, "tiny", "d0_s100_seed1", "run.log")) > log0
+    ref = summary(batches["serial"], "d0_s100_seed1")
     for k in SAME:
         assert s.get(k) == ref.get(k), (k, s.get(k), ref.get(k))
     assert p.stdout.startswith("1 of 3 finished already, skipped"), out(p)
-    assert stamp(res, "calib_s100") == calib0            # finished: not rerun
+    assert stamp(res, "calib_s100_seed1") == calib0            # finished: not rerun

@@ -52,7 +52,7 @@ def stub(tmp_path):
 
 def test_count_is_the_number_of_data_lines(stub):
     p = subprocess.run(["bash", SCRIPT, "--count"], capture_output=True, text=True)
-    assert p.returncode == 0 and p.stdout.strip() == "18", p.stderr
+    assert p.returncode == 0 and p.stdout.strip() == "54", p.stderr   # 18 cases x 3 seeds
     p = subprocess.run(["bash", SCRIPT, "--count", stub["table"]], capture_output=True, text=True)
     assert p.stdout.strip() == "2", p.stderr
 
@@ -61,14 +61,14 @@ def test_task_runs_its_line_into_the_case_folder_then_skips_it(stub):
     env = dict(YADE=stub["yade"])
     p = task(2, stub["table"], stub["res"], env=env)       # '=' repeats the line above
     assert p.returncode == 0, p.stdout + p.stderr
-    case = os.path.join(stub["res"], "tiny", "calib_s100")
+    case = os.path.join(stub["res"], "tiny", "calib_s100_seed1")
     assert os.path.exists(os.path.join(case, "summary.json"))
     assert os.path.exists(os.path.join(case, "stdout.log"))
     p = task(2, stub["table"], stub["res"], env=dict(env, STUB_CODE="1"))
     assert p.returncode == 0 and "skipped" in p.stdout, p.stdout + p.stderr
     p = task(1, stub["table"], stub["res"], env=dict(env, SOILBAG_PRESET="smoke"))
     assert p.returncode == 0
-    assert os.path.exists(os.path.join(stub["res"], "smoke", "d0_s100", "summary.json"))
+    assert os.path.exists(os.path.join(stub["res"], "smoke", "d0_s100_seed1", "summary.json"))
 
 
 def test_task_exits_with_the_case_status_and_rejects_bad_ids(stub):
@@ -212,7 +212,7 @@ def test_job_array_runs_the_table_and_resubmission_skips(cluster, tmp_path):
     p = sbatch(cluster, str(table), res, n)
     assert p.returncode == 0, p.stdout + p.stderr + open(cluster["dir"] / "slurmctld.log").read()[-2000:]
     job = p.stdout.split()[-1]
-    for case in ("d0_s100", "calib_s100"):
+    for case in ("d0_s100_seed1", "calib_s100_seed1"):
         with open(os.path.join(res, "tiny", case, "summary.json")) as fh:
             s = json.load(fh)
         assert s["status"] == "complete" and s["preset"] == "tiny", case
@@ -220,7 +220,7 @@ def test_job_array_runs_the_table_and_resubmission_skips(cluster, tmp_path):
     assert "d0_s100" in first[1] and "complete" in first[1], first
     assert "calib_s100" in first[2] and "complete" in first[2], first
     mtimes = {c: os.stat(os.path.join(res, "tiny", c, "summary.json")).st_mtime_ns
-              for c in ("d0_s100", "calib_s100")}
+              for c in ("d0_s100_seed1", "calib_s100_seed1")}
 
     # resubmit: both finished, so both tasks skip and nothing is rewritten
     p = sbatch(cluster, str(table), res, n, timeout=120)
@@ -232,5 +232,5 @@ def test_job_array_runs_the_table_and_resubmission_skips(cluster, tmp_path):
     # SOILBAG_PRESET reaches the case (an undefined preset: bad input, exit 2, fast)
     p = sbatch(cluster, str(table), res, 1, extra_env=dict(SOILBAG_PRESET="nosuch"), timeout=120)
     assert p.returncode == 2, p.stdout + p.stderr
-    with open(os.path.join(res, "nosuch", "d0_s100", "stdout.log")) as fh:
+    with open(os.path.join(res, "nosuch", "d0_s100_seed1", "stdout.log")) as fh:
         assert "--preset='nosuch' is not defined" in fh.read()

@@ -86,26 +86,48 @@ def args_of(r):
     return " ".join(r.args)
 
 
-def test_matrix_expands_to_the_makefile_folders_and_commands():
+def test_matrix_expands_to_seed_named_folders_and_commands():
+    """fast runs every case of the matrix with 3 packings, seed 1 first; each folder names its seed."""
     runs = S.expand("matrix", preset="fast", results="results")
     names = [r.name for r in runs]
-    assert names == [f"d{d}_s{s}" for d in (0, 5, 15, 30, 45) for s in (100, 200, 300)] + \
+    one_seed = [f"d{d}_s{s}" for d in (0, 5, 15, 30, 45) for s in (100, 200, 300)] + \
         ["calib_s100", "calib_s200", "calib_s300"]
-    assert runs[0].folder == "results/fast/d0_s100"
-    assert args_of(runs[0]) == "--delta 0 --sigma3 100 --preset fast --bags 3 --seed 1 --out results/fast/d0_s100"
-    assert args_of(runs[-1]) == "--delta 0 --sigma3 300 --preset fast --bags 0 --seed 1 --out results/fast/calib_s300"
+    assert names == [f"{n}_seed{k}" for k in (1, 2, 3) for n in one_seed]
+    assert runs[0].folder == "results/fast/d0_s100_seed1"
+    assert args_of(runs[0]) == ("--delta 0 --sigma3 100 --preset fast --bags 3 --seed 1 "
+                                "--out results/fast/d0_s100_seed1")
+    assert args_of(runs[-1]) == ("--delta 0 --sigma3 300 --preset fast --bags 0 --seed 3 "
+                                 "--out results/fast/calib_s300_seed3")
     assert all(r.script == "yade_scripts/biaxial.py" and r.done == "summary.json" for r in runs)
     part = S.expand("matrix", preset="tiny", results="/r", deltas=[999, 0], sigma3s=[100])
-    assert [r.folder for r in part] == ["/r/tiny/d999_s100", "/r/tiny/d0_s100", "/r/tiny/calib_s100"]
+    assert [r.folder for r in part] == ["/r/tiny/d999_s100_seed1", "/r/tiny/d0_s100_seed1",
+                                        "/r/tiny/calib_s100_seed1"]
+
+
+def test_seeds_default_per_preset_and_seeds_override():
+    """SEEDS=N (--seeds N) runs seeds 1..N of a grid study; the default is the study's number
+    for the preset (1 for smoke, 3 for fast); N = 2 holds the folders of N = 1."""
+    assert S.study_seeds(S.get("matrix"), "smoke") == (1,)
+    assert S.study_seeds(S.get("matrix"), "fast") == (1, 2, 3)
+    one = {r.folder for r in S.expand("demo", n_seeds=1)}
+    two = {r.folder for r in S.expand("demo", n_seeds=2)}
+    assert len(one) == 9 and len(two) == 18 and one < two
+    assert {f.rsplit("_seed", 1)[1] for f in two} == {"1", "2"}
+    with pytest.raises(ValueError, match=r"SEEDS/--seeds=0 is not accepted \(accepted: an integer >= 1\)"):
+        S.expand("matrix", n_seeds=0)
+    with pytest.raises(ValueError, match=r"fixed seeds \[1, 2\]: SEEDS/--seeds=3 is not accepted"):
+        S.expand("strength-sweep", n_seeds=3)
+    with pytest.raises(ValueError, match="accepted only for a grid study"):
+        S.expand("accuracy", n_seeds=2)
 
 
 def test_demo_square_sweep_and_calibration_folders():
     demo = S.expand("demo")
-    assert [r.folder for r in demo] == [f"results/smoke/d{d}_s{s}" for d in (0, 45) for s in (100, 200, 300)] + \
-        [f"results/smoke/calib_s{s}" for s in (100, 200, 300)]
+    assert [r.folder for r in demo] == [f"results/smoke/d{d}_s{s}_seed1" for d in (0, 45) for s in (100, 200, 300)] + \
+        [f"results/smoke/calib_s{s}_seed1" for s in (100, 200, 300)]
     assert all("--preset smoke" in args_of(r) for r in demo)
-    sq = S.expand("square", preset="fast")
-    assert sorted(r.folder for r in sq) == sorted(f"results/fast-square/{c}_s{s}" for c in ("d0", "calib")
+    sq = S.expand("square", preset="fast", n_seeds=1)
+    assert sorted(r.folder for r in sq) == sorted(f"results/fast-square/{c}_s{s}_seed1" for c in ("d0", "calib")
                                                   for s in (100, 200, 300))
     assert all(args_of(r).endswith(f"--set geometry.specimen=square --out {r.folder}") for r in sq)
     sw = S.expand("strength-sweep", preset="fast")
@@ -113,7 +135,8 @@ def test_demo_square_sweep_and_calibration_folders():
     assert args_of(sw[3]) == ("--delta 0 --sigma3 100 --preset fast --bags 3 --seed 2 "
                               "--set bag.tensile_strength_N_per_m=1e12 "
                               "--out results/strength-sweep/fast/seed2/d0_s100")
-    assert [r.name for r in S.expand("calibration")] == ["calib_s100", "calib_s200", "calib_s300"]
+    assert [r.name for r in S.expand("calibration", preset="smoke")] == \
+        ["calib_s100_seed1", "calib_s200_seed1", "calib_s300_seed1"]
 
 
 # the accuracy map as the Makefile listed it (ACC_SETTINGS, ACC_CASES_*, ACC_SET_*), in its order
@@ -181,8 +204,9 @@ def test_matrix_table_is_the_generated_one():
                        capture_output=True, text=True)
     assert p.returncode == 0 and p.stdout == committed
     rows = [ln.split() for ln in committed.splitlines() if ln and not ln.startswith("#")]
-    assert rows[0] == ["description", "delta", "sigma3", "preset", "bags", "seed"] and len(rows) == 19
-    assert rows[-1] == ["calib_s300", "0", "300", "'fast'", "0", "1"]
+    assert rows[0] == ["description", "delta", "sigma3", "preset", "bags", "seed"] and len(rows) == 1 + 3 * 18
+    assert rows[1] == ["d0_s100_seed1", "0", "100", "'fast'", "3", "1"]
+    assert rows[-1] == ["calib_s300_seed3", "0", "300", "'fast'", "0", "3"]
     with pytest.raises(ValueError, match="not accepted for a yade-batch table"):
         S.table("square")
 
@@ -228,9 +252,9 @@ def write_summary(folder, status="complete"):
 
 def test_runner_skips_reports_each_case_and_fails_on_a_failed_case(stub):
     res = stub["res"]
-    write_summary(os.path.join(res, "smoke", "d0_s100"))
-    write_summary(os.path.join(res, "smoke", "calib_s300"))
-    before = os.stat(os.path.join(res, "smoke", "d0_s100", "summary.json")).st_mtime_ns
+    write_summary(os.path.join(res, "smoke", "d0_s100_seed1"))
+    write_summary(os.path.join(res, "smoke", "calib_s300_seed1"))
+    before = os.stat(os.path.join(res, "smoke", "d0_s100_seed1", "summary.json")).st_mtime_ns
     p = runner(stub, "demo", "--jobs", "2")
     lines = p.stdout.splitlines()
     assert p.returncode == 1, p.stdout + p.stderr
@@ -238,23 +262,23 @@ def test_runner_skips_reports_each_case_and_fails_on_a_failed_case(stub):
     case_lines = lines[1:-1]
     assert [ln.split()[0] for ln in case_lines] == [f"[{i}/9]" for i in range(3, 10)]
     done = {ln.split()[1]: ln for ln in case_lines}
-    assert set(done) == {"d0_s200", "d0_s300", "d45_s100", "d45_s200", "d45_s300", "calib_s100", "calib_s200"}
-    assert re.fullmatch(r"\[\d/9\] d0_s300 complete in \d+ s: strength 203\.0 kPa, peak", done["d0_s300"])
-    f = os.path.join(res, "smoke", "d45_s200")
-    assert re.fullmatch(rf"\[\d/9\] d45_s200 failed \(exit 3\) in \d+ s: see {re.escape(f)}/run.log and stdout.log",
-                        done["d45_s200"])
+    assert set(done) == {"d0_s200_seed1", "d0_s300_seed1", "d45_s100_seed1", "d45_s200_seed1", "d45_s300_seed1", "calib_s100_seed1", "calib_s200_seed1"}
+    assert re.fullmatch(r"\[\d/9\] d0_s300_seed1 complete in \d+ s: strength 203\.0 kPa, peak", done["d0_s300_seed1"])
+    f = os.path.join(res, "smoke", "d45_s200_seed1")
+    assert re.fullmatch(rf"\[\d/9\] d45_s200_seed1 failed \(exit 3\) in \d+ s: see {re.escape(f)}/run.log and stdout.log",
+                        done["d45_s200_seed1"])
     assert re.fullmatch(r"9 cases: 6 complete, 3 failed, wall \d+ s", lines[-1])
     # skipped: untouched; run: its own stdout.log, one thread, the study's arguments
-    assert os.stat(os.path.join(res, "smoke", "d0_s100", "summary.json")).st_mtime_ns == before
-    assert not os.path.exists(os.path.join(res, "smoke", "d0_s100", "stdout.log"))
-    with open(os.path.join(res, "smoke", "calib_s200", "stdout.log")) as fh:
+    assert os.stat(os.path.join(res, "smoke", "d0_s100_seed1", "summary.json")).st_mtime_ns == before
+    assert not os.path.exists(os.path.join(res, "smoke", "d0_s100_seed1", "stdout.log"))
+    with open(os.path.join(res, "smoke", "calib_s200_seed1", "stdout.log")) as fh:
         log = fh.read()
     assert log.startswith("stub 1 -n -x ") and "yade_scripts/biaxial.py --delta 0 --sigma3 200 --preset smoke " \
         "--bags 0 --seed 1 --out " in log
     # again: only the failed ones run, and fail again
     p = runner(stub, "demo", "--jobs", "1")
     assert p.returncode == 1 and p.stdout.splitlines()[0] == "6 of 9 finished already, skipped", p.stdout
-    assert p.stdout.count(" failed (exit 3)") == 3 and "[7/9] d45_s100 failed" in p.stdout
+    assert p.stdout.count(" failed (exit 3)") == 3 and "[7/9] d45_s100_seed1 failed" in p.stdout
 
 
 def test_runner_all_complete_exits_0_and_an_earlier_blowup_is_not_hidden(stub):
@@ -263,10 +287,29 @@ def test_runner_all_complete_exits_0_and_an_earlier_blowup_is_not_hidden(stub):
     assert re.search(r"^3 cases: 3 complete, 0 failed, wall \d+ s$", p.stdout, re.M)
     p = runner(stub, "calibration", "--preset", "tiny")
     assert p.returncode == 0 and p.stdout.splitlines()[0] == "3 of 3 finished already, skipped"
-    write_summary(os.path.join(stub["res"], "tiny", "calib_s200"), status="blowup")
+    write_summary(os.path.join(stub["res"], "tiny", "calib_s200_seed1"), status="blowup")
     p = runner(stub, "calibration", "--preset", "tiny")
-    assert p.returncode == 1 and "calib_s200 (blowup)" in p.stdout.splitlines()[0], p.stdout
+    assert p.returncode == 1 and "calib_s200_seed1 (blowup)" in p.stdout.splitlines()[0], p.stdout
     assert "3 cases: 2 complete, 1 failed" in p.stdout
+
+
+def test_seeds_2_study_skips_what_a_seeds_1_study_finished(stub):
+    """SEEDS=1 then SEEDS=2: the second run starts only the seed-2 cases, into folders that
+    name the seed, and leaves every seed-1 run untouched."""
+    res = stub["res"]
+    p = runner(stub, "calibration", "--preset", "tiny", "--seeds", "1")
+    assert p.returncode == 0, p.stdout + p.stderr
+    seed1 = {n: os.stat(os.path.join(res, "tiny", n, "summary.json")).st_mtime_ns
+             for n in ("calib_s100_seed1", "calib_s200_seed1", "calib_s300_seed1")}
+    p = runner(stub, "calibration", "--preset", "tiny", "--seeds", "2")
+    assert p.returncode == 0, p.stdout + p.stderr
+    lines = p.stdout.splitlines()
+    assert lines[0] == "3 of 6 finished already, skipped"
+    assert sorted(ln.split()[1] for ln in lines[1:-1]) == ["calib_s100_seed2", "calib_s200_seed2", "calib_s300_seed2"]
+    for n, t in seed1.items():
+        assert os.stat(os.path.join(res, "tiny", n, "summary.json")).st_mtime_ns == t, n
+    with open(os.path.join(res, "tiny", "calib_s200_seed2", "stdout.log")) as fh:
+        assert "--seed 2 --out " in fh.read()
 
 
 def test_runner_runs_jobs_in_parallel(stub):
@@ -293,7 +336,7 @@ def test_sigterm_stops_the_running_cases(stub):
     proc = subprocess.Popen([PY, "-m", "yade_scripts.study", "run", "calibration", "--preset", "tiny",
                              "--jobs", "2", "--results", stub["res"]], cwd=ROOT, env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    pidfiles = [os.path.join(stub["res"], "tiny", c, "stub.pid") for c in ("calib_s100", "calib_s200")]
+    pidfiles = [os.path.join(stub["res"], "tiny", c, "stub.pid") for c in ("calib_s100_seed1", "calib_s200_seed1")]
     t0 = time.time()
     while not all(os.path.exists(f) and open(f).read() for f in pidfiles):
         assert time.time() - t0 < 30 and proc.poll() is None, "the stubs did not start"
@@ -302,7 +345,7 @@ def test_sigterm_stops_the_running_cases(stub):
     proc.send_signal(signal.SIGTERM)
     out, err = proc.communicate(timeout=30)
     assert proc.returncode == 128 + signal.SIGTERM, out + err
-    assert "interrupted: stopped 2 running case(s): calib_s100, calib_s200" in out
+    assert "interrupted: stopped 2 running case(s): calib_s100_seed1, calib_s200_seed1" in out
     for pid in pids:
         t0 = time.time()
         while os.path.exists(f"/proc/{pid}") and time.time() - t0 < 5:
@@ -319,5 +362,5 @@ def test_list_root_and_folder_subcommands():
     assert run("list", "strength-sweep", "--preset", "tiny")[:2] == [
         "results/strength-sweep/tiny/seed1/d0_s100", "results/strength-sweep/tiny/seed1/d0_s200"]
     assert run("root", "square", "--preset", "fast", "--results", "/x") == ["/x/fast-square"]
-    assert run("folder", "--delta", "30.0", "--sigma3", "100", "--preset", "fast") == ["results/fast/d30_s100"]
-    assert run("folder", "--delta", "7", "--sigma3", "100", "--bags", "0", "--preset", "p") == ["results/p/calib_s100"]
+    assert run("folder", "--delta", "30.0", "--sigma3", "100", "--preset", "fast") == ["results/fast/d30_s100_seed1"]
+    assert run("folder", "--delta", "7", "--sigma3", "100", "--bags", "0", "--preset", "p", "--seed", "4") == ["results/p/calib_s100_seed4"]

@@ -22,5 +22,5 @@ def test_matrix_table_format_runs_under_yade_batch(tmp_path):
                        capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stdout[-2000:]
     assert "done    (exit status 0)" in p.stdout, p.stdout[-2000:]
-    s = json.loads((work / "results" / "tiny" / "d0_s100" / "summary.json").read_text())
+    s = json.loads((work / "results" / "tiny" / "d0_s100_seed1" / "summary.json").read_text())
     assert s["status"] == "complete" and s["preset"] == "tiny" and s["delta_deg"] == 0

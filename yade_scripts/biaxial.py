@@ -124,9 +124,10 @@ def parse_overrides(items):
     return out
 
 
-def default_out(preset, delta, sigma3, bags):
+def default_out(preset, delta, sigma3, bags, seed):
+    """results/<preset>/<case name with its seed> (bagmodel.cases.case_name)."""
     from bagmodel.cases import case_dir
-    return case_dir(preset, delta, sigma3, bags)
+    return case_dir(preset, delta, sigma3, bags, seed=seed)
 
 
 def parse(argv):
@@ -144,7 +145,7 @@ def parse(argv):
     args.overrides = parse_overrides(args.set)
     preset = load_preset(args.preset, overrides=args.overrides)
     if args.out is None:
-        args.out = default_out(args.preset, args.delta, args.sigma3, args.bags)
+        args.out = default_out(args.preset, args.delta, args.sigma3, args.bags, args.seed)
     if args.estimate:
         return args, preset          # --estimate reads and writes nothing in --out
     try:

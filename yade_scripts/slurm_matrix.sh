@@ -79,7 +79,7 @@ if missing:
     sys.exit(f"slurm_matrix.sh: error: table {sys.argv[1]}: no column {', '.join(missing)}")
 row.setdefault("preset", "fast"); row.setdefault("bags", "3"); row.setdefault("seed", "1")
 print(row["delta"], row["sigma3"], row["preset"], row["bags"], row["seed"],
-      case_name(row["delta"], row["sigma3"], row["bags"]))
+      case_name(row["delta"], row["sigma3"], row["bags"], row["seed"]))
 EOF
 }
 

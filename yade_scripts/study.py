@@ -172,6 +172,9 @@ def make_parser():
                            help="replace a grid study's δ list, e.g. '0 45' or 0,45")
             p.add_argument("--sigma3s", type=_floats, default=None,
                            help="replace a grid study's σ3 list, e.g. '100 200'")
+            p.add_argument("--seeds", type=int, default=None,
+                           help="packings per case, seeds 1..N (default: the study's number for the "
+                                "preset, bagmodel/studies.toml seeds_per_preset)")
     p = sub.add_parser("run", help="run the study's unfinished cases")
     common(p, grid=True)
     p.add_argument("--jobs", type=int, default=2, help="cases at a time (default 2)")
@@ -180,10 +183,12 @@ def make_parser():
     p = sub.add_parser("table", help="the study's yade-batch table")
     p.add_argument("study")
     p.add_argument("--preset", default=None)
+    p.add_argument("--seeds", type=int, default=None)
     p = sub.add_parser("folder", help="the folder of one case (make case)")
     p.add_argument("--delta", type=float, required=True)
     p.add_argument("--sigma3", type=float, required=True)
     p.add_argument("--bags", type=int, default=3)
+    p.add_argument("--seed", type=int, default=1)
     p.add_argument("--preset", required=True)
     p.add_argument("--results", default="results")
     return ap
@@ -195,10 +200,10 @@ def main(argv=None):
         if args.command == "folder":
             if args.bags not in (0, 1, 3):
                 raise ValueError(f"--bags={args.bags} is not accepted (accepted: 0, 1, 3)")
-            print(os.path.join(args.results, args.preset, case_name(args.delta, args.sigma3, args.bags)))
+            print(os.path.join(args.results, args.preset, case_name(args.delta, args.sigma3, args.bags, args.seed)))
             return 0
         if args.command == "table":
-            sys.stdout.write(S.table(args.study, args.preset))
+            sys.stdout.write(S.table(args.study, args.preset, args.seeds))
             return 0
         study = S.get(args.study)
         if args.preset is not None:
@@ -208,7 +213,7 @@ def main(argv=None):
         if args.command == "root":
             print(study.root(args.preset, args.results))
             return 0
-        runs = S.expand(study, args.preset, args.results, args.deltas, args.sigma3s)
+        runs = S.expand(study, args.preset, args.results, args.deltas, args.sigma3s, args.seeds)
         if args.command == "list":
             for r in runs:
                 print(r.folder)
