@@ -302,6 +302,9 @@ def summarise(test, preset, args, status, message, wall):
              threads=int(os.environ.get("OMP_NUM_THREADS", "1")),
              overrides=getattr(args, "overrides", {}), parameters=preset.as_dict(),
              phase_steps=st.phase_steps, growth_scale=st.growth_scale,
+             phase_wall_s=st.phase_wall_s,
+             phase_engine_ms_per_step={ph: {k: 1e3 * v / max(st.phase_steps.get(ph, 0), 1) for k, v in per.items()}
+                                       for ph, per in st.phase_engine_s.items()},
              allow_unsafe_dt=bool(getattr(args, "allow_unsafe_dt", False)),
              bag_axial_stiffness_N_per_m=preset.bag.axial_stiffness_N_per_m,
              bag_tensile_strength_N_per_m=preset.bag.tensile_strength_N_per_m,

@@ -45,6 +45,8 @@ class CaseState:
     records: dict                                # series.csv columns -> values (bagmodel.series)
     profiles: list = field(default_factory=list)  # per-link tension profiles at PROFILE_STRAINS
     phase_steps: dict = field(default_factory=dict)  # steps run per phase
+    phase_wall_s: dict = field(default_factory=dict)  # wall time (s) of the steps of each phase
+    phase_engine_s: dict = field(default_factory=dict)  # phase -> engine label -> YADE execTime (s)
     phase_done: str | None = None                # last finished phase: "consolidation", "shear"
     # build
     dt: float | None = None                      # time step (s)
@@ -171,10 +173,18 @@ class BiaxialTest(BuildPhase, PreparePhase, ShearPhase, SceneChecks):
         grid, so a call costs at least 40 ms whatever n (measured: 11 steps of an empty
         scene 40.8 ms by O.run, 0.02 ms by O.step; docs/benchmarks.md).  The engines and
         their order are the same, and so are the results (tests/test_preparation.py)."""
+        st = self.state
         step = O.step
+        O.timingEnabled = True            # execTime per engine: where a case's time goes
+        before = [(e.label or type(e).__name__, e.execTime) for e in O.engines]
+        t0 = time.perf_counter()
         for _ in range(int(n)):
             step()
-        self.state.phase_steps[phase] = self.state.phase_steps.get(phase, 0) + int(n)
+        st.phase_wall_s[phase] = st.phase_wall_s.get(phase, 0.0) + time.perf_counter() - t0
+        per = st.phase_engine_s.setdefault(phase, {})
+        for (label, t_before), e in zip(before, O.engines):
+            per[label] = per.get(label, 0.0) + max(e.execTime - t_before, 0) * 1e-9
+        st.phase_steps[phase] = st.phase_steps.get(phase, 0) + int(n)
 
     def failure(self):
         """(index, kind) of the quasi-static failure point (bagmodel/strength.py)."""
