@@ -149,15 +149,15 @@ def test_only_fill_neutral_knobs_borrow_the_reference_calibration(study, capsys)
     import shutil
     T = {0: 10000.0, 30: 5000.0, 45: 2000.0}
     shutil.rmtree(os.path.join(study, "dt_0.8", "calib_s100"))        # changes the fill: no c
-    write_setting(study, "bag_particles_x1.5", {0: 41.0}, T, steps=1100)
-    shutil.rmtree(os.path.join(study, "bag_particles_x1.5", "calib_s100"))   # borrows ref's
+    write_setting(study, "bag_density_1", {0: 41.0}, T, steps=1100)
+    shutil.rmtree(os.path.join(study, "bag_density_1", "calib_s100"))   # borrows ref's
     assert A.main([study]) == 0
     data = json.load(open(os.path.join(study, "accuracy.json")))
     s = data["settings"]
     assert s["dt_0.8"]["c_kPa"] == {} and s["dt_0.8"]["calib_from"] is None
     assert "c(0°) not measured" in data["verdicts"]["dt_0.8"]["reasons"]
-    assert s["bag_particles_x1.5"]["calib_from"] == "ref"
-    assert s["bag_particles_x1.5"]["c_kPa"]["0"] == pytest.approx(41.0, rel=1e-9)
+    assert s["bag_density_1"]["calib_from"] == "ref"
+    assert s["bag_density_1"]["c_kPa"]["0"] == pytest.approx(41.0, rel=1e-9)
 
 
 def test_fill_neutral_seed_repeat_borrows_the_same_seed_calibration(study):

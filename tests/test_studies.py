@@ -56,7 +56,7 @@ def bad(mutate):
      ["[square]", "set = ['geometry.specimen square']", "'KEY=VALUE'"]),
     (lambda d: d["accuracy"]["settings"]["ref"].update(cases=["calib", "x30"]),
      ["[accuracy].settings.ref", "cases = 'x30'", "'calib' or 'd<δ>'"]),
-    (lambda d: d["accuracy"]["order"].remove("dt_0.7"), ["[accuracy]", "order = ", "missing dt_0.7"]),
+    (lambda d: d["accuracy"]["order"].remove("link_backend"), ["[accuracy]", "order = ", "missing link_backend"]),
     (lambda d: d["accuracy"]["settings"]["bag_density_1"].update(cases=["calib", "d0"]),
      ["settings.bag_density_1", "cases = ['calib', 'd0']", "no 'calib' when borrow_calibration"]),
     (lambda d: d["accuracy"]["settings"]["rate_x2_seed_2"].update(knob="rate_x3"),
@@ -139,45 +139,41 @@ def test_demo_square_sweep_and_calibration_folders():
         ["calib_s100_seed1", "calib_s200_seed1", "calib_s300_seed1"]
 
 
-# the accuracy map as the Makefile listed it (ACC_SETTINGS, ACC_CASES_*, ACC_SET_*), in its order
+# the accuracy map on the fitted specimen: every knob of fast, 3 paired seeds each
 C, D0, D30, D45 = "calib_s100", "d0_s100", "d30_s100", "d45_s100"
-OLD_ACCURACY = [
-    ("ref", [C, D0, D30, D45], ""), ("rate_half", [D0, C, D45], "--set axial_strain_rate_per_s=0.2"),
-    ("rate_x2", [C, D0, D30, D45], "--set axial_strain_rate_per_s=0.8"),
-    ("seed_2", [D0, C, D30, D45], "--seed 2"), ("seed_3", [D0, C, D30, D45], "--seed 3"),
-    ("dt_0.25", [D0, C], "--set dt_safety=0.25"), ("damping_0.10", [D0, C], "--set damping_scale=0.10"),
-    ("bag_particles_x1.5", [D0], "--set geometry.bag_particles=480"),
-    ("bag_density_1", [D0, D30, D45], "--set bag_density_scale=1.0"),
-    ("rate_x2_seed_2", [C, D0, D30, D45], "--set axial_strain_rate_per_s=0.8 --seed 2"),
-    ("rate_x2_seed_3", [C, D0, D30, D45], "--set axial_strain_rate_per_s=0.8 --seed 3"),
-    ("rate_half_seed_2", [D0, C], "--set axial_strain_rate_per_s=0.2 --seed 2"),
-    ("rate_half_seed_3", [D0, C], "--set axial_strain_rate_per_s=0.2 --seed 3"),
-    ("bag_density_1_seed_2", [D0], "--set bag_density_scale=1.0 --seed 2"),
-    ("bag_density_1_seed_3", [D0], "--set bag_density_scale=1.0 --seed 3"),
-    ("size_2", [C, D0, D30, D45], "--set size_scale=2.0"),
-    ("link_backend", None, None),
-    ("dt_0.7", [C, D0, D30, D45], "--set dt_safety=0.7"),
-]
+KNOBS = {   # knob: (its --set, its cases)
+    "ref": ("", [C, D0, D30, D45]),
+    "stiffness_1.0": ("--set stiffness_scale=1.0", [C, D0, D30, D45]),
+    "rate_half": ("--set axial_strain_rate_per_s=0.2", [C, D0, D30, D45]),
+    "clearance_0.04": ("--set geometry.wall_clearance_m=0.04", [C, D0, D30, D45]),
+    "size_1.0": ("--set size_scale=1.0", [C, D0, D30, D45]),
+    "rate_x2": ("--set axial_strain_rate_per_s=0.8", [C, D0, D30, D45]),
+    "dt_0.25": ("--set dt_safety=0.25", [C, D0, D45]),
+    "damping_0.10": ("--set damping_scale=0.10", [C, D0, D45]),
+    "bag_density_1": ("--set bag_density_scale=1.0", [D0, D30, D45]),
+}
 
 
-def test_accuracy_expands_to_the_old_makefile_runs_in_order():
+def setting_name(knob, seed):
+    return knob if seed == 1 else (f"seed_{seed}" if knob == "ref" else f"{knob}_seed_{seed}")
+
+
+def test_accuracy_map_every_knob_at_three_paired_seeds_seed_1_first():
     runs = S.expand("accuracy", preset="fast", results="results")
     expected = []
-    for setting, cases, _ in OLD_ACCURACY:
-        expected += [setting] if cases is None else [f"{setting}/{c}" for c in cases]
-    assert [r.name for r in runs] == expected
-    assert len([r for r in runs if r.is_case]) == 49
+    for seed in (1, 2, 3):
+        for knob, (_, cases) in KNOBS.items():
+            expected += [f"{setting_name(knob, seed)}/{c}" for c in cases]
+    assert [r.name for r in runs] == expected + ["link_backend"]
     by = {r.name: r for r in runs}
-    for setting, cases, extra in OLD_ACCURACY:
-        if cases is None:
-            continue
-        seed = re.search(r"--seed (\d)", extra)
-        sets = " ".join(re.findall(r"--set \S+", extra))
-        for c in cases:
-            a = args_of(by[f"{setting}/{c}"])
-            assert f"--seed {seed.group(1) if seed else 1} " in a, (setting, a)
-            assert a.endswith((sets + " " if sets else "") + f"--out results/accuracy/{setting}/{c}"), (setting, a)
-            assert ("--bags 0" in a) == (c == C) and f"--delta {c[1:].split('_')[0] if c != C else 0} " in a
+    for seed in (1, 2, 3):
+        for knob, (sets, cases) in KNOBS.items():
+            for c in cases:
+                name = setting_name(knob, seed)
+                a = args_of(by[f"{name}/{c}"])
+                assert f"--seed {seed} " in a, (name, a)
+                assert a.endswith((sets + " " if sets else "") + f"--out results/accuracy/{name}/{c}"), (name, a)
+                assert ("--bags 0" in a) == (c == C)
     lb = by["link_backend"]
     assert lb.script == "yade_scripts/native_compare.py" and lb.done == "native_vs_python_fast_d0_s100.json"
     assert args_of(lb) == ("--preset fast --delta 0 --sigma3 100 --variants python_perturbed,native --no-docs "
@@ -188,11 +184,11 @@ def test_accuracy_roles_pairing_and_borrowing_are_declared():
     a = S.get("accuracy")
     assert a.reference == "ref" and a.rate_half == "rate_half"
     assert a.role("seed_3") == ("ref", 3) and a.role("rate_x2_seed_2") == ("rate_x2", 2)
-    assert a.role("size_2") == ("size_2", 1) and a.role("not_declared") is None
+    assert a.role("stiffness_1.0") == ("stiffness_1.0", 1) and a.role("not_declared") is None
     borrowers = sorted(k for k in a.settings if a.lender(k))
-    assert borrowers == ["bag_density_1", "bag_density_1_seed_2", "bag_density_1_seed_3", "bag_particles_x1.5"]
-    assert a.lender("bag_density_1_seed_3") == "seed_3" and a.lender("bag_particles_x1.5") == "ref"
-    assert a.lender("rate_x2") is None
+    assert borrowers == ["bag_density_1", "bag_density_1_seed_2", "bag_density_1_seed_3"]
+    assert a.lender("bag_density_1_seed_3") == "seed_3" and a.lender("bag_density_1") == "ref"
+    assert a.lender("rate_x2") is None and a.lender("clearance_0.04_seed_2") is None
 
 
 def test_matrix_table_is_the_generated_one():
