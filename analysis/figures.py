@@ -382,12 +382,14 @@ def fig13_lambda(results, table, path):
 
 # ----------------------------------------------------------------- Fig. 14
 
-def fig14_lambda_vs_delta(summaries, cos_fit, path, table=None):
+def fig14_lambda_vs_delta(summaries, cos_fit, path, table=None, intervals=None):
     """Stabilised lambda vs delta (deg): mean over sigma3 +- sample std, beside Eq. (18).
 
     ``summaries``: dict delta -> LambdaSummary; ``cos_fit``: CosFit.  Also the
     per-sigma3 values (small dots, if ``table`` given), the least-squares a cos 2delta
-    and the paper's 0.47 (30 deg) and 0.13 (45 deg).
+    and the paper's 0.47 (30 deg) and 0.13 (45 deg).  ``intervals``: dict delta ->
+    analysis.uncertainty.lambda_ci; where a 95 % interval over seeds exists it is drawn
+    as a thick bar beside the point.
     """
     fig, ax = plt.subplots(figsize=(5.6, 4.2))
     dd = np.linspace(0, 45, 181)
@@ -410,6 +412,10 @@ def fig14_lambda_vs_delta(summaries, cos_fit, path, table=None):
         ax.errorbar([s.delta_deg for s in sims], [s.mean for s in sims],
                     yerr=[s.std if math.isfinite(s.std) else 0 for s in sims], fmt="o",
                     color="tab:red", capsize=3, label="simulated (mean ± std over σ3)")
+        ci = [(d, u["lambda_ci95"]) for d, u in sorted((intervals or {}).items()) if u.get("lambda_ci95")]
+        if ci:
+            ax.vlines([d + 1.0 for d, _ in ci], [c[0] for _, c in ci], [c[1] for _, c in ci], color="tab:red",
+                      lw=3, alpha=0.5, label=f"95 % interval over seeds ({(intervals[ci[0][0]]['method'])})")
         if math.isfinite(cos_fit.rms_cos2delta):
             ax.text(0.03, 0.05, f"RMS(λ − cos 2δ) = {cos_fit.rms_cos2delta:.3f} over {cos_fit.n} δ",
                     transform=ax.transAxes, fontsize=8)
@@ -427,8 +433,10 @@ def fig14_lambda_vs_delta(summaries, cos_fit, path, table=None):
 
 # ----------------------------------------------------------------- Fig. 15
 
-def fig15_cohesion_vs_delta(envelopes, comparison, path):
-    """Apparent cohesion c (kPa) vs delta (deg): simulated (phi fixed, +- stderr; phi free hollow),
+def fig15_cohesion_vs_delta(envelopes, comparison, path, intervals=None):
+    """Apparent cohesion c (kPa) vs delta (deg): simulated (phi fixed, +- stderr; phi free hollow;
+    ``intervals``: dict delta -> analysis.uncertainty.c_interval, its 95 % interval over seeds as a
+    thick bar where it exists),
     Eq. (19) and Eq. (4) curves with the measured T_v, Eq. (14) points with the measured T(delta),
     and the paper's DEM values 88 / 25 / 5 kPa at 0 / 30 / 45 deg.
     """
@@ -454,7 +462,12 @@ def fig15_cohesion_vs_delta(envelopes, comparison, path):
                     yerr=[(envelopes[d].fixed.c_stderr_Pa / 1e3
                            if math.isfinite(envelopes[d].fixed.c_stderr_Pa) else 0) for d in ds],
                     fmt="o", color="tab:red", capsize=3,
-                    label=f"simulated, φ fixed at {envelopes[ds[0]].phi_fixed_deg:.1f}° (± s.e.)")
+                    label=f"simulated, φ fixed at {envelopes[ds[0]].phi_fixed_deg:.1f}° (± s.e. of the fit)")
+        ci = [(d, u["c_ci95_kPa"]) for d, u in sorted((intervals or {}).items()) if u.get("c_ci95_kPa")]
+        if ci:
+            ax.vlines([d + 1.0 for d, _ in ci], [c[0] for _, c in ci], [c[1] for _, c in ci], color="tab:red",
+                      lw=3, alpha=0.5, label=f"95 % interval over {intervals[ci[0][0]]['n_seeds']} seeds "
+                                             f"({intervals[ci[0][0]]['c_ci95_method']})")
     df = [d for d, e in envelopes.items() if e.free is not None]
     if df:
         ax.plot(df, [envelopes[d].free.c_Pa / 1e3 for d in df], "o", color="tab:red", mfc="none",
@@ -506,9 +519,9 @@ def write_figures(study, outdir):
         "fig12b_T_each_bag.png": lambda p: fig12b_tension_each_bag(r, p),
         "fig13_lambda_vs_strain.png": lambda p: fig13_lambda(r, study.lambda_table, p),
         "fig14_lambda_vs_delta.png": lambda p: fig14_lambda_vs_delta(
-            study.lambda_summary, study.cos_fit, p, study.lambda_table),
+            study.lambda_summary, study.cos_fit, p, study.lambda_table, study.lambda_uncertainty),
         "fig15_cohesion_vs_delta.png": lambda p: fig15_cohesion_vs_delta(
-            study.envelopes, study.comparison, p),
+            study.envelopes, study.comparison, p, study.uncertainty),
     }
     os.makedirs(outdir, exist_ok=True)
     written, errors = {}, {}

@@ -5,12 +5,18 @@ Both go to ``results/<preset>/analysis/`` beside the figures.
 ``envelopes.json`` -- per inclination (``"deltas": {"0": {...}, "30": {...}}``):
 
 * ``c_kPa``, ``c_stderr_kPa``, ``phi_deg``: the envelope with phi fixed at the
-  calibration phi (the paper's way; ``c_method`` says which phi was used);
+  calibration phi, fitted to the failure points of every seed (the paper's way;
+  ``c_method`` says which phi was used); ``c_stderr_kPa`` is the fit's own error;
+* ``c_ci95_kPa`` [low, high]: the 95 % interval over packings (``c_ci95_method``: the
+  t-interval of per-seed c below 30 seeds, BCa bootstrap over seeds from there; both in
+  ``c_ci95_t_kPa``, ``c_ci95_bootstrap_kPa``; analysis/uncertainty.py), ``n_seeds``,
+  ``per_seed_c_kPa``, ``seeds_for_c_ci_pm10pct_of_c0``;
 * ``phi_free``: the phi-free fit (``c_kPa``, ``c_stderr_kPa``, ``phi_deg``, ``phi_stderr_deg``);
 * ``phi_paper``: phi fixed at the paper's 24 deg;
 * ``T_N_per_m`` (mean T_mid at failure over sigma3 at this delta), ``T_v_N_per_m``
   (the same at delta = 0);
 * ``lambda`` (stabilised, mean over sigma3), ``lambda_std``, ``lambda_per_sigma3``,
+  ``lambda_per_seed``, ``lambda_ci95`` (over seeds), ``lambda_ci95_method``, ``lambda_n_seeds``,
   ``lambda_at_failure`` (T/T_v), ``cos2delta``;
 * ``cT_eq14_kPa``, ``cT_eq19_kPa``, ``cT_eq4_kPa``, ``cT_eq16_lambda_sim_kPa``;
 * the failure states used, the paper's values where it gives them.
@@ -70,10 +76,17 @@ def envelopes_dict(study):
         cmp_ = study.comparison[d]
         lam = study.lambda_summary.get(d)
         prim = as_kPa(env.primary)
+        u = (study.uncertainty or {}).get(d) or {}
+        lu = (study.lambda_uncertainty or {}).get(d) or {}
         deltas[delta_key(d)] = {
             "delta_deg": d,
             "c_kPa": prim["c_kPa"], "c_stderr_kPa": prim["c_stderr_kPa"], "phi_deg": prim["phi_deg"],
             "c_method": env.primary_method,
+            "c_ci95_kPa": u.get("c_ci95_kPa"), "c_ci95_method": u.get("c_ci95_method"),
+            "c_ci95_t_kPa": u.get("c_ci95_t_kPa"), "c_ci95_bootstrap_kPa": u.get("c_ci95_bootstrap_kPa"),
+            "n_seeds": u.get("n_seeds", 0), "per_seed_c_kPa": u.get("per_seed_c_kPa"),
+            "c_per_seed_basis": u.get("per_seed_basis"),
+            "seeds_for_c_ci_pm10pct_of_c0": (study.seeds_for_10pct or {}).get(d),
             "n_cases": env.states.n,
             "cases": list(env.states.names),
             "sigma3f_kPa": [x / 1e3 for x in env.states.sigma3_Pa],
@@ -90,6 +103,9 @@ def envelopes_dict(study):
             "lambda_max": lam.max if lam else math.nan,
             "lambda_stabilised": lam.all_stabilised if lam else False,
             "lambda_per_sigma3": {delta_key(s): v for s, v in (lam.per_sigma3 if lam else {}).items()},
+            "lambda_per_seed": {str(k): v for k, v in ((lam.per_seed or {}) if lam else {}).items()},
+            "lambda_ci95": lu.get("lambda_ci95"), "lambda_ci95_method": lu.get("method"),
+            "lambda_n_seeds": lu.get("n_seeds", 0),
             "lambda_at_failure": cmp_.lambda_at_failure,
             "cos2delta": cmp_.cos2delta,
             "cT_eq14_kPa": cmp_.cT_eq14_kPa, "cT_eq19_kPa": cmp_.cT_eq19_kPa,
@@ -105,7 +121,11 @@ def envelopes_dict(study):
         "phi_fixed_deg": study.phi_fixed_deg,
         "phi_source": study.phi_source,
         "calibration": {**as_kPa(study.calibration.free), "cases": list(study.calibration.states.names),
-                        "notes": list(study.calibration.notes)},
+                        "notes": list(study.calibration.notes),
+                        "phi_ci95_deg": (study.phi_uncertainty or {}).get("ci95"),
+                        "phi_ci95_method": "t" if (study.phi_uncertainty or {}).get("ci95") else None,
+                        "phi_n_seeds": (study.phi_uncertainty or {}).get("n_seeds", 0),
+                        "per_seed_phi_deg": (study.phi_uncertainty or {}).get("per_seed_phi_deg")},
         "B_m": any_c.B_m if any_c else math.nan, "H_m": any_c.H_m if any_c else math.nan,
         "T_v_N_per_m": any_c.T_v_N_per_m if any_c else math.nan,
         "lambda_fit_cos2delta": {"a": cf.a, "a_stderr": cf.a_stderr, "rms_lambda_minus_cos2delta":
@@ -286,6 +306,50 @@ def paper_check(study):
     return L + [""]
 
 
+def _ci(ci, fmt="{:.1f}"):
+    return f"[{fmt.format(ci[0])}, {fmt.format(ci[1])}]" if ci else "–"
+
+
+def uncertainty_section(study):
+    """Markdown: c, phi and lambda with 95 % intervals over packing seeds, beside the fit-only
+    error, and the seeds a +-10 % interval on c would need, from the measured spread."""
+    r = study.results
+    unc = study.uncertainty or {}
+    seeds = [x for x in getattr(r, "seeds", (None,)) if x is not None]
+    L = ["## Uncertainty over packings", "",
+         f"Seeds: {', '.join(map(str, seeds)) if seeds else 'one packing (folders without a seed)'}. "
+         "c is fitted to every seed's failure points (φ from the calibration); its 95 % interval "
+         "comes from the per-seed c, each at its own seed's calibration φ: the Student-t interval "
+         "below 30 seeds, the BCa bootstrap over seeds from there (a bootstrap over 3 seeds covers "
+         "the true c in only about 75 % of synthetic studies, the t-interval in 95 %: "
+         "`analysis/uncertainty.py`). '± fit' is the envelope fit's own standard error, which "
+         "ignores the scatter between packings. Seeds for ±10 %: the smallest n with "
+         "t_{n−1} s/√n ≤ 0.1 c(0°), from this δ's spread s of per-seed c.", "",
+         "| δ (°) | seeds | c (kPa) | ± fit | 95 % interval (kPa) | method | per-seed c (kPa) "
+         "| seeds for ±10 % of c(0°) | λ | λ 95 % interval | paper c | paper λ |",
+         "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for d in r.deltas:
+        env = study.envelopes[d]
+        p = as_kPa(env.primary)
+        u = unc.get(d) or {}
+        lam = study.lambda_summary.get(d)
+        lu = (study.lambda_uncertainty or {}).get(d) or {}
+        per = ", ".join(_f(v) for v in (u.get("per_seed_c_kPa") or []))
+        need = (study.seeds_for_10pct or {}).get(d)
+        L.append(f"| {d:g} | {u.get('n_seeds', 0)} | {_f(p['c_kPa'])} | {_f(p['c_stderr_kPa'])} "
+                 f"| {_ci(u.get('c_ci95_kPa'))} | {u.get('c_ci95_method') or '–'} | {per or '–'} "
+                 f"| {need if need is not None else '–'} "
+                 f"| {'1 (def.)' if d == 0 else _f(lam.mean if lam else math.nan, '{:.2f}')} "
+                 f"| {_ci(lu.get('lambda_ci95'), '{:.2f}')} "
+                 f"| {_f(PAPER_C_KPA.get(d), '{:g}')} | {_f(PAPER_LAMBDA.get(d), '{:g}')} |")
+    pu = study.phi_uncertainty or {}
+    L += ["", f"Calibration φ: {_f(study.phi_calibration_deg, '{:.2f}')}° over all seeds; "
+          f"95 % interval {_ci(pu.get('ci95'), '{:.2f}')}° (t over {pu.get('n_seeds', 0)} seeds' own fits"
+          f"{': ' + ', '.join(_f(v, '{:.2f}') for v in pu.get('per_seed_phi_deg') or []) if pu.get('per_seed_phi_deg') else ''}); "
+          f"paper: {PAPER_PHI_DEG:g}°.", ""]
+    return L
+
+
 def report_markdown(study, figures=None, figure_errors=None):
     """The text of report.md.  ``figures``: dict file name -> path (links relative to the report)."""
     r = study.results
@@ -328,8 +392,9 @@ def report_markdown(study, figures=None, figure_errors=None):
                  f"| {_f(PAPER_C_KPA.get(d), '{:g}')} | {_f(PAPER_LAMBDA.get(d), '{:g}')} |")
     L += ["", f"Paper (§4.4): c = 88 / 25 / 5 kPa at δ = 0 / 30 / 45° with φ = {PAPER_PHI_DEG:g}°; "
           "λ = 0.47 at 30°, 0.13 at 45°. * λ still drifting at the end of the run (plateau shorter than "
-          f"{100 * study.settings['min_plateau']:.0f} % of the valid strain range).", "",
-          "## What the numbers say", ""]
+          f"{100 * study.settings['min_plateau']:.0f} % of the valid strain range).", ""]
+    L += uncertainty_section(study)
+    L += ["## What the numbers say", ""]
     L += _statements(study)
     # lambda detail
     st = study.settings

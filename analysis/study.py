@@ -13,7 +13,9 @@ Steps (each in its own module):
                                     phi fixed at the paper's 24 deg;
 3. ``tension``                      lambda(eps1) per (delta, sigma3), plateaus,
                                     mean over sigma3, fit against cos 2delta;
-4. ``compare``                      c by Eqs. (14), (19), (4) with the measured tensions.
+4. ``compare``                      c by Eqs. (14), (19), (4) with the measured tensions;
+5. ``uncertainty``                  95 % intervals of c, the calibration phi and lambda over
+                                    packing seeds, and the seeds a +-10 % interval needs.
 """
 
 from __future__ import annotations
@@ -24,7 +26,9 @@ from dataclasses import dataclass
 from . import compare as _compare
 from . import envelopes as _env
 from . import tension as _tension
+from . import uncertainty as _unc
 from .load import ResultSet, load_results
+from bagmodel.cases import parse_case
 
 __all__ = ["Study", "analyse", "study_from_results"]
 
@@ -44,6 +48,10 @@ class Study:
     cos_fit: _tension.CosFit
     comparison: dict                     # delta -> Comparison
     settings: dict                       # the choices made (start fraction, band, ...)
+    uncertainty: dict = None             # delta -> analysis.uncertainty.c_interval over seeds
+    lambda_uncertainty: dict = None      # delta -> analysis.uncertainty.lambda_ci over seeds
+    phi_uncertainty: dict = None         # the calibration phi over seeds (seed_t_ci of per-seed fits)
+    seeds_for_10pct: dict = None         # delta -> seeds for a c interval of +-10 % of c(0 deg)
 
 
 def study_from_results(results, start_fraction=_tension.START_FRACTION, band=_tension.BAND,
@@ -67,10 +75,63 @@ def study_from_results(results, start_fraction=_tension.START_FRACTION, band=_te
     settings = dict(start_fraction=start_fraction, band=band, min_plateau=min_plateau,
                     use_measured_sigma3=use_measured_sigma3, n_grid=_tension.N_GRID,
                     lambda_cut=lambda_cut)
+    unc, lam_unc, phi_unc, need = seed_uncertainty(states, cal.states if cal is not None else None,
+                                                   phi_cal, lsum)
     return Study(results=results, calibration=cal, phi_calibration_deg=phi_cal,
                  phi_fixed_deg=phi_fix, phi_source=phi_source, envelopes=envs,
                  envelopes_paper_phi=envs24, lambda_table=table, lambda_skipped=skipped,
-                 lambda_summary=lsum, cos_fit=cos_fit, comparison=comp, settings=settings)
+                 lambda_summary=lsum, cos_fit=cos_fit, comparison=comp, settings=settings,
+                 uncertainty=unc, lambda_uncertainty=lam_unc, phi_uncertainty=phi_unc,
+                 seeds_for_10pct=need)
+
+
+def _seed_points(states):
+    """(seed, sigma3_kPa, sigma1f_kPa) of failure states; the seed is the one the case folder
+    names (None for a folder without one: all such cases form one packing group)."""
+    out = []
+    for name, s3, s1 in zip(states.names, states.sigma3_Pa, states.sigma1_Pa):
+        p = parse_case(name)
+        out.append((p[3] if p else None, float(s3) / 1e3, float(s1) / 1e3))
+    return out
+
+
+def seed_uncertainty(states, calib_states, phi_cal_deg, lambda_summary, random_state=12345):
+    """95 % intervals over packings (analysis/uncertainty.py), per delta.
+
+    c: the envelope with phi calibrated from the unbagged runs; each seed's c is fitted at
+    its own seed's calibration phi, so the interval carries the scatter of both.  Without
+    calibration runs, phi is fixed at ``phi_cal_deg`` (or the paper's 24 deg).  lambda:
+    the per-seed stabilised lambda.  Seeds needed: the smallest n with
+    t_{n-1} s/sqrt(n) <= 10 % of c(0 deg), from the spread s of the per-seed c at each delta.
+    Returns (c by delta, lambda by delta, calibration phi, seeds needed by delta)."""
+    calib = _seed_points(calib_states) if calib_states is not None and calib_states.n else None
+    phi_fixed = None if calib else (phi_cal_deg if math.isfinite(phi_cal_deg) else _env.PAPER_PHI_DEG)
+    unc = {}
+    for d, st in states.items():
+        pts = _seed_points(st)
+        if not pts:
+            continue
+        try:
+            unc[d] = _unc.c_interval(pts, phi_deg=phi_fixed, calib_points=calib, random_state=random_state)
+        except ValueError as exc:
+            unc[d] = dict(c_ci95_kPa=None, c_ci95_method=None, n_seeds=0, notes=[str(exc)])
+    phi_unc = None
+    if calib:
+        fit = _unc.envelope_by_seed(calib)
+        phi_unc = dict(_unc.seed_t_ci(fit["per_seed_phi_deg"]), phi_deg=fit["phi_deg"],
+                       per_seed_phi_deg=fit["per_seed_phi_deg"], n_seeds=fit["n_seeds"])
+    lam_unc = {}
+    for d, s in lambda_summary.items():
+        if d == 0 or not s.per_seed:
+            continue
+        lam_unc[d] = _unc.lambda_ci(list(s.per_seed.values()), random_state=random_state)
+    need = {}
+    c0 = unc.get(0.0, {}).get("c_kPa")
+    for d, u in unc.items():
+        per = [v for v in (u.get("per_seed_c_kPa") or []) if v is not None]
+        if c0 is not None and math.isfinite(c0) and c0 > 0 and len(per) >= 2:
+            need[d] = _unc.seeds_for_precision(per, 0.10 * c0)
+    return unc, lam_unc, phi_unc, need
 
 
 def analyse(root, deltas=None, sigma3s=None, **kw):

@@ -30,13 +30,15 @@ def kp(phi_deg):
 # ------------------------------------------------------------- synthetic results
 
 def write_case(root, delta, sigma3, strength_kPa, T_of_eps, bags=3, status="complete",
-               eps_max=0.15, n=61, noise=0.0, seed=0):
+               eps_max=0.15, n=61, noise=0.0, seed=0, packing_seed=None):
     """One synthetic case folder with series.csv and summary.json (contract columns/keys).
 
     T_of_eps : function eps1 -> T_mid (N/m); deviator rises linearly to the strength at
     0.6 eps_max and holds it (so its 1 %-window mean, bagmodel/strength.py, peaks at the strength).
     """
     name = f"calib_s{sigma3:g}" if bags == 0 else f"d{delta:g}_s{sigma3:g}"
+    if packing_seed is not None:
+        name += f"_seed{packing_seed}"
     folder = os.path.join(root, name)
     os.makedirs(folder, exist_ok=True)
     eps = np.linspace(0.0, eps_max, n)
@@ -343,3 +345,54 @@ def test_paper_check_section(synthetic, tmp_path):
     assert f"| 0 | {e0['c_kPa']:.1f}" in sec and f"| {ratio:.2f} |" in sec
     assert "bags broke at σ3 = none kPa and held at 100, 200, 300 kPa" in sec
     assert "a different pattern" in sec
+
+
+# ------------------------------------------------------------- several packings (seeds)
+
+C_SEED_SHIFT = {1: -6.0, 2: 1.0, 3: 5.0}            # kPa added to every c of one packing
+
+
+@pytest.fixture(scope="module")
+def seeded(tmp_path_factory):
+    """Three packings of the synthetic study: each seed shifts c by its own amount at every δ
+    (the scatter between packings), its fill is the same, its λ differs by ±0.02."""
+    root = str(tmp_path_factory.mktemp("seeded") / "synthetic")
+    for seed, dc in C_SEED_SHIFT.items():
+        for s3 in (100.0, 200.0, 300.0):
+            write_case(root, 0, s3, (kp(PHI_FILL) - 1) * s3, None, bags=0, packing_seed=seed)
+            for d, c in C_BY_DELTA.items():
+                s1 = kp(PHI_FILL) * s3 + 2 * (c + dc) * math.sqrt(kp(PHI_FILL))
+                T = T0 if d == 0 else T_delta(LAMBDA_TRUE[d] + 0.01 * (seed - 2))
+                write_case(root, d, s3, s1 - s3, T, packing_seed=seed)
+    return root
+
+
+def test_seeded_study_fits_all_seeds_and_gives_intervals_over_packings(seeded):
+    """The envelope is fitted to every seed's points; c_ci95_kPa is the t-interval of the
+    per-seed c (3 seeds); envelopes.json carries n_seeds, the fit-only error and λ's interval."""
+    from scipy import stats
+    from analysis import run as run_mod
+    assert run_mod.main([seeded, "--deltas", "0,30,45"]) == 0
+    data = json.load(open(os.path.join(seeded, "analysis", "envelopes.json")))
+    t = stats.t.ppf(0.975, 2)
+    shifts = np.array(list(C_SEED_SHIFT.values()))
+    for d, c in C_BY_DELTA.items():
+        e = data["deltas"][str(int(d))]
+        assert e["n_seeds"] == 3 and e["n_cases"] == 9
+        assert e["c_kPa"] == pytest.approx(c + shifts.mean(), abs=1e-6)
+        assert sorted(e["per_seed_c_kPa"]) == pytest.approx(sorted(c + shifts), abs=1e-6)
+        h = t * shifts.std(ddof=1) / math.sqrt(3)
+        assert e["c_ci95_method"] == "t"
+        assert e["c_ci95_kPa"] == pytest.approx([c + shifts.mean() - h, c + shifts.mean() + h], abs=1e-6)
+        assert e["c_ci95_bootstrap_kPa"] is not None
+        assert math.isfinite(e["c_stderr_kPa"])
+        assert isinstance(e["seeds_for_c_ci_pm10pct_of_c0"], int) and e["seeds_for_c_ci_pm10pct_of_c0"] > 3
+    for d, lam in LAMBDA_TRUE.items():
+        e = data["deltas"][str(int(d))]
+        assert e["lambda_n_seeds"] == 3
+        lo, hi = e["lambda_ci95"]
+        assert lo < lam < hi and hi - lo < 0.2
+    cal = data["calibration"]
+    assert cal["phi_n_seeds"] == 3 and cal["phi_deg"] == pytest.approx(PHI_FILL, abs=1e-6)
+    report = open(os.path.join(seeded, "analysis", "report.md")).read()
+    assert "## Uncertainty over packings" in report and "Seeds: 1, 2, 3." in report
