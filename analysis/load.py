@@ -284,6 +284,11 @@ def load_results(root, deltas=None, sigma3s=None, include_present=True):
             found_d.add(d)
         found_s.add(s)
         found_seeds.add(seed)
+    if None in found_seeds and len(found_seeds) > 1:
+        # folders without a seed (older runs) beside seed-named ones: the seed-named study is
+        # read, the older folders are listed as ignored rather than pooled as another packing
+        found_seeds.discard(None)
+        ignored += [n for n in sorted(os.listdir(root)) if parse_case(n) and parse_case(n)[3] is None]
     seeds = tuple(sorted(found_seeds, key=_seed_key)) or (None,)
     if isinstance(deltas, str) and deltas == "present":
         exp_d = set(found_d)

@@ -396,3 +396,15 @@ def test_seeded_study_fits_all_seeds_and_gives_intervals_over_packings(seeded):
     assert cal["phi_n_seeds"] == 3 and cal["phi_deg"] == pytest.approx(PHI_FILL, abs=1e-6)
     report = open(os.path.join(seeded, "analysis", "report.md")).read()
     assert "## Uncertainty over packings" in report and "Seeds: 1, 2, 3." in report
+
+
+def test_older_folders_without_a_seed_are_not_pooled_with_seeded_ones(seeded, tmp_path):
+    """A results folder holding seed-named runs and an older single-packing run reads the
+    seeded study and lists the older folder as ignored."""
+    import shutil
+    root = str(tmp_path / "mixed")
+    shutil.copytree(seeded, root, ignore=shutil.ignore_patterns("analysis"))
+    write_case(root, 0, 100.0, 999.0, T0)                 # d0_s100, no seed, a wrong strength
+    rs = load.load_results(root, deltas="present")
+    assert rs.seeds == (1, 2, 3) and "d0_s100" in rs.ignored
+    assert all(c.seed in (1, 2, 3) for c in rs.bagged(0))
