@@ -1,0 +1,138 @@
+"""Where a case's time goes, and the least time a study could take at I ≤ 1e-3.
+
+    /usr/bin/python3 -m analysis.cost results/accuracy [--inertial-max 1e-3] [--cores 2] [--doc docs/cost.md]
+
+Reads every ``summary.json`` below a folder (a preset's results, a study's, the accuracy
+map) and reports, per case, the wall time of each phase (growth, consolidation, shear;
+``phase_wall_s``), the YADE execTime of each engine per shear step
+(``phase_engine_ms_per_step``), and the inertial number at failure.
+
+The floor (:func:`shear_floor`): a quasi-static shear needs I = ε̇ d50 √(ρ/σ3) ≤ I_max.
+The shear steps of a run scale as 1/ε̇ and its inertial number as ε̇, so the fewest
+shear steps that keep I ≤ I_max are n_shear × I_failure / I_max, and a case cannot
+cost less than that many steps at its measured cost per shear step plus its
+preparation.  Over a study run on ``cores`` cores at once, the floor is the sum / cores.
+
+Index: case_costs, shear_floor, study_floor, markdown.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+
+PHASES = ("growth", "consolidation", "shear")
+
+
+def case_costs(root):
+    """One dict per finished case below ``root``: name (path relative to root), wall_s,
+    phase_wall_s, phase_steps, shear_ms_per_step (wall), engine_ms_per_step (shear phase,
+    YADE execTime), inertial_number (at failure), n_bodies.  Cases without phase timings
+    (run before they were recorded) are skipped."""
+    out = []
+    for folder, _dirs, files in sorted(os.walk(root)):
+        if "summary.json" not in files:
+            continue
+        try:
+            with open(os.path.join(folder, "summary.json")) as fh:
+                s = json.load(fh)
+        except (OSError, ValueError):
+            continue
+        pw, ps = s.get("phase_wall_s"), s.get("phase_steps")
+        if s.get("status") != "complete" or not pw or not ps or not ps.get("shear"):
+            continue
+        out.append(dict(name=os.path.relpath(folder, root), wall_s=float(s.get("wall_s") or math.nan),
+                        phase_wall_s={k: float(pw.get(k, 0.0)) for k in PHASES},
+                        phase_steps={k: int(ps.get(k, 0)) for k in PHASES},
+                        shear_ms_per_step=1e3 * float(pw.get("shear", 0.0)) / int(ps["shear"]),
+                        engine_ms_per_step=dict((s.get("phase_engine_ms_per_step") or {}).get("shear", {})),
+                        inertial_number=float(s.get("inertial_number") or math.nan),
+                        n_bodies=int(s.get("n_bodies") or 0)))
+    return out
+
+
+def shear_floor(case, inertial_max=1e-3):
+    """(shear steps, wall s) of the cheapest quasi-static run of ``case`` (a case_costs row):
+    n = n_shear I_failure / I_max steps at the measured wall time per shear step, plus the
+    case's preparation (growth + consolidation) as measured.  NaN when I is unknown."""
+    I = case["inertial_number"]
+    if not (math.isfinite(I) and I > 0 and inertial_max > 0):
+        return math.nan, math.nan
+    n = case["phase_steps"]["shear"] * I / inertial_max
+    prep = case["phase_wall_s"]["growth"] + case["phase_wall_s"]["consolidation"]
+    return n, prep + n * case["shear_ms_per_step"] / 1e3
+
+
+def study_floor(cases, inertial_max=1e-3, cores=2):
+    """dict: measured wall (sum of cases, s), floor wall (sum of shear_floor, s), both divided
+    by ``cores`` (cases run side by side), and the shares of the measured time by phase."""
+    walls = [c["wall_s"] for c in cases]
+    floors = [shear_floor(c, inertial_max)[1] for c in cases]
+    tot = {ph: sum(c["phase_wall_s"][ph] for c in cases) for ph in PHASES}
+    t = sum(tot.values()) or math.nan
+    return dict(n_cases=len(cases), measured_s=sum(walls), floor_s=sum(floors),
+                measured_on_cores_s=sum(walls) / cores, floor_on_cores_s=sum(floors) / cores,
+                phase_share={ph: tot[ph] / t for ph in PHASES}, cores=cores, inertial_max=inertial_max)
+
+
+def markdown(cases, inertial_max=1e-3, cores=2):
+    """A table per case and the study's floor, as markdown lines."""
+    engines = sorted({e for c in cases for e in c["engine_ms_per_step"]},
+                     key=lambda e: -sum(c["engine_ms_per_step"].get(e, 0.0) for c in cases))[:5]
+    L = ["| case | bodies | wall (s) | growth / consolidation / shear (s) | shear steps | ms per shear step | "
+         + " | ".join(f"{e} (ms)" for e in engines) + f" | I at failure | shear steps at I = {inertial_max:g} "
+         "| floor (s) |",
+         "|---|---|---|---|---|---|" + "---|" * len(engines) + "---|---|---|"]
+    for c in cases:
+        n, f = shear_floor(c, inertial_max)
+        pw = c["phase_wall_s"]
+        L.append(f"| `{c['name']}` | {c['n_bodies']} | {c['wall_s']:.0f} | {pw['growth']:.0f} / "
+                 f"{pw['consolidation']:.0f} / {pw['shear']:.0f} | {c['phase_steps']['shear']} | "
+                 f"{c['shear_ms_per_step']:.2f} | "
+                 + " | ".join(f"{c['engine_ms_per_step'].get(e, 0.0):.2f}" for e in engines)
+                 + f" | {c['inertial_number']:.2g} | {n:.0f} | {f:.0f} |")
+    s = study_floor(cases, inertial_max, cores)
+    L += ["", f"{s['n_cases']} cases: measured {s['measured_s']:.0f} s of wall "
+          f"({s['measured_on_cores_s'] / 60:.0f} min on {cores} cores); at I = {inertial_max:g} the floor is "
+          f"{s['floor_s']:.0f} s ({s['floor_on_cores_s'] / 60:.0f} min on {cores} cores). Share of the measured "
+          "time: " + ", ".join(f"{ph} {100 * v:.0f} %" for ph, v in s["phase_share"].items()) + "."]
+    return L
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python3 -m analysis.cost", description=__doc__.split("\n\n")[0])
+    ap.add_argument("root", help="a folder holding case folders (searched recursively)")
+    ap.add_argument("--inertial-max", type=float, default=1e-3, help="quasi-static limit of I (default 1e-3)")
+    ap.add_argument("--cores", type=int, default=2, help="cases run side by side (default 2)")
+    ap.add_argument("--doc", default=None, help="also write the table as a markdown page (e.g. docs/cost.md)")
+    args = ap.parse_args(argv)
+    if not os.path.isdir(args.root):
+        print(f"cost.py: error: {args.root!r} is not a folder", file=sys.stderr)
+        return 2
+    if not (args.inertial_max > 0) or args.cores < 1:
+        print(f"cost.py: error: --inertial-max={args.inertial_max} and --cores={args.cores} must be > 0",
+              file=sys.stderr)
+        return 2
+    cases = case_costs(args.root)
+    if not cases:
+        print(f"cost.py: error: no finished case with phase timings below {args.root!r}", file=sys.stderr)
+        return 1
+    lines = markdown(cases, args.inertial_max, args.cores)
+    print("\n".join(lines))
+    if args.doc:
+        from bagmodel.records import atomic_write_text, git_revision
+        head = ["# Where a case's time goes", "",
+                f"Generated by `python3 -m analysis.cost {args.root} --doc {args.doc}` from the runs' "
+                f"`summary.json` (git {git_revision()[0][:12]}). Wall times are per phase; the engine "
+                "columns are YADE's execTime per shear step. The floor keeps I at failure at "
+                f"{args.inertial_max:g}: the shear steps scale as 1/ε̇ and I as ε̇, so a case needs at least "
+                "n_shear × I_failure / I_max shear steps at its measured cost per step, plus its "
+                "preparation (`analysis/cost.py`). Runs shared the machine's 2 cores with other work.", ""]
+        atomic_write_text(args.doc, "\n".join(head + lines) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
