@@ -148,6 +148,7 @@ KNOBS = {   # knob: (its --set, its cases)
     "clearance_0.04": ("--set geometry.wall_clearance_m=0.04", [C, D0, D30, D45]),
     "size_1.0": ("--set size_scale=1.0", [C, D0, D30, D45]),
     "rate_x2": ("--set axial_strain_rate_per_s=0.8", [C, D0, D30, D45]),
+    "size_2.0": ("--set size_scale=2.0", [C, D0, D30, D45]),
     "dt_0.25": ("--set dt_safety=0.25", [C, D0, D45]),
     "damping_0.10": ("--set damping_scale=0.10", [C, D0, D45]),
     "bag_density_1": ("--set bag_density_scale=1.0", [D0, D30, D45]),
