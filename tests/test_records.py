@@ -146,3 +146,16 @@ def test_git_revision_in_this_repo():
                           text=True).stdout.strip()
     assert rev == head
     assert isinstance(dirty, bool)
+
+
+def test_a_run_names_the_code_it_started_with(monkeypatch):
+    """The git revision is read once, when the case starts: the fingerprint of its checkpoints
+    and its summary name the same code even if HEAD moves while it runs."""
+    import types
+
+    from yade_scripts import run_case as rc
+    args = types.SimpleNamespace()
+    monkeypatch.setattr(rc, "git_revision", lambda: ("a" * 40, False))
+    first = rc.code_revision(args)
+    monkeypatch.setattr(rc, "git_revision", lambda: ("b" * 40, True))
+    assert rc.code_revision(args) == first == ("a" * 40, False)

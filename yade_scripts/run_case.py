@@ -53,10 +53,18 @@ def estimate_cost(test, preset):
     return steps, steps * len(O.bodies) * COST_PER_BODY_STEP_S
 
 
+def code_revision(args):
+    """(git revision, dirty) of the code this process runs, read once when the case starts and
+    kept on ``args``: a run that finishes after a later commit still names the code it ran."""
+    if getattr(args, "_git", None) is None:
+        args._git = git_revision()
+    return args._git
+
+
 def fingerprint(args, preset):
     """Hash of everything that defines a case: a checkpoint is resumed only by the same case."""
     blob = json.dumps(dict(delta=args.delta, sigma3=args.sigma3, bags=args.bags, seed=args.seed,
-                           parameters=preset.as_dict(), code=git_revision()[0]),
+                           parameters=preset.as_dict(), code=code_revision(args)[0]),
                       sort_keys=True, default=str)
     return hashlib.sha256(blob.encode()).hexdigest()
 
@@ -295,7 +303,7 @@ def summarise(test, preset, args, status, message, wall):
     from yade import O
     st = test.state
     R = {k: np.asarray(v, float) for k, v in st.records.items()}
-    rev, dirty = git_revision()
+    rev, dirty = code_revision(args)
     s = dict(delta_deg=args.delta, sigma3_kPa=args.sigma3, preset=preset.name, n_bags=args.bags,
              seed=args.seed, status=status, message=message, steps=int(O.iter),
              dt_s=st.dt, wall_s=wall, git_rev=rev, git_dirty=dirty,
