@@ -160,12 +160,18 @@ def setting_name(knob, seed):
 
 
 def test_accuracy_map_every_knob_at_three_paired_seeds_seed_1_first():
+    """Every knob at seed 1 first, then the link comparison, then seeds 2 and 3."""
     runs = S.expand("accuracy", preset="fast", results="results")
+    order = ["ref", "rate_x2", "size_2.0", "rate_half", "clearance_0.04", "dt_0.25", "damping_0.10",
+             "bag_density_1", "stiffness_1.0", "size_1.0"]      # cheap knobs first, costly finer ones last
+    assert sorted(order) == sorted(KNOBS)
     expected = []
     for seed in (1, 2, 3):
-        for knob, (_, cases) in KNOBS.items():
-            expected += [f"{setting_name(knob, seed)}/{c}" for c in cases]
-    assert [r.name for r in runs] == expected + ["link_backend"]
+        for knob in order:
+            expected += [f"{setting_name(knob, seed)}/{c}" for c in KNOBS[knob][1]]
+        if seed == 1:
+            expected.append("link_backend")
+    assert [r.name for r in runs] == expected
     by = {r.name: r for r in runs}
     for seed in (1, 2, 3):
         for knob, (sets, cases) in KNOBS.items():
