@@ -456,10 +456,14 @@ def frontier_plot(metrics, spread, path, ref=None, study=None):
     a2.axhline(TOL_LAMBDA, color="k", ls="--", lw=0.8, label="λ tolerance")
     if spread and "lambda30" in spread:
         a2.axhspan(0, spread["lambda30"]["std"], color="0.88", label="seed sd of λ(30°)", zorder=0)
+    xs = [m["cost_ratio"] for m in points.values() if m["cost_ratio"] is not None and m["cost_ratio"] > 0]
     for ax, ylabel in ((a1, "difference from the reference (%)"), (a2, "|Δλ(30°)|")):
         ax.set_xlabel("cost: body-steps of the δ = 0 case / reference")
         ax.set_ylabel(ylabel)
-        ax.set_xscale("log")
+        if xs:                       # a log axis needs a positive cost (none before a knob ran)
+            ax.set_xscale("log")
+        else:
+            ax.text(0.5, 0.5, "no knob with a measured cost yet", transform=ax.transAxes, ha="center")
         ax.set_ylim(bottom=0)
         ax.legend(fontsize=7)
         ax.grid(alpha=0.3)

@@ -271,3 +271,14 @@ def test_main_reads_the_study_file_and_keeps_undeclared_folders(custom, capsys):
     assert A.main([custom["root"]]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "no reference setting (folder 'ref')" in err[0]
+
+
+def test_a_map_with_only_its_reference_reports_without_a_traceback(tmp_path, capsys):
+    """The first runs of a map: only `ref` is complete.  The table, the choice (ref) and the
+    frontier plot are written; no knob has a cost yet, so the plot says so instead of failing
+    on its log axis."""
+    root = str(tmp_path / "accuracy")
+    write_setting(root, "ref", {0: 40.0, 30: 15.0, 45: 1.0}, {0: 10000.0, 30: 5000.0, 45: 2000.0})
+    assert A.main([root]) == 0
+    assert os.path.getsize(os.path.join(root, "frontier.png")) > 0
+    assert "Choice of `fast`: **ref**" in capsys.readouterr().out
