@@ -270,7 +270,7 @@ def load_results(root, deltas=None, sigma3s=None, include_present=True):
     """
     if not os.path.isdir(root):
         raise FileNotFoundError(f"results folder {root!r} does not exist")
-    found_d, found_s, found_seeds, ignored = set(), set(), set(), []
+    found, ignored = [], []
     for name in sorted(os.listdir(root)):
         if not os.path.isdir(os.path.join(root, name)):
             continue
@@ -279,17 +279,16 @@ def load_results(root, deltas=None, sigma3s=None, include_present=True):
             if name != "analysis" and not name.startswith("."):
                 ignored.append(name)
             continue
-        kind, d, s, seed = p
-        if kind == "bagged":
-            found_d.add(d)
-        found_s.add(s)
-        found_seeds.add(seed)
-    if None in found_seeds and len(found_seeds) > 1:
+        found.append((name, p))
+    if any(p[3] is None for _, p in found) and any(p[3] is not None for _, p in found):
         # folders without a seed (older runs) beside seed-named ones: the seed-named study is
-        # read, the older folders are listed as ignored rather than pooled as another packing
-        found_seeds.discard(None)
-        ignored += [n for n in sorted(os.listdir(root)) if parse_case(n) and parse_case(n)[3] is None]
-    seeds = tuple(sorted(found_seeds, key=_seed_key)) or (None,)
+        # read, the older folders are listed as ignored (their δ and σ3 are not expected)
+        # rather than pooled as another packing
+        ignored += [n for n, p in found if p[3] is None]
+        found = [(n, p) for n, p in found if p[3] is not None]
+    found_d = {p[1] for _, p in found if p[0] == "bagged"}
+    found_s = {p[2] for _, p in found}
+    seeds = tuple(sorted({p[3] for _, p in found}, key=_seed_key)) or (None,)
     if isinstance(deltas, str) and deltas == "present":
         exp_d = set(found_d)
     else:

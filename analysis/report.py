@@ -84,7 +84,8 @@ def envelopes_dict(study):
             "c_method": env.primary_method,
             "c_ci95_kPa": u.get("c_ci95_kPa"), "c_ci95_method": u.get("c_ci95_method"),
             "c_ci95_t_kPa": u.get("c_ci95_t_kPa"), "c_ci95_bootstrap_kPa": u.get("c_ci95_bootstrap_kPa"),
-            "n_seeds": u.get("n_seeds", 0), "per_seed_c_kPa": u.get("per_seed_c_kPa"),
+            "n_seeds": u.get("n_seeds", 0),
+            "per_seed_c_kPa": dict(zip(map(str, u.get("seeds") or []), u.get("per_seed_c_kPa") or [])),
             "c_per_seed_basis": u.get("per_seed_basis"),
             "seeds_for_c_ci_pm10pct_of_c0": (study.seeds_for_10pct or {}).get(d),
             "n_cases": env.states.n,
@@ -334,7 +335,7 @@ def uncertainty_section(study):
         u = unc.get(d) or {}
         lam = study.lambda_summary.get(d)
         lu = (study.lambda_uncertainty or {}).get(d) or {}
-        per = ", ".join(_f(v) for v in (u.get("per_seed_c_kPa") or []))
+        per = ", ".join(f"{s}: {_f(v)}" for s, v in zip(u.get("seeds") or [], u.get("per_seed_c_kPa") or []))
         need = (study.seeds_for_10pct or {}).get(d)
         L.append(f"| {d:g} | {u.get('n_seeds', 0)} | {_f(p['c_kPa'])} | {_f(p['c_stderr_kPa'])} "
                  f"| {_ci(u.get('c_ci95_kPa'))} | {u.get('c_ci95_method') or '–'} | {per or '–'} "
@@ -345,7 +346,7 @@ def uncertainty_section(study):
     pu = study.phi_uncertainty or {}
     L += ["", f"Calibration φ: {_f(study.phi_calibration_deg, '{:.2f}')}° over all seeds; "
           f"95 % interval {_ci(pu.get('ci95'), '{:.2f}')}° (t over {pu.get('n_seeds', 0)} seeds' own fits"
-          f"{': ' + ', '.join(_f(v, '{:.2f}') for v in pu.get('per_seed_phi_deg') or []) if pu.get('per_seed_phi_deg') else ''}); "
+          f"{': ' + ', '.join(f'{k}: ' + _f(v, '{:.2f}') for k, v in pu.get('per_seed_phi_deg').items()) if pu.get('per_seed_phi_deg') else ''}); "
           f"paper: {PAPER_PHI_DEG:g}°.", ""]
     return L
 

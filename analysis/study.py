@@ -104,7 +104,8 @@ def seed_uncertainty(states, calib_states, phi_cal_deg, lambda_summary, random_s
     the per-seed stabilised lambda.  Seeds needed: the smallest n with
     t_{n-1} s/sqrt(n) <= 10 % of c(0 deg), from the spread s of the per-seed c at each delta.
     Returns (c by delta, lambda by delta, calibration phi, seeds needed by delta)."""
-    calib = _seed_points(calib_states) if calib_states is not None and calib_states.n else None
+    calib = _seed_points(calib_states) if (calib_states is not None and calib_states.n
+                                           and math.isfinite(phi_cal_deg)) else None
     phi_fixed = None if calib else (phi_cal_deg if math.isfinite(phi_cal_deg) else _env.PAPER_PHI_DEG)
     unc = {}
     for d, st in states.items():
@@ -119,7 +120,8 @@ def seed_uncertainty(states, calib_states, phi_cal_deg, lambda_summary, random_s
     if calib:
         fit = _unc.envelope_by_seed(calib)
         phi_unc = dict(_unc.seed_t_ci(fit["per_seed_phi_deg"]), phi_deg=fit["phi_deg"],
-                       per_seed_phi_deg=fit["per_seed_phi_deg"], n_seeds=fit["n_seeds"])
+                       per_seed_phi_deg={str(p["seed"]): p["phi_deg"] for p in fit["per_seed"]},
+                       n_seeds=fit["n_seeds"])
     lam_unc = {}
     for d, s in lambda_summary.items():
         if d == 0 or not s.per_seed:

@@ -158,7 +158,8 @@ def _check_phi(phi_deg):
 
 
 def _group(points, name="points"):
-    """dict seed -> (sigma3_Pa, sigma1f_Pa) arrays, seeds in order of first appearance."""
+    """dict seed -> (sigma3_Pa, sigma1f_Pa) arrays, in seed order (None first, then numbers
+    ascending, then any other label by its text), whatever the order of ``points``."""
     if points is None:
         raise ValueError(f"{name} is None; expected a list of (seed, sigma3_kPa, sigma1f_kPa)")
     groups = {}
@@ -179,7 +180,24 @@ def _group(points, name="points"):
             raise ValueError(f"{name}[{i}]: seed {seed!r} is not hashable") from None
         groups[seed][0].append(s3 * _KPA)
         groups[seed][1].append(s1 * _KPA)
-    return {k: (np.array(v[0]), np.array(v[1])) for k, v in groups.items()}
+    return {k: (np.array(groups[k][0]), np.array(groups[k][1])) for k in sorted(groups, key=_seed_order)}
+
+
+def _seed_order(seed):
+    if seed is None:
+        return (0, 0.0, "")
+    if isinstance(seed, (int, float)) and not isinstance(seed, bool):
+        return (1, float(seed), "")
+    return (2, 0.0, str(seed))
+
+
+def _pair(groups, cal):
+    """The seeds with both bagged and calibration runs: (groups, cal) restricted to them, in seed
+    order, and the seeds dropped from either side (a packing without its calibration cannot
+    carry its own phi)."""
+    common = [k for k in groups if k in cal]
+    dropped = [k for k in groups if k not in cal] + [k for k in cal if k not in groups]
+    return {k: groups[k] for k in common}, {k: cal[k] for k in common}, dropped
 
 
 def _fit(x, y, phi):
@@ -233,7 +251,7 @@ def envelope_by_seed(points, phi_deg=None):
                                   the seed-to-seed scatter: do not use them as
                                   the uncertainty over packings.
         n_points, n_seeds, phi_fixed
-        per_seed                  list (seed order of first appearance) of dicts
+        per_seed                  list (in seed order) of dicts
                                   seed, n_points, c_kPa, phi_deg; c_kPa/phi_deg
                                   None when the seed has fewer points than the fit
                                   needs (2 with phi free, 1 with phi fixed) or its
@@ -321,10 +339,16 @@ def _bootstrap_raw(points, phi_deg, calib_points, confidence, n_resamples, rando
         out["notes"] = (f"{len(groups)} seed(s): a bootstrap over seeds needs >= 2",)
         return out, None, None, None
     if cal is not None:
-        if set(cal) == set(groups):
-            # same packings labels: resample the seeds jointly (a seed brings both its runs)
-            cal = {k: cal[k] for k in groups}
+        g2, c2, dropped = _pair(groups, cal)
+        if len(g2) >= 2:
+            # same packings labels: resample the seeds jointly (a seed brings both its runs);
+            # seeds without both runs are left out, so every delta is on the same basis
+            groups, cal = g2, c2
             out["calib_resampling"] = "paired"
+            out["n_seeds"] = len(groups)
+            if dropped:
+                out["notes"] = (f"seeds without both bagged and calibration runs left out: "
+                                f"{', '.join(map(str, dropped))}",)
         else:
             out["calib_resampling"] = "independent"
             if len(cal) < 2:
@@ -473,13 +497,20 @@ def _per_seed_c(points, phi, calib_points):
         return envelope_by_seed(points, phi)["per_seed_c_kPa"], "per-seed fit"
     groups = _group(points)
     cal = _group(calib_points, "calib_points")
-    if set(cal) == set(groups):
+    g2, c2, dropped = _pair(groups, cal)
+    if g2:
         vals = []
         for seed, (x, y) in groups.items():
-            cf = _fit(*cal[seed], None)
+            if seed not in c2:
+                vals.append(None)          # no calibration of this packing: no c of its own phi
+                continue
+            cf = _fit(*c2[seed], None)
             f = _fit(x, y, cf.phi_deg) if cf is not None else None
             vals.append(None if f is None else f.c_Pa / _KPA)
-        return vals, "per-seed fit at each seed's own calibration phi"
+        basis = "per-seed fit at each seed's own calibration phi"
+        if dropped:
+            basis += f" (seeds without both runs left out: {', '.join(map(str, dropped))})"
+        return vals, basis
     cx = np.concatenate([g[0] for g in cal.values()]) if cal else np.zeros(0)
     cy = np.concatenate([g[1] for g in cal.values()]) if cal else np.zeros(0)
     cf = _fit(cx, cy, None)
@@ -511,7 +542,8 @@ def c_interval(points, phi_deg=None, calib_points=None, confidence=0.95,
     Returns dict: c_kPa (fit on all points), c_ci95_kPa, c_ci95_method
     ('t' | 'bootstrap-BCa' | ... | None), c_ci95_bootstrap_kPa, c_ci95_t_kPa,
     phi_deg, phi_ci95_deg (bootstrap; None with phi fixed), n_seeds,
-    n_seeds_t (seeds with a per-seed estimate), per_seed_c_kPa, per_seed_basis,
+    n_seeds_t (seeds with a per-seed estimate), per_seed_c_kPa (in the order of ``seeds``,
+    the seed labels in seed order), per_seed_basis,
     threshold_n_seeds, confidence, notes.
     """
     conf = _check_confidence(confidence)
@@ -532,6 +564,7 @@ def c_interval(points, phi_deg=None, calib_points=None, confidence=0.95,
                 c_ci95_bootstrap_kPa=boot["c_ci95_kPa"], c_ci95_t_kPa=tci["ci95"],
                 phi_deg=boot["phi_deg"], phi_ci95_deg=boot["phi_ci95_deg"], phi_source=boot["phi_source"],
                 n_seeds=n, n_seeds_t=tci["n"], per_seed_c_kPa=per, per_seed_basis=basis,
+                seeds=list(_group(points)),
                 threshold_n_seeds=T_INTERVAL_BELOW_N_SEEDS, confidence=conf, notes=boot["notes"])
 
 

@@ -380,7 +380,7 @@ def test_seeded_study_fits_all_seeds_and_gives_intervals_over_packings(seeded):
         e = data["deltas"][str(int(d))]
         assert e["n_seeds"] == 3 and e["n_cases"] == 9
         assert e["c_kPa"] == pytest.approx(c + shifts.mean(), abs=1e-6)
-        assert sorted(e["per_seed_c_kPa"]) == pytest.approx(sorted(c + shifts), abs=1e-6)
+        assert e["per_seed_c_kPa"] == {str(k): pytest.approx(c + v, abs=1e-6) for k, v in C_SEED_SHIFT.items()}
         h = t * shifts.std(ddof=1) / math.sqrt(3)
         assert e["c_ci95_method"] == "t"
         assert e["c_ci95_kPa"] == pytest.approx([c + shifts.mean() - h, c + shifts.mean() + h], abs=1e-6)
@@ -405,6 +405,20 @@ def test_older_folders_without_a_seed_are_not_pooled_with_seeded_ones(seeded, tm
     root = str(tmp_path / "mixed")
     shutil.copytree(seeded, root, ignore=shutil.ignore_patterns("analysis"))
     write_case(root, 0, 100.0, 999.0, T0)                 # d0_s100, no seed, a wrong strength
+    write_case(root, 22.5, 150.0, 999.0, T0)              # an older δ and σ3 the study never ran
     rs = load.load_results(root, deltas="present")
-    assert rs.seeds == (1, 2, 3) and "d0_s100" in rs.ignored
+    assert rs.seeds == (1, 2, 3) and {"d0_s100", "d22.5_s150"} <= set(rs.ignored)
     assert all(c.seed in (1, 2, 3) for c in rs.bagged(0))
+    assert 22.5 not in rs.deltas and 150.0 not in rs.sigma3s   # ignored folders expect nothing
+
+
+def test_intervals_when_the_calibration_cannot_be_fitted(seeded, tmp_path):
+    """Only calib_s100 of each seed: no calibration φ (one σ3).  c is then fitted at the
+    paper's 24° and still gets its interval over seeds."""
+    import shutil
+    root = str(tmp_path / "onecal")
+    shutil.copytree(seeded, root, ignore=shutil.ignore_patterns("analysis", "calib_s200_*", "calib_s300_*"))
+    st = study_mod.analyse(root, deltas="present")
+    assert not math.isfinite(st.phi_calibration_deg) and st.phi_fixed_deg == 24.0
+    u = st.uncertainty[0.0]
+    assert u["n_seeds"] == 3 and u["c_ci95_kPa"] is not None and u["c_ci95_method"] == "t"

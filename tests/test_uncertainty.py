@@ -226,3 +226,21 @@ def test_other_bad_input_raises():
         U.seed_bootstrap_ci(U.synthetic_points(3, np.random.default_rng(0)), n_resamples=0)
     with pytest.raises(ValueError, match="method='studentized'"):
         U.seed_bootstrap_ci(U.synthetic_points(3, np.random.default_rng(0)), method="studentized")
+
+
+
+def test_pairing_uses_the_seeds_with_both_runs_and_keeps_seed_order():
+    """Seed 3 lost its bagged runs at this δ: the other seeds keep their own calibration φ (the
+    basis does not fall back to the pooled φ), and per-seed values follow the seed labels in
+    seed order whatever the order of the points."""
+    import math as _m
+    kp = lambda phi: (1 + _m.sin(_m.radians(phi))) / (1 - _m.sin(_m.radians(phi)))
+    phis = {1: 24.0, 2: 26.0, 3: 25.0}
+    cal = [(k, s3, kp(phi) * s3) for k, phi in phis.items() for s3 in (100.0, 200.0, 300.0)]
+    pts = [(k, s3, kp(phis[k]) * s3 + 2 * c * _m.sqrt(kp(phis[k])))
+           for k, c in ((2, 70.0), (1, 90.0)) for s3 in (300.0, 100.0, 200.0)]
+    out = U.c_interval(pts, calib_points=cal, random_state=1)
+    assert out["seeds"] == [1, 2]
+    assert out["per_seed_c_kPa"] == pytest.approx([90.0, 70.0], abs=1e-6)
+    assert "own calibration phi" in out["per_seed_basis"] and "left out: 3" in out["per_seed_basis"]
+    assert out["n_seeds"] == 2 and out["c_ci95_kPa"] is not None

@@ -108,6 +108,10 @@ class Checkpointer:
             return None
         if not os.path.exists(scene) or state.get("iter") != ptr.get("iter"):
             return None
+        if not isinstance(state, dict) or "case" not in state:
+            self.log("checkpoint written by an older version of the code (no CaseState): ignored, "
+                     "starting afresh")
+            return None
         return scene, state
 
     def due(self, test):
