@@ -367,3 +367,17 @@ def test_list_root_and_folder_subcommands():
     assert run("root", "square", "--preset", "fast", "--results", "/x") == ["/x/fast-square"]
     assert run("folder", "--delta", "30.0", "--sigma3", "100", "--preset", "fast") == ["results/fast/d30_s100_seed1"]
     assert run("folder", "--delta", "7", "--sigma3", "100", "--bags", "0", "--preset", "p", "--seed", "4") == ["results/p/calib_s100_seed4"]
+
+
+def test_make_targets_pass_seeds_to_the_runner():
+    """make matrix/paper/demo SEEDS=N hand --seeds N to the study runner; without SEEDS the
+    study's own number for the preset is used (no --seeds); make case names the seed."""
+    def dry(*a):
+        p = subprocess.run(["make", "-n", *a], cwd=ROOT, capture_output=True, text=True)
+        assert p.returncode == 0, p.stderr
+        return p.stdout
+    assert "--seeds 2" in dry("matrix", "PRESET=tiny", "SEEDS=2")
+    assert "--seeds 3" in dry("paper", "PRESET=tiny", "SEEDS=3")
+    assert "--seeds" not in dry("paper", "PRESET=fast")
+    assert "--seeds 2" in dry("demo", "SEEDS=2")
+    assert "folder --delta 30 --sigma3 100 --bags 3 --seed 2" in dry("case", "DELTA=30", "SIGMA3=100", "SEED=2")
