@@ -42,6 +42,7 @@ import math
 import os
 import sys
 
+from bagmodel.cases import seed_sort_key
 import numpy as np
 
 from analysis.load import load_results
@@ -193,7 +194,7 @@ def setting_metrics(rs, ref_rs=None):
     c30 = _case_summary(rs, 30.0, s3)
     if d0 is not None and c30 is not None:
         table, _ = lambda_table(rs)
-        key = next((k for k in sorted(table, key=lambda k: -1 if k[2] is None else k[2])
+        key = next((k for k in sorted(table, key=lambda k: seed_sort_key(k[2]))
                     if k[:2] == (30.0, s3)), None)
         if key is not None:
             _, pl = table[key]

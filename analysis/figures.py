@@ -27,6 +27,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from bagmodel.cases import seed_sort_key
 import numpy as np  # noqa: E402
 from matplotlib.collections import LineCollection  # noqa: E402
 
@@ -354,7 +355,7 @@ def fig13_lambda(results, table, path):
         ax.grid(alpha=0.3)
         drawn = 0
         for d in deltas:
-            keys = sorted((k for k in table if k[:2] == (d, s)), key=lambda k: -1 if k[2] is None else k[2])
+            keys = sorted((k for k in table if k[:2] == (d, s)), key=lambda k: seed_sort_key(k[2]))
             for j, key in enumerate(keys):
                 ls, p = table[key]
                 col = _delta_colour(d, results.deltas)
@@ -403,7 +404,7 @@ def fig14_lambda_vs_delta(summaries, cos_fit, path, table=None, intervals=None):
     sims = [s for s in summaries.values() if s.delta_deg > 0 and math.isfinite(s.mean)]
     if table:
         seen = set()
-        for (d, s, _seed), (_, p) in sorted(table.items(), key=lambda kv: (kv[0][0], kv[0][1], -1 if kv[0][2] is None else kv[0][2])):
+        for (d, s, _seed), (_, p) in sorted(table.items(), key=lambda kv: (kv[0][0], kv[0][1], seed_sort_key(kv[0][2]))):
             if math.isfinite(p.value):
                 ax.plot(d + 0.8 * (s - 200.0) / 100.0, p.value, "d", color=_s3_colour(s), ms=4,
                         label=None if s in seen else f"σ3 = {s:g} kPa")

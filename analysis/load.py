@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from bagmodel.cases import DELTAS, SIGMA3S, case_name, parse_case, parse_case_name
+from bagmodel.cases import DELTAS, SIGMA3S, case_name, parse_case, parse_case_name, seed_sort_key
 from bagmodel.records import read_csv
 from bagmodel.strength import STRAIN_WINDOW, failure_summary
 
@@ -161,12 +161,12 @@ class ResultSet:
         """Bagged cases at ``delta_deg`` of every seed, sorted by sigma3, then seed."""
         out = [c for c in self.cases.values() if c.kind == "bagged"
                and abs(c.delta_deg - float(delta_deg)) < 1e-9 and (c.ok or not complete_only)]
-        return sorted(out, key=lambda c: (c.sigma3_kPa, _seed_key(c.seed)))
+        return sorted(out, key=lambda c: (c.sigma3_kPa, seed_sort_key(c.seed)))
 
     def calibration(self, complete_only=True):
         """Calibration cases of every seed, sorted by sigma3, then seed."""
         out = [c for c in self.cases.values() if c.kind == "calib" and (c.ok or not complete_only)]
-        return sorted(out, key=lambda c: (c.sigma3_kPa, _seed_key(c.seed)))
+        return sorted(out, key=lambda c: (c.sigma3_kPa, seed_sort_key(c.seed)))
 
     def case(self, delta_deg, sigma3_kPa, bags=3, seed=None):
         """The Case of (delta, sigma3) at ``seed``, or None if it is not an expected case.
@@ -189,16 +189,12 @@ class ResultSet:
         return sorted(out, key=lambda t: _sort_key(t[0]))
 
 
-def _seed_key(seed):
-    return -1 if seed is None else seed
-
-
 def _sort_key(name):
     p = parse_case(name)
     if p is None:
         return (2, 0.0, 0.0, -1, name)
     kind, d, s, seed = p
-    return (0 if kind == "bagged" else 1, d if d is not None else 0.0, s, _seed_key(seed), name)
+    return (0 if kind == "bagged" else 1, d if d is not None else 0.0, s, seed_sort_key(seed), name)
 
 
 def _read_case(root, name, kind, delta, sigma3, seed=None):
@@ -288,7 +284,7 @@ def load_results(root, deltas=None, sigma3s=None, include_present=True):
         found = [(n, p) for n, p in found if p[3] is not None]
     found_d = {p[1] for _, p in found if p[0] == "bagged"}
     found_s = {p[2] for _, p in found}
-    seeds = tuple(sorted({p[3] for _, p in found}, key=_seed_key)) or (None,)
+    seeds = tuple(sorted({p[3] for _, p in found}, key=seed_sort_key)) or (None,)
     if isinstance(deltas, str) and deltas == "present":
         exp_d = set(found_d)
     else:

@@ -31,6 +31,7 @@ import datetime
 import math
 import os
 
+from bagmodel.cases import seed_sort_key
 from bagmodel.records import atomic_write_text, write_json
 
 from .compare import PAPER_C_KPA, PAPER_LAMBDA, PAPER_TV_N, closest_prediction
@@ -409,7 +410,7 @@ def report_markdown(study, figures=None, figure_errors=None):
           "| δ (°) | σ3 (kPa) | seed | λ start ε1 (%) | ε_a (%) | ε_end (%) | λ stabilised | std | stable |",
           "|---|---|---|---|---|---|---|---|---|"]
     for (d, s, seed), (ls, pl) in sorted(study.lambda_table.items(),
-                                         key=lambda kv: (kv[0][0], kv[0][1], -1 if kv[0][2] is None else kv[0][2])):
+                                         key=lambda kv: (kv[0][0], kv[0][1], seed_sort_key(kv[0][2]))):
         L.append(f"| {d:g} | {s:g} | {'–' if seed is None else seed} | {_f(100 * ls.eps_start)} | {_f(100 * pl.eps_a)} "
                  f"| {_f(100 * pl.eps_end)} | {_f(pl.value, '{:.3f}')} | {_f(pl.std, '{:.3f}')} "
                  f"| {'yes' if pl.stabilised else 'no'} |")

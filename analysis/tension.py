@@ -45,6 +45,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from bagmodel.cases import seed_sort_key
 import numpy as np
 
 from bagmodel.theory import reduction_factor
@@ -208,12 +209,11 @@ def lambda_table(results, start_fraction=START_FRACTION, band=BAND, min_plateau=
     complete (seed None for folders without one).  Pairs that cannot be formed are listed
     in the second return value as (delta, sigma3, reason)."""
     table, skipped = {}, []
-    seeds = getattr(results, "seeds", (None,))
     for d in results.deltas:
         if d == 0:
             continue
         for s in results.sigma3s:
-            for seed in seeds:
+            for seed in results.seeds:
                 c = results.case(d, s, seed=seed)
                 c0 = results.case(0, s, seed=seed)
                 if c is None or not c.ok:
@@ -257,7 +257,7 @@ def lambda_by_delta(table, deltas):
         stab = all(p.stabilised for (dd, _, _), (_, p) in table.items() if dd == d)
         per = {s: float(np.mean([v for ss, _, v in rows if ss == s])) for s in sorted({r[0] for r in rows})}
         per_seed = {seed: float(np.mean([v for _, sd, v in rows if sd == seed]))
-                    for seed in sorted({r[1] for r in rows}, key=lambda x: -1 if x is None else x)}
+                    for seed in sorted({r[1] for r in rows}, key=seed_sort_key)}
         v = np.array(list(per.values()), float)
         if v.size == 0:
             out[d] = LambdaSummary(d, math.nan, math.nan, math.nan, math.nan, 0, False, {}, {})

@@ -97,6 +97,8 @@ import warnings
 import numpy as np
 from scipy import stats
 
+from bagmodel.cases import seed_sort_key
+
 from .mohr import fit_envelope
 
 __all__ = ["envelope_by_seed", "seed_bootstrap_ci", "seed_t_ci", "c_interval", "lambda_ci",
@@ -180,15 +182,7 @@ def _group(points, name="points"):
             raise ValueError(f"{name}[{i}]: seed {seed!r} is not hashable") from None
         groups[seed][0].append(s3 * _KPA)
         groups[seed][1].append(s1 * _KPA)
-    return {k: (np.array(groups[k][0]), np.array(groups[k][1])) for k in sorted(groups, key=_seed_order)}
-
-
-def _seed_order(seed):
-    if seed is None:
-        return (0, 0.0, "")
-    if isinstance(seed, (int, float)) and not isinstance(seed, bool):
-        return (1, float(seed), "")
-    return (2, 0.0, str(seed))
+    return {k: (np.array(groups[k][0]), np.array(groups[k][1])) for k in sorted(groups, key=seed_sort_key)}
 
 
 def _pair(groups, cal):

@@ -34,6 +34,16 @@ def case_name(delta, sigma3, bags=3, seed=None):
     return f"d{_num(delta)}_s{_num(sigma3)}{bags_tail}{tail}"
 
 
+def seed_sort_key(seed):
+    """Sort key of packing seeds: None (a folder without a seed) first, then numbers ascending,
+    then any other label by its text."""
+    if seed is None:
+        return (0, 0.0, "")
+    if isinstance(seed, (int, float)) and not isinstance(seed, bool):
+        return (1, float(seed), "")
+    return (2, 0.0, str(seed))
+
+
 def parse_case(name):
     """(kind, delta_deg, sigma3_kPa, seed) of a case folder name made by :func:`case_name`:
     kind 'bagged' for d<δ>_s<σ3>[_seed<N>] (three bags), 'calib' for calib_s<σ3>[_seed<N>]

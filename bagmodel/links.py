@@ -171,16 +171,13 @@ class BagChains:
         self.tension_sum = np.zeros(len(self.rest))
         self.n_sum = 0
         self.tension_max = 0.0
-        self._plan = None
+        self._plan = ring_plan(self.first, self.second)
 
     def forces(self, pos, vel):
         """(tension, fx, fy, newly_broken) of the links at positions pos (n, 2) and velocities
         vel (n, 2), by :func:`ring_forces`; updates ``intact``, nothing else."""
-        plan = self._plan
-        if plan is None or plan[0] is not self.first or plan[1] is not self.second:
-            plan = self._plan = (self.first, self.second, ring_plan(self.first, self.second))
         return ring_forces(pos[:, 0], pos[:, 1], vel[:, 0], vel[:, 1], self.first, self.second,
-                           plan[2], self.rest, self.k, self.eta, self.strength, self.intact)
+                           self._plan, self.rest, self.k, self.eta, self.strength, self.intact)
 
     def update(self, pos, dt):
         """One step: the link forces (fx, fy) in N on each particle at positions pos (n, 2) in m,

@@ -92,11 +92,11 @@ def reference_links(links, rev=REFERENCE_REV):
         os.rename(os.path.join(tmp, "bagmodel"), os.path.join(tmp, pkg))
         sys.path.insert(0, tmp)
     old = importlib.import_module(f"{pkg}.yade_adapter")
-    bag_ids, off = [], 0
+    bag_ids, rests, off = [], [], 0
     for n in links.n_per_bag:
         bag_ids.append(links.ids[off:off + n].tolist())
+        rests.append(links.rest[off:off + n])
         off += n
-    rests = [links.rest[sum(links.n_per_bag[:k]):sum(links.n_per_bag[:k + 1])] for k in range(len(bag_ids))]
     ref = old.BagLinks(bag_ids, rests, links.k, links.eta, links.strength)
     ref.restore(links.state())
     return ref

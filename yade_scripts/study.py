@@ -27,7 +27,7 @@ import sys
 import time
 
 from bagmodel import studies as S
-from bagmodel.cases import case_name
+from bagmodel.cases import case_dir
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -200,7 +200,7 @@ def main(argv=None):
         if args.command == "folder":
             if args.bags not in (0, 1, 3):
                 raise ValueError(f"--bags={args.bags} is not accepted (accepted: 0, 1, 3)")
-            print(os.path.join(args.results, args.preset, case_name(args.delta, args.sigma3, args.bags, args.seed)))
+            print(case_dir(args.preset, args.delta, args.sigma3, args.bags, results=args.results, seed=args.seed))
             return 0
         if args.command == "table":
             sys.stdout.write(S.table(args.study, args.preset, args.seeds))
