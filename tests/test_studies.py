@@ -2,8 +2,10 @@
 study expands into (today's layout), the yade-batch table, and yade_scripts/study.py run
 against a stub yade (skip, one line per case, summary, exit status, SIGTERM)."""
 import copy
+import json
 import os
 import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -159,19 +161,32 @@ def setting_name(knob, seed):
     return knob if seed == 1 else (f"seed_{seed}" if knob == "ref" else f"{knob}_seed_{seed}")
 
 
-def test_accuracy_map_every_knob_at_three_paired_seeds_seed_1_first():
-    """Every knob at seed 1 first, then the link comparison, then seeds 2 and 3."""
+def test_accuracy_map_every_knob_at_three_paired_seeds_in_a_usable_order():
+    """Every knob at seeds 1-3 and the link comparison, each setting's cases together;
+    a knob's seed N never before the reference's seed N (its pair), nor before its own
+    seed N - 1; the one-seed map of the cheap knobs first; the seeds of the knobs that
+    could make fast cheaper (rate_x2, size_2.0) before the costly finer knobs."""
     runs = S.expand("accuracy", preset="fast", results="results")
-    order = ["ref", "rate_x2", "size_2.0", "rate_half", "clearance_0.04", "dt_0.25", "damping_0.10",
-             "bag_density_1", "stiffness_1.0", "size_1.0"]      # cheap knobs first, costly finer ones last
-    assert sorted(order) == sorted(KNOBS)
-    expected = []
-    for seed in (1, 2, 3):
-        for knob in order:
-            expected += [f"{setting_name(knob, seed)}/{c}" for c in KNOBS[knob][1]]
-        if seed == 1:
-            expected.append("link_backend")
-    assert [r.name for r in runs] == expected
+    names = [r.name for r in runs]
+    expected = ["link_backend"] + [f"{setting_name(k, seed)}/{c}" for seed in (1, 2, 3)
+                                   for k, (_, cases) in KNOBS.items() for c in cases]
+    assert sorted(names) == sorted(expected) and len(names) == len(set(names))
+    first = {}
+    for i, n in enumerate(names):
+        first.setdefault(n.split("/")[0], i)
+    for knob, (_, cases) in KNOBS.items():
+        for seed in (1, 2, 3):
+            name = setting_name(knob, seed)
+            idx = [names.index(f"{name}/{c}") for c in cases]
+            assert idx == list(range(idx[0], idx[0] + len(cases))), name        # together, in order
+            assert first[name] >= first[setting_name("ref", seed)], name
+            if seed > 1:
+                assert first[name] > first[setting_name(knob, seed - 1)], name
+    assert names[:4] == ["ref/" + c for c in KNOBS["ref"][1]]
+    cheap_one_seed = ["rate_x2", "size_2.0", "rate_half", "clearance_0.04"]
+    assert max(first[k] for k in cheap_one_seed) < first["seed_2"]
+    deciding = [setting_name(k, s) for k in ("ref", "rate_x2", "size_2.0") for s in (2, 3)]
+    assert max(first[k] for k in deciding) < min(first[k] for k in ("stiffness_1.0", "bag_density_1", "size_1.0"))
     by = {r.name: r for r in runs}
     for seed in (1, 2, 3):
         for knob, (sets, cases) in KNOBS.items():
@@ -381,3 +396,61 @@ def test_make_targets_pass_seeds_to_the_runner():
     assert "--seeds" not in dry("paper", "PRESET=fast")
     assert "--seeds 2" in dry("demo", "SEEDS=2")
     assert "folder --delta 30 --sigma3 100 --bags 3 --seed 2" in dry("case", "DELTA=30", "SIGMA3=100", "SEED=2")
+
+
+def write_donor(folder, preset="tiny", delta=0.0, sigma3=100.0, bags=0, seed=1, overrides=None, status="complete"):
+    """A finished run's folder as biaxial.py leaves it: summary.json naming its case and
+    parameters, beside a series.csv."""
+    from bagmodel.parameters import load_preset
+    os.makedirs(folder, exist_ok=True)
+    with open(os.path.join(folder, "series.csv"), "w") as fh:
+        fh.write("step,eps1\n0,0.0\n")
+    os.makedirs(os.path.join(folder, "vtk"), exist_ok=True)
+    params = json.loads(json.dumps(load_preset(preset, overrides=overrides).as_dict(), default=str))
+    params["numerics"]["description"] = "an older wording"       # not physics: still the same case
+    with open(os.path.join(folder, "summary.json"), "w") as fh:
+        json.dump(dict(status=status, strength_kPa=123.4, failure="peak", delta_deg=delta, sigma3_kPa=sigma3,
+                       n_bags=bags, seed=seed, preset=preset, parameters=params, git_rev="abc"), fh)
+
+
+def test_a_case_finished_in_another_study_is_copied_not_run(stub):
+    """The accuracy map's reference is the matrix's case at the same σ3 and seed: the
+    runner copies it (summary gains reused_from, keeps the donor's git_rev) instead of
+    running it; a run with other parameters, seed or status is no donor; --no-reuse runs it."""
+    res = stub["res"]
+    write_donor(os.path.join(res, "accuracy", "ref", "calib_s100"))                      # the same case
+    write_donor(os.path.join(res, "accuracy", "stiff", "calib_s200"), sigma3=200.0,
+                overrides={"stiffness_scale": 1.0})                                       # other parameters
+    write_donor(os.path.join(res, "accuracy", "seed_2", "calib_s300"), sigma3=300.0, seed=2)   # other seed
+    write_donor(os.path.join(res, "old", "calib_s300"), sigma3=300.0, status="blowup")       # not complete
+    p = runner(stub, "calibration", "--preset", "tiny", "--seeds", "1")
+    assert p.returncode == 0, p.stdout + p.stderr
+    lines = p.stdout.splitlines()
+    assert lines[0] == "[1/3] calib_s100_seed1 reused from accuracy/ref/calib_s100 (same case and parameters): " \
+                       "strength 123.4 kPa, peak", lines
+    folder = os.path.join(res, "tiny", "calib_s100_seed1")
+    with open(os.path.join(folder, "summary.json")) as fh:
+        s = json.load(fh)
+    assert s["reused_from"] == "accuracy/ref/calib_s100" and s["git_rev"] == "abc"
+    assert os.path.exists(os.path.join(folder, "series.csv")) and not os.path.exists(os.path.join(folder, "vtk"))
+    assert not os.path.exists(os.path.join(folder, "stdout.log"))       # nothing ran there
+    for n in ("calib_s200_seed1", "calib_s300_seed1"):                   # no donor: run by the stub
+        with open(os.path.join(res, "tiny", n, "stdout.log")) as fh:
+            assert fh.read().startswith("stub 1 -n -x "), n
+    assert re.search(r"^3 cases: 3 complete, 0 failed, wall \d+ s$", p.stdout, re.M)
+    # --no-reuse: the same case is run
+    shutil.rmtree(folder)
+    p = runner(stub, "calibration", "--preset", "tiny", "--seeds", "1", "--sigma3s", "100", "--no-reuse")
+    assert p.returncode == 0 and "reused" not in p.stdout, p.stdout
+    with open(os.path.join(folder, "stdout.log")) as fh:
+        assert fh.read().startswith("stub 1 -n -x ")
+
+
+def test_reuse_refuses_runs_with_other_flags():
+    from yade_scripts import reuse
+    base = ["--delta", "0", "--sigma3", "100", "--preset", "tiny", "--bags", "0", "--seed", "1", "--out", "x"]
+    assert reuse.run_key(base) is not None
+    assert reuse.run_key(base + ["--vtk"]) is None                      # writes what a donor may lack
+    assert reuse.run_key(base + ["--set", "nosuch=1"]) is None          # bad input: the run reports it
+    assert reuse.run_key(base + ["--set", "stiffness_scale=1.0"]) != reuse.run_key(base)
+    assert reuse.run_key(base[:-4] + ["--seed", "2", "--out", "x"]) != reuse.run_key(base)

@@ -7,8 +7,10 @@
     /usr/bin/python3 -m yade_scripts.study folder --delta 30 --sigma3 100 --preset fast
 
 `run` skips every run whose summary.json (or, for a comparison, its output file)
-exists, and runs the others as `OMP_NUM_THREADS=1 $YADE -n -x <script> ...`
-(YADE from the environment, default yade), --jobs at a time, each with its stdout
+exists, copies a case whose identical run (same case and parameters) is complete
+elsewhere under --results (yade_scripts/reuse.py; --no-reuse runs it), and runs the
+others as `OMP_NUM_THREADS=1 $YADE -n -x <script> ...` (YADE from the environment,
+default yade), --jobs at a time, each with its stdout
 and stderr in <folder>/stdout.log.  It prints one line per finished run and a
 summary; the exit status is 1 if any run failed or an earlier one ended without
 completing, 2 on bad input, 130/143 when interrupted.  Ctrl-C or SIGTERM stops the
@@ -28,6 +30,7 @@ import time
 
 from bagmodel import studies as S
 from bagmodel.cases import case_dir
+from yade_scripts import reuse
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -89,8 +92,11 @@ def _stop(running, out):
             p.wait()
 
 
-def run_all(runs, jobs=2, yade=None, out=None, poll_s=0.1):
-    """Run ``runs`` (bagmodel.studies.Run), ``jobs`` at a time; returns the exit status."""
+def run_all(runs, jobs=2, yade=None, out=None, poll_s=0.1, reuse_from=None):
+    """Run ``runs`` (bagmodel.studies.Run), ``jobs`` at a time; returns the exit status.
+
+    ``reuse_from``: a results folder; a case whose identical run (same case, same
+    parameters) is complete anywhere under it is copied, not run (yade_scripts/reuse.py)."""
     out = out or sys.stdout
     yade = yade or os.environ.get("YADE", "yade")
     jobs = max(1, int(jobs))
@@ -115,6 +121,18 @@ def run_all(runs, jobs=2, yade=None, out=None, poll_s=0.1):
     finished = len(done)
     complete = len(done) - len(earlier_bad)
     failed = len(earlier_bad)
+    if reuse_from is not None and todo:
+        index = reuse.donors(reuse_from)
+        for r in list(todo):
+            donor = reuse.find_donor(r, index)
+            if donor is None:
+                continue
+            s = reuse.copy_run(donor, r.folder, reuse_from)
+            todo.remove(r)
+            finished += 1
+            complete += 1
+            say(f"[{finished}/{n}] {r.name} reused from {s['reused_from']} (same case and parameters): "
+                f"strength {s.get('strength_kPa', float('nan')):.1f} kPa, {s.get('failure', '?')}")
 
     def on_signal(signum, frame):
         raise Interrupted(signum)
@@ -178,6 +196,9 @@ def make_parser():
     p = sub.add_parser("run", help="run the study's unfinished cases")
     common(p, grid=True)
     p.add_argument("--jobs", type=int, default=2, help="cases at a time (default 2)")
+    p.add_argument("--no-reuse", dest="reuse", action="store_false",
+                   help="run every unfinished case, even one whose identical run is complete elsewhere "
+                        "under --results (default: copy it; yade_scripts/reuse.py)")
     common(sub.add_parser("list", help="the study's folders, one a line"), grid=True)
     common(sub.add_parser("root", help="the study's folder"))
     p = sub.add_parser("table", help="the study's yade-batch table")
@@ -223,7 +244,7 @@ def main(argv=None):
     except ValueError as exc:
         print(f"study.py: error: {exc}", file=sys.stderr)
         return 2
-    return run_all(runs, jobs=args.jobs)
+    return run_all(runs, jobs=args.jobs, reuse_from=args.results if args.reuse else None)
 
 
 if __name__ == "__main__":
