@@ -454,3 +454,17 @@ def test_reuse_refuses_runs_with_other_flags():
     assert reuse.run_key(base + ["--set", "nosuch=1"]) is None          # bad input: the run reports it
     assert reuse.run_key(base + ["--set", "stiffness_scale=1.0"]) != reuse.run_key(base)
     assert reuse.run_key(base[:-4] + ["--seed", "2", "--out", "x"]) != reuse.run_key(base)
+
+
+def test_dry_run_says_what_run_would_do_and_runs_nothing(stub):
+    res = stub["res"]
+    write_donor(os.path.join(res, "accuracy", "ref", "calib_s100"))
+    write_summary(os.path.join(res, "tiny", "calib_s200_seed1"))
+    p = runner(stub, "calibration", "--preset", "tiny", "--seeds", "1", "--dry-run")
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert p.stdout.splitlines() == ["calib_s100_seed1 copy from accuracy/ref/calib_s100",
+                                     "calib_s200_seed1 finished", "calib_s300_seed1 run",
+                                     "3 cases: 1 finished, 1 to copy, 1 to run"]
+    assert sorted(os.listdir(os.path.join(res, "tiny"))) == ["calib_s200_seed1"]
+    p = runner(stub, "calibration", "--preset", "tiny", "--seeds", "1", "--dry-run", "--no-reuse")
+    assert p.stdout.splitlines()[0] == "calib_s100_seed1 run"

@@ -173,6 +173,25 @@ def run_all(runs, jobs=2, yade=None, out=None, poll_s=0.1, reuse_from=None):
     return 0 if failed == 0 else 1
 
 
+def plan(runs, reuse_from=None, out=None):
+    """Print, one line per run, what `run` would do with it: finished, copy from <folder>,
+    or run; then the counts.  Runs nothing; returns 0."""
+    out = out or sys.stdout
+    index = reuse.donors(reuse_from) if reuse_from is not None else {}
+    counts = dict(finished=0, copy=0, run=0)
+    for r in runs:
+        if os.path.exists(r.done_path):
+            what, key = "finished", "finished"
+        else:
+            donor = reuse.find_donor(r, index) if reuse_from is not None else None
+            what, key = (f"copy from {os.path.relpath(donor, reuse_from)}", "copy") if donor else ("run", "run")
+        counts[key] += 1
+        print(f"{r.name} {what}", file=out)
+    print(f"{len(runs)} cases: {counts['finished']} finished, {counts['copy']} to copy, {counts['run']} to run",
+          file=out)
+    return 0
+
+
 def _floats(text):
     return [float(x) for x in text.replace(",", " ").split()]
 
@@ -196,6 +215,9 @@ def make_parser():
     p = sub.add_parser("run", help="run the study's unfinished cases")
     common(p, grid=True)
     p.add_argument("--jobs", type=int, default=2, help="cases at a time (default 2)")
+    p.add_argument("--dry-run", dest="dry_run", action="store_true",
+                   help="print what run would do with each case (finished, copy from <folder>, run) "
+                        "and run nothing")
     p.add_argument("--no-reuse", dest="reuse", action="store_false",
                    help="run every unfinished case, even one whose identical run is complete elsewhere "
                         "under --results (default: copy it; yade_scripts/reuse.py)")
@@ -244,6 +266,8 @@ def main(argv=None):
     except ValueError as exc:
         print(f"study.py: error: {exc}", file=sys.stderr)
         return 2
+    if args.dry_run:
+        return plan(runs, reuse_from=args.results if args.reuse else None)
     return run_all(runs, jobs=args.jobs, reuse_from=args.results if args.reuse else None)
 
 
