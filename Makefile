@@ -15,6 +15,9 @@ JOBS    ?= 2
 # empty: the study's own lists (bagmodel/studies.toml); e.g. DELTAS="0 45" to run part of one
 DELTAS  ?=
 SIGMA3S ?=
+# extra flags for the study runner: RUNFLAGS=--dry-run (what would run, be copied, be
+# skipped) or RUNFLAGS=--no-reuse (run a case even if another study finished it)
+RUNFLAGS ?=
 DEB_PKGS := yade python3-numpy python3-scipy python3-matplotlib python3-pytest \
             python3-nbclient python3-ipykernel python3-nbformat python3-pytest-xdist
 
@@ -25,7 +28,7 @@ RUN := OMP_NUM_THREADS=1 $(YADE) -n -x yade_scripts/biaxial.py
 STUDY := $(PY) -m yade_scripts.study
 GRID   = $(if $(strip $(DELTAS)),--deltas "$(DELTAS)") $(if $(strip $(SIGMA3S)),--sigma3s "$(SIGMA3S)")
 SEEDING = $(if $(strip $(SEEDS)),--seeds $(SEEDS))
-study  = YADE=$(YADE) $(STUDY) run $(1) --preset $(2) --jobs $(JOBS) --results $(RESULTS)
+study  = YADE=$(YADE) $(STUDY) run $(1) --preset $(2) --jobs $(JOBS) --results $(RESULTS) $(RUNFLAGS)
 
 .PHONY: help setup test demo theory-figures case matrix calibration matrix-status analysis paper
 
@@ -45,6 +48,8 @@ help:
 	@echo "make bench                        link cost per step, Python vs native vs none -> docs/benchmarks.md"
 	@echo "make accuracy                     one knob at a time around fast -> docs/accuracy-speed.md"
 	@echo "Studies are declared in bagmodel/studies.toml; JOBS=N cases run at a time (default 2)."
+	@echo "A case another study finished with the same parameters is copied; RUNFLAGS=--no-reuse runs it,"
+	@echo "RUNFLAGS=--dry-run with make matrix or calibration lists what would run, copy, skip."
 
 # Installs only what is missing; silent no-op when everything is present.
 setup:
