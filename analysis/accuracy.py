@@ -310,12 +310,12 @@ def paired(metrics, ref=None, study=None):
             if not v:
                 return None, None
             return float(np.mean(v)), (float(np.std(v, ddof=1)) if len(v) > 1 else None)
-        dc, dcs, nc = {}, {}, {}
+        dc, dcs, nc, dci = {}, {}, {}, {}
         for d in DELTAS_C:
             v = diffs(lambda m, d=d: m["c_kPa"].get(d))
             mu, sd = stats(v)
             if mu is not None:
-                dc[d], dcs[d], nc[d] = mu, sd, len(v)
+                dc[d], dcs[d], nc[d], dci[d] = mu, sd, len(v), paired_interval(v)
         vl = diffs(lambda m: m["lambda30"])
         lam, lam_sd = stats(vl)
         st = [100 * (metrics[by_seed[sd]]["strength_kPa"] - metrics[refs[sd]]["strength_kPa"])
@@ -323,10 +323,38 @@ def paired(metrics, ref=None, study=None):
               if metrics[by_seed[sd]]["strength_kPa"] is not None and metrics[refs[sd]]["strength_kPa"]]
         stm, sts = stats(st)
         costs = [metrics[by_seed[sd]]["cost_ratio"] for sd in seeds if metrics[by_seed[sd]]["cost_ratio"]]
-        out[base] = dict(n=len(seeds), seeds=seeds, d_c_kPa=dc, d_c_sd_kPa=dcs, d_c_n=nc, d_lambda30=lam,
-                         d_lambda30_sd=lam_sd, d_lambda30_n=len(vl), d_strength_pct=stm, d_strength_sd_pct=sts,
+        out[base] = dict(n=len(seeds), seeds=seeds, d_c_kPa=dc, d_c_sd_kPa=dcs, d_c_n=nc, d_c_ci95_kPa=dci,
+                         d_lambda30=lam, d_lambda30_sd=lam_sd, d_lambda30_n=len(vl),
+                         d_lambda30_ci95=paired_interval(vl), d_strength_pct=stm, d_strength_sd_pct=sts,
                          cost_ratio=float(np.mean(costs)) if costs else None)
     return out
+
+
+def paired_interval(diffs, level=0.95):
+    """Student-t interval of the mean of paired differences d_i (knob − reference at seed i):
+    mean ± t_{(1+level)/2, n−1} · sd / √n, [low, high]; None with fewer than two seeds.
+    (Below 30 seeds the t-interval keeps its coverage and the bootstrap does not:
+    analysis/uncertainty.py.)"""
+    from scipy import stats as st
+    v = np.asarray([x for x in diffs if x is not None], float)
+    if v.size < 2:
+        return None
+    half = float(st.t.ppf(0.5 + level / 2, v.size - 1) * v.std(ddof=1) / math.sqrt(v.size))
+    return [float(v.mean()) - half, float(v.mean()) + half]
+
+
+def resolution(interval, tol):
+    """Is a paired difference resolved against the tolerance ±tol?  "inside" when its whole
+    95 % interval lies within ±tol, "outside" when it lies wholly beyond, "unresolved" when it
+    straddles a bound, None without an interval."""
+    if interval is None:
+        return None
+    lo, hi = interval
+    if -tol <= lo and hi <= tol:
+        return "inside"
+    if hi < -tol or lo > tol:
+        return "outside"
+    return "unresolved"
 
 
 def reference_c0(metrics, ref=None, study=None):
@@ -541,15 +569,28 @@ def markdown(metrics, spread, rate, chosen, verdicts, ref=None, study=None):
     if multi:
         out += ["", "Paired differences over seeds (knob at seed N minus the reference at seed N: the same "
                 "packing and consolidated state), mean ± sample std:", "",
-                "| knob | seeds | Δ strength (%) | Δc(0°) (kPa) | Δc(30°) (kPa) | Δc(45°) (kPa) | Δλ(30°) | cost / ref |",
-                "|---|---|---|---|---|---|---|---|"]
+                "| knob | seeds | Δ strength (%) | Δc(0°) (kPa) | Δc(30°) (kPa) | Δc(45°) (kPa) | Δλ(30°) "
+                "| 95 % interval Δc(0°) | Δc(45°) | Δλ(30°) | against the tolerance (c(0°), c(45°), λ(30°)) | cost / ref |",
+                "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+        c_tol = None if reference_c0(metrics, ref, study) is None else TOL_C_FRACTION * abs(reference_c0(metrics, ref, study))
 
         def pm(mu, sd, fmt):
             return "–" if mu is None else (format(mu, fmt) + ("" if sd is None else " ± " + format(sd, fmt.lstrip("+"))))
+
+        def iv(ci, fmt):
+            return "–" if ci is None else f"[{ci[0]:{fmt}}, {ci[1]:{fmt}}]"
         for k, p in sorted(multi.items()):
+            res = [resolution(p["d_c_ci95_kPa"].get(0.0), c_tol) if c_tol else None,
+                   resolution(p["d_c_ci95_kPa"].get(45.0), c_tol) if c_tol else None,
+                   resolution(p["d_lambda30_ci95"], TOL_LAMBDA)]
             out.append(f"| {k} | {', '.join(map(str, p['seeds']))} | {pm(p['d_strength_pct'], p['d_strength_sd_pct'], '+.1f')} | "
                        + " | ".join(pm(p["d_c_kPa"].get(d), p["d_c_sd_kPa"].get(d), "+.1f") for d in DELTAS_C)
-                       + f" | {pm(p['d_lambda30'], p['d_lambda30_sd'], '+.2f')} | {_f(p['cost_ratio'], '.2f')} |")
+                       + f" | {pm(p['d_lambda30'], p['d_lambda30_sd'], '+.2f')} | "
+                       + f"{iv(p['d_c_ci95_kPa'].get(0.0), '+.1f')} | {iv(p['d_c_ci95_kPa'].get(45.0), '+.1f')} | "
+                       + f"{iv(p['d_lambda30_ci95'], '+.2f')} | {', '.join(r or '–' for r in res)} | "
+                       + f"{_f(p['cost_ratio'], '.2f')} |")
+        out += ["", "inside / outside: the paired mean's 95 % t-interval lies wholly within / beyond the "
+                "tolerance; unresolved: it straddles a bound, and more seeds are needed to decide."]
     out.append("")
     out.append(f"Choice of `fast`: **{chosen}**" + (" (no cheaper setting passes)." if chosen == ref else "."))
     return "\n".join(out)

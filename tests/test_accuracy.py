@@ -282,3 +282,19 @@ def test_a_map_with_only_its_reference_reports_without_a_traceback(tmp_path, cap
     assert A.main([root]) == 0
     assert os.path.getsize(os.path.join(root, "frontier.png")) > 0
     assert "Choice of `fast`: **ref**" in capsys.readouterr().out
+
+
+def test_paired_interval_is_the_t_interval_of_the_mean_difference():
+    d = [4.0, -2.0, 7.0]
+    mean, sd = 3.0, math.sqrt(((1.0) ** 2 + 5.0 ** 2 + 4.0 ** 2) / 2)    # sample sd = sqrt(21)
+    half = 4.302652729911275 * sd / math.sqrt(3)                          # t(0.975, 2) = 4.3027
+    lo, hi = A.paired_interval(d)
+    assert lo == pytest.approx(mean - half, rel=1e-9) and hi == pytest.approx(mean + half, rel=1e-9)
+    assert A.paired_interval([5.0]) is None and A.paired_interval([]) is None
+
+
+@pytest.mark.parametrize("interval,verdict", [([-3.0, 7.9], "inside"), ([8.1, 20.0], "outside"),
+                                              ([-30.0, -8.5], "outside"), ([-2.0, 9.0], "unresolved"),
+                                              ([-9.0, 9.0], "unresolved"), (None, None)])
+def test_resolution_against_a_tolerance(interval, verdict):
+    assert A.resolution(interval, 8.0) == verdict
