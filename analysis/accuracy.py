@@ -32,7 +32,8 @@ reference's and whose λ(30°) stays within ``TOL_LAMBDA``.  Rate convergence
 strength by less than ``TOL_RATE_STRENGTH_PCT``.
 
 Writes <folder>/accuracy.json, <folder>/accuracy.md and <folder>/frontier.png, and
-with ``--doc`` the table into the markdown file between the accuracy-table markers.
+with ``--doc`` the table into the markdown file between the accuracy-table markers
+(the tables and the plot: analysis/accuracy_report.py).
 """
 from __future__ import annotations
 
@@ -423,179 +424,6 @@ def link_backend(root):
                 overrides=res.get("overrides", {}), rows=rows)
 
 
-def link_markdown(lb):
-    w = lb["window_eps1"] or ("?", "?")
-    out = [f"Link backend, paired: each variant sheared from the same consolidated reference state, δ = 0, "
-           f"in one process (`{os.path.basename(lb['file'])}`; window means over ε1 {w[0]}–{w[1]}). "
-           "Step cost: `make bench` (docs/benchmarks.md).", "",
-           "| links | strength (kPa) | Δ (%) | failure | T at failure (N/m) | Δ (%) | Δ mean deviator (%) "
-           "| Δ mean T (%) |",
-           "|---|---|---|---|---|---|---|---|"]
-    for r in lb["rows"]:
-        out.append(f"| {r['label']} | {r['strength_kPa']:.1f} | {r['d_strength_pct']:+.1f} | {r['failure']} | "
-                   f"{r['T_N_per_m']:.0f} | {r['d_T_pct']:+.1f} | {r['d_mean_deviator_pct']:+.1f} | "
-                   f"{r['d_mean_T_pct']:+.1f} |")
-    return "\n".join(out)
-
-
-def frontier_plot(metrics, spread, path, ref=None, study=None):
-    """Error against cost: |Δ strength|, |Δc(0°)|, |Δc(45°)| (% of the reference c(0°)) and
-    |Δλ(30°)|; a knob with seed repeats is drawn at its paired means, the reference's own seed
-    repeats (x) show the packing spread."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.5))
-    ref = _ref(ref, study)
-    c_ref0 = abs(reference_c0(metrics, ref, study) or math.nan)
-    pairs = paired(metrics, ref, study)
-    points = {}
-    for k, m in metrics.items():
-        base, seed = role(k, study)
-        if base == ref and seed != 1:
-            points[k] = m                    # a packing repeat of the reference: the spread
-        elif base != ref and seed == 1:      # a knob: its paired seed means where it has seeds
-            p = pairs.get(base)
-            points[k] = dict(m, **{q: p[q] for q in ("d_strength_pct", "d_c_kPa", "d_lambda30")}) \
-                if p and p["n"] > 1 else m
-    for k, m in points.items():
-        x = m["cost_ratio"]
-        if x is None:
-            continue
-        mk = "x" if role(k, study)[0] == ref else "o"
-        pts = [(m["d_strength_pct"], "C0"),
-               (None if m["d_c_kPa"].get(0.0) is None else 100 * m["d_c_kPa"][0.0] / c_ref0, "C1"),
-               (None if m["d_c_kPa"].get(45.0) is None else 100 * m["d_c_kPa"][45.0] / c_ref0, "C3")]
-        for y, col in pts:
-            if y is not None:
-                a1.scatter(x, abs(y), color=col, marker=mk)
-        top = max(abs(y) for y, _ in pts if y is not None) if any(y is not None for y, _ in pts) else None
-        if top is not None:
-            a1.annotate(k, (x, top), fontsize=7, xytext=(4, 3), textcoords="offset points")
-        if m["d_lambda30"] is not None:
-            a2.scatter(x, abs(m["d_lambda30"]), color="C2", marker=mk)
-            a2.annotate(k, (x, abs(m["d_lambda30"])), fontsize=7, xytext=(4, 3), textcoords="offset points")
-    a1.scatter([], [], color="C0", label="|Δ strength| at δ = 0 (%)")
-    a1.scatter([], [], color="C1", label="|Δc(0°)| (% of c_ref(0°))")
-    a1.scatter([], [], color="C3", label="|Δc(45°)| (% of c_ref(0°))")
-    a1.axhline(100 * TOL_C_FRACTION, color="k", ls="--", lw=0.8, label="c tolerance")
-    if spread and "c0_kPa" in spread:
-        a1.axhspan(0, 100 * spread["c0_kPa"]["std"] / c_ref0, color="0.88",
-                   label="seed sd of c(0°)", zorder=0)
-    a2.axhline(TOL_LAMBDA, color="k", ls="--", lw=0.8, label="λ tolerance")
-    if spread and "lambda30" in spread:
-        a2.axhspan(0, spread["lambda30"]["std"], color="0.88", label="seed sd of λ(30°)", zorder=0)
-    xs = [m["cost_ratio"] for m in points.values() if m["cost_ratio"] is not None and m["cost_ratio"] > 0]
-    for ax, ylabel in ((a1, "difference from the reference (%)"), (a2, "|Δλ(30°)|")):
-        ax.set_xlabel("cost: body-steps of the δ = 0 case / reference")
-        ax.set_ylabel(ylabel)
-        if xs:                       # a log axis needs a positive cost (none before a knob ran)
-            ax.set_xscale("log")
-        else:
-            ax.text(0.5, 0.5, "no knob with a measured cost yet", transform=ax.transAxes, ha="center")
-        ax.set_ylim(bottom=0)
-        ax.legend(fontsize=7)
-        ax.grid(alpha=0.3)
-    fig.suptitle("Accuracy against cost, one knob at a time (x: seed repeats)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-
-
-def _f(v, fmt):
-    return "–" if v is None else format(v, fmt)
-
-
-def markdown(metrics, spread, rate, chosen, verdicts, ref=None, study=None):
-    ref = _ref(ref, study)
-    r = metrics[ref]
-    head = ("| setting | overrides vs reference | cases | strength δ=0 (kPa) | Δ (%) | raw peak (kPa) | Δ raw (%) "
-            "| T at failure (N/m) | Δ (%) "
-            "| φ fill (°) | c(0°) (kPa) | Δc(0°) | c(30°) | c(45°) | Δc(45°) | λ(30°) | Δλ(30°) | λ_f(30°) "
-            "| cost / ref | wall δ=0 (s) | I | fast? |")
-    out = [head, "|" + "---|" * (head.count("|") - 1)]
-    repeats = _ref_repeats(metrics, ref, study)
-    order = [ref] + repeats + sorted(k for k in metrics if k != ref and k not in repeats)
-    for k in order:
-        m = metrics[k]
-        ov = ", ".join(f"{a}={b}" for a, b in differences(m["params"], r["params"]).items()) or "–"
-        c = m["c_kPa"]
-        dc = m["d_c_kPa"]
-        lam = _f(m["lambda30"], ".2f") + ("" if m["lambda30_stabilised"] in (None, True) else "*")
-        verdict = "reference" if k == ref else (
-            "–" if k not in verdicts else (("**pass**" if verdicts[k][2] < 1.0 else "within tolerance, but costlier")
-                                           if verdicts[k][0] else "no: " + "; ".join(verdicts[k][1]))
-            + ("" if verdicts[k][3] <= 1 else f" (paired means over {verdicts[k][3]} seeds)"))
-        calib = "" if m["calib_from"] in ("own", None) else f" ({m['calib_from']} calib)"
-        out.append(
-            f"| {k} | {ov} | {len(m['cases'])}{calib} | {_f(m['strength_kPa'], '.1f')} | "
-            f"{_f(m['d_strength_pct'], '+.1f')} | {_f(m['strength_peak_raw_kPa'], '.1f')} | "
-            f"{_f(m['d_strength_raw_pct'], '+.1f')} | {_f(m['T_N_per_m'], '.0f')} | {_f(m['d_T_pct'], '+.1f')} | "
-            f"{_f(m['phi_fill_deg'], '.1f')} | {_f(c.get(0.0), '.1f')} | {_f(dc.get(0.0), '+.1f')} | "
-            f"{_f(c.get(30.0), '.1f')} | {_f(c.get(45.0), '.1f')} | {_f(dc.get(45.0), '+.1f')} | {lam} | "
-            f"{_f(m['d_lambda30'], '+.2f')} | {_f(m['lambda30_f'], '.2f')} | {_f(m['cost_ratio'], '.2f')} | "
-            f"{_f(m['wall_s'], '.0f')} | {_f(m['inertial_number'], '.2g')} | {verdict} |")
-    out.append("")
-    out.append(f"σ3 = {r['sigma3_kPa']:g} kPa. c from the bagged and the fill strength at that σ3 "
-               "(`single_stress_cohesion`); Δc in kPa. * λ still drifting at the end of the run. "
-               f"Tolerances: |Δc| ≤ {100 * TOL_C_FRACTION:.0f} % of c_ref(0°) = "
-               f"{_f(None if reference_c0(metrics, ref, study) is None else TOL_C_FRACTION * abs(reference_c0(metrics, ref, study)), '.1f')} kPa "
-               f"for c(0°) and c(45°); |Δλ(30°)| ≤ {TOL_LAMBDA}.")
-    if spread:
-        parts = []
-        for q, lab, fmt in (("strength_kPa", "strength", ".1f"), ("T_N_per_m", "T at failure", ".0f"),
-                            ("c0_kPa", "c(0°)", ".1f"), ("c45_kPa", "c(45°)", ".1f"), ("lambda30", "λ(30°)", ".2f")):
-            if q in spread:
-                s = spread[q]
-                cv = "" if q in ("c45_kPa", "lambda30") else f" (CV {_f(s['cv_pct'], '.1f')} %)"
-                parts.append(f"{lab} {s['mean']:{fmt}} ± {s['std']:{fmt}}{cv} [n = {s['n']}]")
-        n = max(s["n"] for s in spread.values())
-        out.append(f"Seed spread over {n} packings at the reference settings (mean ± sample std): "
-                   + "; ".join(parts) + ".")
-    if rate:
-        sd = rate.get("d_strength_sd_pct")
-        dcs = rate.get("d_c_sd_kPa") or {}
-        out.append(f"Rate convergence: halving the loading rate at the reference (I {_f(rate['inertial_number_ref'], '.2g')}"
-                   f" → {_f(rate['inertial_number_half'], '.2g')}) changes the strength at δ = 0 by "
-                   f"{rate['d_strength_pct']:+.1f} %" + ("" if sd is None else f" ± {sd:.1f} %")
-                   + (f" (paired mean over {rate['n_seeds']} seeds)" if rate["n_seeds"] > 1 else " (one seed)")
-                   + f" against a tolerance of {rate['tol_pct']:g} %: "
-                   + ("**converged**" if rate["converged"] else "**not converged**")
-                   + f" (the raw largest record, seed 1: {_f(rate['d_strength_raw_pct'], '+.1f')} %)."
-                   + "".join(f" Δc({d:g}°) = {v:+.1f}" + ("" if dcs.get(d) is None else f" ± {dcs[d]:.1f}") + " kPa."
-                             for d, v in sorted(rate["d_c_kPa"].items())))
-    pairs = paired(metrics, ref, study)
-    multi = {k: p for k, p in pairs.items() if p["n"] > 1}
-    if multi:
-        out += ["", "Paired differences over seeds (knob at seed N minus the reference at seed N: the same "
-                "packing and consolidated state), mean ± sample std:", "",
-                "| knob | seeds | Δ strength (%) | Δc(0°) (kPa) | Δc(30°) (kPa) | Δc(45°) (kPa) | Δλ(30°) "
-                "| 95 % interval Δc(0°) | Δc(45°) | Δλ(30°) | against the tolerance (c(0°), c(45°), λ(30°)) | cost / ref |",
-                "|---|---|---|---|---|---|---|---|---|---|---|---|"]
-        c_tol = None if reference_c0(metrics, ref, study) is None else TOL_C_FRACTION * abs(reference_c0(metrics, ref, study))
-
-        def pm(mu, sd, fmt):
-            return "–" if mu is None else (format(mu, fmt) + ("" if sd is None else " ± " + format(sd, fmt.lstrip("+"))))
-
-        def iv(ci, fmt):
-            return "–" if ci is None else f"[{ci[0]:{fmt}}, {ci[1]:{fmt}}]"
-        for k, p in sorted(multi.items()):
-            res = [resolution(p["d_c_ci95_kPa"].get(0.0), c_tol) if c_tol else None,
-                   resolution(p["d_c_ci95_kPa"].get(45.0), c_tol) if c_tol else None,
-                   resolution(p["d_lambda30_ci95"], TOL_LAMBDA)]
-            out.append(f"| {k} | {', '.join(map(str, p['seeds']))} | {pm(p['d_strength_pct'], p['d_strength_sd_pct'], '+.1f')} | "
-                       + " | ".join(pm(p["d_c_kPa"].get(d), p["d_c_sd_kPa"].get(d), "+.1f") for d in DELTAS_C)
-                       + f" | {pm(p['d_lambda30'], p['d_lambda30_sd'], '+.2f')} | "
-                       + f"{iv(p['d_c_ci95_kPa'].get(0.0), '+.1f')} | {iv(p['d_c_ci95_kPa'].get(45.0), '+.1f')} | "
-                       + f"{iv(p['d_lambda30_ci95'], '+.2f')} | {', '.join(r or '–' for r in res)} | "
-                       + f"{_f(p['cost_ratio'], '.2f')} |")
-        out += ["", "inside / outside: the paired mean's 95 % t-interval lies wholly within / beyond the "
-                "tolerance; unresolved: it straddles a bound, and more seeds are needed to decide."]
-    out.append("")
-    out.append(f"Choice of `fast`: **{chosen}**" + (" (no cheaper setting passes)." if chosen == ref else "."))
-    return "\n".join(out)
-
-
 def _jsonable(metrics):
     def fix(v):
         if isinstance(v, dict):
@@ -650,6 +478,7 @@ def main(argv=None):
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    from analysis.accuracy_report import frontier_plot, link_markdown, markdown
     spread = seed_spread(metrics, study=study)
     rate = rate_convergence(metrics, study=study)
     frontier_plot(metrics, spread, os.path.join(args.folder, "frontier.png"), study=study)
