@@ -13,7 +13,15 @@ shear steps that keep I ≤ I_max are n_shear × I_failure / I_max, and a case c
 cost less than that many steps at its measured cost per shear step plus its
 preparation.  Over a study run on ``cores`` cores at once, the floor is the sum / cores.
 
-Index: case_costs, shear_floor, study_floor, markdown.
+The projection (:func:`project`, ``--study matrix --preset fast --seeds 3``): every run
+of a study of bagmodel/studies.toml is given the mean measured wall time and floor of
+the measured cases of its kind (same δ, bags and parameters, any σ3 and seed), or of
+the nearest δ measured with them when its own δ was not, and the sums over ``cores``
+say how long the study takes as measured and at the floor.  Cases another study
+finished with the same parameters are counted apart: the runner copies them
+(yade_scripts/reuse.py).
+
+Index: case_costs, shear_floor, study_floor, markdown, project, project_markdown.
 """
 from __future__ import annotations
 
@@ -49,7 +57,9 @@ def case_costs(root):
                         shear_ms_per_step=1e3 * float(pw.get("shear", 0.0)) / int(ps["shear"]),
                         engine_ms_per_step=dict((s.get("phase_engine_ms_per_step") or {}).get("shear", {})),
                         inertial_number=float(s.get("inertial_number") or math.nan),
-                        n_bodies=int(s.get("n_bodies") or 0)))
+                        n_bodies=int(s.get("n_bodies") or 0),
+                        delta_deg=s.get("delta_deg"), sigma3_kPa=s.get("sigma3_kPa"), n_bags=s.get("n_bags"),
+                        parameters=s.get("parameters"), reused=bool(s.get("reused_from"))))
     return out
 
 
@@ -101,12 +111,93 @@ def markdown(cases, inertial_max=1e-3, cores=2):
     return L
 
 
+def _kind_key(delta, bags, parameters):
+    from yade_scripts.reuse import case_key
+    k = case_key(delta, 0.0, bags, 0, parameters)
+    return (k[0], k[2], k[4])                      # δ, bags, parameters
+
+
+def project(cases, runs, inertial_max=1e-3, cores=2, reuse_from=None):
+    """The study ``runs`` (bagmodel.studies.Run) priced from measured ``cases`` (case_costs).
+
+    Each run of a biaxial case gets the mean wall time and floor (:func:`shear_floor`) of
+    the measured cases with its δ, bags and parameters (a copied case, ``reused``, is not
+    a measurement); failing that, those of the nearest measured δ with its bags and
+    parameters (``from_delta`` names it).  With ``reuse_from`` (a results folder), runs
+    the runner would copy are counted apart.  Returns dict(rows, n_runs, n_priced,
+    n_copied, measured_s, floor_s, measured_on_cores_s, floor_on_cores_s, cores, unpriced)."""
+    from yade_scripts import reuse as R
+    kinds = {}
+    for c in cases:
+        if c["reused"] or c["parameters"] is None or c["delta_deg"] is None:
+            continue
+        kinds.setdefault(_kind_key(c["delta_deg"], c["n_bags"], c["parameters"]), []).append(c)
+    index = R.donors(reuse_from) if reuse_from else {}
+    rows, unpriced = [], []
+    for r in runs:
+        key = R.run_key(r.args) if r.is_case else None
+        if key is None:
+            unpriced.append(r.name)
+            continue
+        delta, _s3, bags, _seed, params = key
+        copied = bool(index) and R.find_donor(r, index) is not None
+        same = [k for k in kinds if k[1] == bags and k[2] == params]
+        if not same:
+            unpriced.append(r.name)
+            continue
+        near = min(same, key=lambda k: (abs(k[0] - delta), k[0]))
+        cs = kinds[near]
+        rows.append(dict(name=r.name, delta_deg=delta, bags=bags, from_delta=None if near[0] == delta else near[0],
+                         n_measured=len(cs), copied=copied,
+                         wall_s=sum(c["wall_s"] for c in cs) / len(cs),
+                         floor_s=sum(shear_floor(c, inertial_max)[1] for c in cs) / len(cs)))
+    run_rows = [x for x in rows if not x["copied"]]
+    meas = sum(x["wall_s"] for x in run_rows)
+    floor = sum(x["floor_s"] for x in run_rows)
+    return dict(rows=rows, n_runs=len(runs), n_priced=len(rows), n_copied=len(rows) - len(run_rows),
+                measured_s=meas, floor_s=floor, measured_on_cores_s=meas / cores, floor_on_cores_s=floor / cores,
+                all_measured_on_cores_s=sum(x["wall_s"] for x in rows) / cores,
+                all_floor_on_cores_s=sum(x["floor_s"] for x in rows) / cores,
+                cores=cores, unpriced=unpriced, inertial_max=inertial_max)
+
+
+def project_markdown(p, label):
+    """The projection as markdown lines: one row per kind of run, then the totals."""
+    groups = {}
+    for x in p["rows"]:
+        g = groups.setdefault((x["bags"] == 0, x["delta_deg"], x["from_delta"]), dict(n=0, copied=0, wall=x["wall_s"],
+                                                                      floor=x["floor_s"], m=x["n_measured"]))
+        g["n"] += 1
+        g["copied"] += x["copied"]
+    L = [f"Projection of {label} from the measured cases (mean per kind; same δ, bags and parameters):", "",
+         "| case kind | runs | of which copied | priced from | measured cases | wall per run (s) | floor per run (s) |",
+         "|---|---|---|---|---|---|---|"]
+    for (calib, d, fr), g in sorted(groups.items(), key=lambda kv: (kv[0][0], kv[0][1])):
+        kind = "calibration (no bags)" if calib else f"δ = {d:g}°"
+        L.append(f"| {kind} | {g['n']} | {g['copied']} | {'its own' if fr is None else f'δ = {fr:g}°'} | "
+                 f"{g['m']} | {g['wall']:.0f} | {g['floor']:.0f} |")
+    c = p["cores"]
+    L += ["", f"{p['n_runs']} runs, {p['n_priced']} priced: on {c} cores, all of them "
+          f"{p['all_measured_on_cores_s'] / 3600:.1f} h as measured, {p['all_floor_on_cores_s'] / 3600:.1f} h at "
+          f"the floor (I = {p['inertial_max']:g}); without the {p['n_copied']} the runner copies, "
+          f"{p['measured_on_cores_s'] / 3600:.1f} h as measured, {p['floor_on_cores_s'] / 3600:.1f} h at the floor."]
+    if p["unpriced"]:
+        L.append(f"Not priced (no measured case of their bags and parameters): {', '.join(p['unpriced'])}.")
+    return L
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python3 -m analysis.cost", description=__doc__.split("\n\n")[0])
     ap.add_argument("root", help="a folder holding case folders (searched recursively)")
     ap.add_argument("--inertial-max", type=float, default=1e-3, help="quasi-static limit of I (default 1e-3)")
     ap.add_argument("--cores", type=int, default=2, help="cases run side by side (default 2)")
     ap.add_argument("--doc", default=None, help="also write the table as a markdown page (e.g. docs/cost.md)")
+    ap.add_argument("--study", default=None, help="also price every run of this study of bagmodel/studies.toml "
+                    "from the measured cases (e.g. matrix)")
+    ap.add_argument("--preset", default=None, help="the study's preset (default: the study's own)")
+    ap.add_argument("--seeds", type=int, default=None, help="the study's seeds 1..N (default: the study's)")
+    ap.add_argument("--results", default="results", help="results folder whose finished runs the runner would "
+                    "copy (default results)")
     args = ap.parse_args(argv)
     if not os.path.isdir(args.root):
         print(f"cost.py: error: {args.root!r} is not a folder", file=sys.stderr)
@@ -120,6 +211,19 @@ def main(argv=None):
         print(f"cost.py: error: no finished case with phase timings below {args.root!r}", file=sys.stderr)
         return 1
     lines = markdown(cases, args.inertial_max, args.cores)
+    if args.study:
+        from bagmodel import studies
+        try:
+            st = studies.get(args.study)
+            runs = studies.expand(st, args.preset, args.results, None, None, args.seeds)
+        except ValueError as exc:
+            print(f"cost.py: error: {exc}", file=sys.stderr)
+            return 2
+        preset = args.preset or st.preset
+        seeds = f" --seeds {args.seeds}" if args.seeds else ""
+        lines += [""] + project_markdown(
+            project(cases, runs, args.inertial_max, args.cores, reuse_from=args.results),
+            f"`study run {args.study} --preset {preset}{seeds}`")
     print("\n".join(lines))
     if args.doc:
         from bagmodel.records import atomic_write_text, git_revision
