@@ -365,6 +365,10 @@ def report_markdown(study, figures=None, figure_errors=None):
          f"(every run with a summary, failed ones included)",
          f"- time step dt: {', '.join(f'{x:.3g} s' for x in dts) or '–'}; bodies per case: "
          f"{', '.join(str(x) for x in nb) or '–'}"]
+    copied = [c for c in r.complete() if c.get("reused_from", None)]
+    if copied:
+        L.append(f"- copied from another study's identical run (same case and parameters; their wall time "
+                 f"above was spent there): {len(copied)} cases")
     revs = sorted({str(c.get("git_rev", "?")) for c in r.complete()})
     if revs:
         L.append(f"- simulation git rev(s): {', '.join('`%s`' % x[:12] for x in revs)}")

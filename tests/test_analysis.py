@@ -203,6 +203,7 @@ def test_report_and_contract_keys(smoke_run):
     out = os.path.join(smoke_run, "analysis")
     text = open(os.path.join(out, "report.md")).read()
     assert "## Envelopes and theory per inclination" in text and "| 45 |" in text
+    assert "copied from another study" not in text            # no fixture summary names a donor
     data = _strict_json(os.path.join(out, "envelopes.json"))
     assert data["preset"] == "smoke"
     for key in ("0", "45"):
@@ -212,6 +213,22 @@ def test_report_and_contract_keys(smoke_run):
         assert entry["c_kPa"] is not None and entry["cT_eq14_kPa"] is not None
     assert data["deltas"]["0"]["lambda"] == 1.0
     assert data["deltas"]["30"]["c_kPa"] is None          # no d30 fixtures: null, not NaN
+
+
+def test_report_counts_the_cases_copied_from_another_study(tmp_path):
+    root = str(tmp_path / "smoke")
+    shutil.copytree(SMOKE, root)
+    folder = sorted(d for d in os.listdir(root) if d.startswith("d0_"))[0]
+    path = os.path.join(root, folder, "summary.json")
+    with open(path) as fh:
+        s = json.load(fh)
+    s["reused_from"] = "accuracy/ref/" + folder
+    with open(path, "w") as fh:
+        json.dump(s, fh)
+    assert run.main([root, "--no-figures"]) == 0
+    text = open(os.path.join(root, "analysis", "report.md")).read()
+    assert "- copied from another study's identical run (same case and parameters; their wall time above " \
+           "was spent there): 1 cases" in text
 
 
 def test_synthetic_report_values(synthetic, tmp_path):
