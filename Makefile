@@ -15,8 +15,9 @@ JOBS    ?= 2
 # empty: the study's own lists (bagmodel/studies.toml); e.g. DELTAS="0 45" to run part of one
 DELTAS  ?=
 SIGMA3S ?=
-# extra flags for the study runner: RUNFLAGS=--dry-run (what would run, be copied, be
-# skipped) or RUNFLAGS=--no-reuse (run a case even if another study finished it)
+# extra flags for the study runner: RUNFLAGS=--no-reuse (run a case even if an identical
+# run is finished elsewhere), or, with make matrix or calibration only (the targets that
+# do not analyse afterwards), RUNFLAGS=--dry-run (what would run, be copied, be skipped)
 RUNFLAGS ?=
 DEB_PKGS := yade python3-numpy python3-scipy python3-matplotlib python3-pytest \
             python3-nbclient python3-ipykernel python3-nbformat python3-pytest-xdist

@@ -287,8 +287,9 @@ def paired(metrics, ref=None, study=None):
     """Paired differences knob − reference over the seeds both have, by the (knob, seed) the study
     declares: a knob's setting at seed N is paired with the reference's at seed N (same packing and
     consolidated state), e.g. rate_x2_seed_2 with seed_2 and rate_x2 with ref.  dict knob -> dict(n, seeds,
-    d_c_kPa {δ: mean}, d_c_sd_kPa {δ: sd}, d_c_n {δ: seeds averaged}, d_lambda30, d_lambda30_sd,
-    d_lambda30_n, d_strength_pct, d_strength_sd_pct, cost_ratio); each mean is over the seeds
+    d_c_kPa {δ: mean}, d_c_sd_kPa {δ: sd}, d_c_n {δ: seeds averaged}, d_c_ci95_kPa {δ: [low, high]
+    or None}, d_lambda30, d_lambda30_sd, d_lambda30_n, d_lambda30_ci95, d_strength_pct,
+    d_strength_sd_pct, cost_ratio); the intervals are :func:`paired_interval`; each mean is over the seeds
     that measured that quantity; sd is the sample std of the paired differences (None with one)."""
     ref = _ref(ref, study)
     refs = {}
@@ -337,7 +338,7 @@ def paired_interval(diffs, level=0.95):
     (Below 30 seeds the t-interval keeps its coverage and the bootstrap does not:
     analysis/uncertainty.py.)"""
     from scipy import stats as st
-    v = np.asarray([x for x in diffs if x is not None], float)
+    v = np.asarray([x for x in diffs if x is not None and math.isfinite(x)], float)
     if v.size < 2:
         return None
     half = float(st.t.ppf(0.5 + level / 2, v.size - 1) * v.std(ddof=1) / math.sqrt(v.size))

@@ -38,7 +38,7 @@ def case_costs(root):
     """One dict per finished case below ``root``: name (path relative to root), wall_s,
     phase_wall_s, phase_steps, shear_ms_per_step (wall), engine_ms_per_step (shear phase,
     YADE execTime), inertial_number (at failure), n_bodies.  Cases without phase timings
-    (run before they were recorded) are skipped."""
+    (run before they were recorded) and copies of another run (``reused_from``) are skipped."""
     out = []
     for folder, _dirs, files in sorted(os.walk(root)):
         if "summary.json" not in files:
@@ -49,8 +49,8 @@ def case_costs(root):
         except (OSError, ValueError):
             continue
         pw, ps = s.get("phase_wall_s"), s.get("phase_steps")
-        if s.get("status") != "complete" or not pw or not ps or not ps.get("shear"):
-            continue
+        if s.get("status") != "complete" or not pw or not ps or not ps.get("shear") or s.get("reused_from"):
+            continue                   # a copy's time was spent by its donor (counted where it lies)
         out.append(dict(name=os.path.relpath(folder, root), wall_s=float(s.get("wall_s") or math.nan),
                         phase_wall_s={k: float(pw.get(k, 0.0)) for k in PHASES},
                         phase_steps={k: int(ps.get(k, 0)) for k in PHASES},
@@ -59,7 +59,7 @@ def case_costs(root):
                         inertial_number=float(s.get("inertial_number") or math.nan),
                         n_bodies=int(s.get("n_bodies") or 0),
                         delta_deg=s.get("delta_deg"), sigma3_kPa=s.get("sigma3_kPa"), n_bags=s.get("n_bags"),
-                        parameters=s.get("parameters"), reused=bool(s.get("reused_from"))))
+                        parameters=s.get("parameters")))
     return out
 
 
@@ -117,72 +117,88 @@ def _kind_key(delta, bags, parameters):
     return (k[0], k[2], k[4])                      # δ, bags, parameters
 
 
+def _overrides(args):
+    """The --set values of a run's command line, as one label."""
+    return ", ".join(args[i + 1] for i, a in enumerate(args) if a == "--set" and i + 1 < len(args))
+
+
 def project(cases, runs, inertial_max=1e-3, cores=2, reuse_from=None):
     """The study ``runs`` (bagmodel.studies.Run) priced from measured ``cases`` (case_costs).
 
     Each run of a biaxial case gets the mean wall time and floor (:func:`shear_floor`) of
-    the measured cases with its δ, bags and parameters (a copied case, ``reused``, is not
-    a measurement); failing that, those of the nearest measured δ with its bags and
-    parameters (``from_delta`` names it).  With ``reuse_from`` (a results folder), runs
-    the runner would copy are counted apart.  Returns dict(rows, n_runs, n_priced,
-    n_copied, measured_s, floor_s, measured_on_cores_s, floor_on_cores_s, cores, unpriced)."""
+    the measured cases with its δ, bags and parameters; failing that, those of the nearest
+    measured δ with its bags and parameters (``from_delta`` names it).  A run already
+    finished is ``finished``; with ``reuse_from`` (a results folder), a run the runner
+    would copy is ``copied``; the rest are still to run.  Returns dict(rows, n_runs,
+    n_priced, n_finished, n_copied, n_to_run, to_run_s, to_run_floor_s, all_s, all_floor_s
+    (the latter four on ``cores``), cores, unpriced {name: reason}, inertial_max)."""
     from yade_scripts import reuse as R
     kinds = {}
     for c in cases:
-        if c["reused"] or c["parameters"] is None or c["delta_deg"] is None:
-            continue
-        kinds.setdefault(_kind_key(c["delta_deg"], c["n_bags"], c["parameters"]), []).append(c)
+        try:
+            kinds.setdefault(_kind_key(c["delta_deg"], c["n_bags"], c["parameters"]), []).append(c)
+        except (TypeError, ValueError, AttributeError, KeyError):
+            continue                           # a summary without its case or parameters
     index = R.donors(reuse_from) if reuse_from else {}
-    rows, unpriced = [], []
+    rows, unpriced = [], {}
     for r in runs:
-        key = R.run_key(r.args) if r.is_case else None
+        if not r.is_case:
+            unpriced[r.name] = "not a biaxial case"
+            continue
+        key = R.run_key(r.args)
         if key is None:
-            unpriced.append(r.name)
+            unpriced[r.name] = "its arguments are not a plain case (extra flags, or bad input)"
             continue
         delta, _s3, bags, _seed, params = key
-        copied = bool(index) and R.find_donor(r, index) is not None
         same = [k for k in kinds if k[1] == bags and k[2] == params]
         if not same:
-            unpriced.append(r.name)
+            unpriced[r.name] = "no measured case with its bags and parameters"
             continue
         near = min(same, key=lambda k: (abs(k[0] - delta), k[0]))
         cs = kinds[near]
-        rows.append(dict(name=r.name, delta_deg=delta, bags=bags, from_delta=None if near[0] == delta else near[0],
-                         n_measured=len(cs), copied=copied,
+        finished = os.path.exists(r.done_path)
+        copied = not finished and bool(index) and R.find_donor(r, index) is not None
+        rows.append(dict(name=r.name, delta_deg=delta, bags=bags, overrides=_overrides(r.args),
+                         from_delta=None if near[0] == delta else near[0], n_measured=len(cs),
+                         finished=finished, copied=copied,
                          wall_s=sum(c["wall_s"] for c in cs) / len(cs),
                          floor_s=sum(shear_floor(c, inertial_max)[1] for c in cs) / len(cs)))
-    run_rows = [x for x in rows if not x["copied"]]
-    meas = sum(x["wall_s"] for x in run_rows)
-    floor = sum(x["floor_s"] for x in run_rows)
-    return dict(rows=rows, n_runs=len(runs), n_priced=len(rows), n_copied=len(rows) - len(run_rows),
-                measured_s=meas, floor_s=floor, measured_on_cores_s=meas / cores, floor_on_cores_s=floor / cores,
-                all_measured_on_cores_s=sum(x["wall_s"] for x in rows) / cores,
-                all_floor_on_cores_s=sum(x["floor_s"] for x in rows) / cores,
+    todo = [x for x in rows if not (x["finished"] or x["copied"])]
+    return dict(rows=rows, n_runs=len(runs), n_priced=len(rows), n_finished=sum(x["finished"] for x in rows),
+                n_copied=sum(x["copied"] for x in rows), n_to_run=len(todo),
+                to_run_s=sum(x["wall_s"] for x in todo) / cores, to_run_floor_s=sum(x["floor_s"] for x in todo) / cores,
+                all_s=sum(x["wall_s"] for x in rows) / cores, all_floor_s=sum(x["floor_s"] for x in rows) / cores,
                 cores=cores, unpriced=unpriced, inertial_max=inertial_max)
 
 
 def project_markdown(p, label):
-    """The projection as markdown lines: one row per kind of run, then the totals."""
+    """The projection as markdown lines: one row per kind of run (δ or calibration, with its
+    overrides), then the totals."""
     groups = {}
     for x in p["rows"]:
-        g = groups.setdefault((x["bags"] == 0, x["delta_deg"], x["from_delta"]), dict(n=0, copied=0, wall=x["wall_s"],
-                                                                      floor=x["floor_s"], m=x["n_measured"]))
+        g = groups.setdefault((x["bags"] == 0, x["delta_deg"], x["overrides"], x["from_delta"]),
+                              dict(n=0, finished=0, copied=0, wall=x["wall_s"], floor=x["floor_s"],
+                                   m=x["n_measured"]))
         g["n"] += 1
+        g["finished"] += x["finished"]
         g["copied"] += x["copied"]
-    L = [f"Projection of {label} from the measured cases (mean per kind; same δ, bags and parameters):", "",
-         "| case kind | runs | of which copied | priced from | measured cases | wall per run (s) | floor per run (s) |",
-         "|---|---|---|---|---|---|---|"]
-    for (calib, d, fr), g in sorted(groups.items(), key=lambda kv: (kv[0][0], kv[0][1])):
-        kind = "calibration (no bags)" if calib else f"δ = {d:g}°"
-        L.append(f"| {kind} | {g['n']} | {g['copied']} | {'its own' if fr is None else f'δ = {fr:g}°'} | "
-                 f"{g['m']} | {g['wall']:.0f} | {g['floor']:.0f} |")
+    L = [f"Projection of {label} from the measured cases (mean per kind: same δ, bags and parameters):", "",
+         "| case kind | runs | finished | to copy | priced from | measured cases | wall per run (s) "
+         "| floor per run (s) |",
+         "|---|---|---|---|---|---|---|---|"]
+    for (calib, d, ov, fr), g in sorted(groups.items(), key=lambda kv: (kv[0][2], kv[0][0], kv[0][1])):
+        kind = ("calibration (no bags)" if calib else f"δ = {d:g}°") + (f", {ov}" if ov else "")
+        L.append(f"| {kind} | {g['n']} | {g['finished']} | {g['copied']} | "
+                 f"{'its own' if fr is None else f'δ = {fr:g}°'} | {g['m']} | {g['wall']:.0f} | {g['floor']:.0f} |")
     c = p["cores"]
-    L += ["", f"{p['n_runs']} runs, {p['n_priced']} priced: on {c} cores, all of them "
-          f"{p['all_measured_on_cores_s'] / 3600:.1f} h as measured, {p['all_floor_on_cores_s'] / 3600:.1f} h at "
-          f"the floor (I = {p['inertial_max']:g}); without the {p['n_copied']} the runner copies, "
-          f"{p['measured_on_cores_s'] / 3600:.1f} h as measured, {p['floor_on_cores_s'] / 3600:.1f} h at the floor."]
+    L += ["", f"{p['n_priced']} of {p['n_runs']} runs priced. On {c} cores the {p['n_priced']} take "
+          f"{p['all_s'] / 3600:.1f} h as measured, {p['all_floor_s'] / 3600:.1f} h at the floor "
+          f"(I = {p['inertial_max']:g}). Of them {p['n_finished']} are finished and {p['n_copied']} would be "
+          f"copied; the {p['n_to_run']} still to run take {p['to_run_s'] / 3600:.1f} h as measured, "
+          f"{p['to_run_floor_s'] / 3600:.1f} h at the floor."]
     if p["unpriced"]:
-        L.append(f"Not priced (no measured case of their bags and parameters): {', '.join(p['unpriced'])}.")
+        L.append(f"Not priced ({len(p['unpriced'])}): " + "; ".join(f"{k} ({v})" for k, v in p["unpriced"].items())
+                 + ". The totals leave them out.")
     return L
 
 

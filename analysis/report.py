@@ -367,8 +367,9 @@ def report_markdown(study, figures=None, figure_errors=None):
          f"{', '.join(str(x) for x in nb) or '–'}"]
     copied = [c for c in r.complete() if c.get("reused_from", None)]
     if copied:
-        L.append(f"- copied from another study's identical run (same case and parameters; their wall time "
-                 f"above was spent there): {len(copied)} cases")
+        L.append(f"- copied from an identical earlier run (same case, parameters and mechanics; `reused_from` "
+                 f"in their summary.json; their wall time above was spent there): {len(copied)} of the "
+                 f"{len(r.complete())} complete cases")
     revs = sorted({str(c.get("git_rev", "?")) for c in r.complete()})
     if revs:
         L.append(f"- simulation git rev(s): {', '.join('`%s`' % x[:12] for x in revs)}")

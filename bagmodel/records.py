@@ -87,6 +87,39 @@ def read_csv(path):
     return out
 
 
+# The files that decide a run's mechanics and its failure point: change any of them and
+# a finished run no longer stands for a new one (yade_scripts/reuse.py).  The driver
+# (run_case.py, biaxial.py: arguments, checkpoints, output files) and the studies are not
+# among them.
+MECHANICS_SOURCES = (
+    "bagmodel/bag_stress.py", "bagmodel/contacts.py", "bagmodel/control.py", "bagmodel/geometry.py",
+    "bagmodel/links.py", "bagmodel/parameters.py", "bagmodel/presets.toml", "bagmodel/series.py",
+    "bagmodel/strength.py", "bagmodel/yade_adapter.py",
+    "yade_scripts/build.py", "yade_scripts/checks.py", "yade_scripts/prepare.py", "yade_scripts/scene.py",
+    "yade_scripts/shear.py")
+
+
+def code_hash(rev=None):
+    """sha256 (hex) of MECHANICS_SOURCES: their contents in the working tree, or at git
+    revision ``rev``; None when a file cannot be read (outside git, unknown revision)."""
+    import hashlib
+    h = hashlib.sha256()
+    for path in MECHANICS_SOURCES:
+        try:
+            if rev is None:
+                with open(os.path.join(REPO, path), "rb") as fh:
+                    data = fh.read()
+            else:
+                p = subprocess.run(["git", "-C", REPO, "show", f"{rev}:{path}"], capture_output=True, timeout=10)
+                if p.returncode != 0:
+                    return None
+                data = p.stdout
+        except (OSError, subprocess.SubprocessError):
+            return None
+        h.update(path.encode() + b"\0" + str(len(data)).encode() + b"\0" + data)
+    return h.hexdigest()
+
+
 def git_revision():
     """(revision, dirty) of the project checkout; ('unknown', None) outside git."""
     try:

@@ -298,3 +298,36 @@ def test_paired_interval_is_the_t_interval_of_the_mean_difference():
                                               ([-9.0, 9.0], "unresolved"), (None, None)])
 def test_resolution_against_a_tolerance(interval, verdict):
     assert A.resolution(interval, 8.0) == verdict
+
+
+def test_paired_table_gives_each_knobs_interval_and_its_resolution(study):
+    """rate_x2 at 3 seeds with c(0°) differences −3, −1, −2 kPa (mean −2, sd 1) and c(45°)
+    differences −20, −22, −18, against ±4.2 kPa (10 % of the reference's mean c(0°), 42):
+    the c(0°) mean is well within, but its interval [−4.48, +0.48] crosses −4.2, so three
+    seeds leave it unresolved; the c(45°) interval [−24.97, −15.03] lies wholly beyond;
+    λ(30°) differs by exactly 0 at every seed: inside."""
+    from analysis.accuracy_report import markdown
+    T = {0: 10000.0, 30: 5000.0, 45: 2000.0}
+    write_setting(study, "rate_x2", {0: 37.0, 30: 14.0, 45: -19.0}, T, steps=500, rate=0.5)
+    write_setting(study, "seed_2", {0: 42.0, 30: 15.0, 45: 3.0}, T, steps=1000)
+    write_setting(study, "rate_x2_seed_2", {0: 41.0, 30: 15.0, 45: -19.0}, T, steps=500, rate=0.5)
+    write_setting(study, "seed_3", {0: 44.0, 30: 15.0, 45: 0.0}, T, steps=1000)
+    write_setting(study, "rate_x2_seed_3", {0: 42.0, 30: 15.0, 45: -18.0}, T, steps=500, rate=0.5)
+    settings = A.load_settings(study)
+    lend = {k: settings["ref"] for k in settings}
+    m = A.compare({k: A.setting_metrics(rs, lend[k]) for k, rs in settings.items()})
+    p = A.paired(m)["rate_x2"]
+    half = 4.302652729911275 * 1.0 / math.sqrt(3)
+    assert p["d_c_ci95_kPa"][0.0] == pytest.approx([-2 - half, -2 + half], rel=1e-9)
+    assert p["d_c_ci95_kPa"][45.0] == pytest.approx([-20 - 2 * half, -20 + 2 * half], rel=1e-9)
+    tol = 0.1 * A.reference_c0(m)                              # mean c(0°) of ref, seeds 2 and 3: 42
+    assert tol == pytest.approx(4.2)
+    chosen, verdicts = A.choose(m)
+    text = markdown(m, A.seed_spread(m), A.rate_convergence(m), chosen, verdicts)
+    row = [ln for ln in text.splitlines() if ln.startswith("| rate_x2 | 1, 2, 3 |")]
+    assert len(row) == 1, text
+    cells = [c.strip() for c in row[0].strip("|").split("|")]
+    assert cells[7] == f"[{-2 - half:+.1f}, {-2 + half:+.1f}]" and cells[8] == f"[{-20 - 2 * half:+.1f}, {-20 + 2 * half:+.1f}]"
+    assert cells[10] == "unresolved, outside, inside", cells
+    assert A.resolution(p["d_c_ci95_kPa"][0.0], tol) == "unresolved"
+    assert A.resolution(p["d_c_ci95_kPa"][0.0], 4.5) == "inside"

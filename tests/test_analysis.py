@@ -203,7 +203,7 @@ def test_report_and_contract_keys(smoke_run):
     out = os.path.join(smoke_run, "analysis")
     text = open(os.path.join(out, "report.md")).read()
     assert "## Envelopes and theory per inclination" in text and "| 45 |" in text
-    assert "copied from another study" not in text            # no fixture summary names a donor
+    assert "copied from an identical earlier run" not in text     # no fixture summary names a donor
     data = _strict_json(os.path.join(out, "envelopes.json"))
     assert data["preset"] == "smoke"
     for key in ("0", "45"):
@@ -227,8 +227,9 @@ def test_report_counts_the_cases_copied_from_another_study(tmp_path):
         json.dump(s, fh)
     assert run.main([root, "--no-figures"]) == 0
     text = open(os.path.join(root, "analysis", "report.md")).read()
-    assert "- copied from another study's identical run (same case and parameters; their wall time above " \
-           "was spent there): 1 cases" in text
+    n = len([d for d in os.listdir(root) if os.path.isfile(os.path.join(root, d, "summary.json"))])
+    assert "- copied from an identical earlier run (same case, parameters and mechanics; `reused_from` in their " \
+           f"summary.json; their wall time above was spent there): 1 of the {n} complete cases" in text
 
 
 def test_synthetic_report_values(synthetic, tmp_path):

@@ -54,7 +54,9 @@ def measured(folder, delta, bags, wall, sigma3=100.0, seed=1, preset="tiny", **k
 def test_projection_prices_every_run_from_its_kind_and_counts_copies_apart(tmp_path):
     """demo with tiny: δ 0 and 45 × 3 σ3 + 3 calibrations.  Measured: one calibration
     (100 s) and δ = 0° at two σ3 (200 and 400 s, mean 300); δ = 45° has no measurement and
-    is priced from δ = 0°.  One calibration is finished elsewhere and would be copied."""
+    is priced from δ = 0°.  One calibration is finished elsewhere and would be copied, one
+    δ = 0° case is finished already; a copy and a run with other parameters are no
+    measurement of this kind."""
     from bagmodel import studies
     m = tmp_path / "measured"
     measured(str(m / "calib_s100"), 0.0, 0, 100.0)
@@ -63,17 +65,49 @@ def test_projection_prices_every_run_from_its_kind_and_counts_copies_apart(tmp_p
     measured(str(m / "copy"), 0.0, 3, 9999.0, reused_from="x")          # a copy is no measurement
     measured(str(m / "other"), 45.0, 3, 9999.0, preset="smoke")           # other parameters
     res = tmp_path / "res"
-    measured(str(res / "elsewhere" / "calib_s200"), 0.0, 0, 50.0, sigma3=200.0)   # a donor
+    measured(str(res / "elsewhere" / "calib_s200"), 0.0, 0, 50.0, sigma3=200.0,
+             code_sha256=__import__("bagmodel.records", fromlist=["x"]).code_hash())    # a donor
+    measured(str(res / "tiny" / "d0_s300_seed1"), 0.0, 3, 1.0, sigma3=300.0)           # finished
     runs = studies.expand(studies.get("demo"), "tiny", str(res), None, None, 1)
     p = cost.project(cost.case_costs(str(m)), runs, 1e-3, cores=2, reuse_from=str(res))
-    assert p["n_runs"] == 9 and p["n_priced"] == 9 and p["n_copied"] == 1 and not p["unpriced"]
+    assert p["n_runs"] == 9 and p["n_priced"] == 9 and p["n_copied"] == 1 and p["n_finished"] == 1
+    assert p["n_to_run"] == 7 and not p["unpriced"]
     by = {r["name"]: r for r in p["rows"]}
     assert by["d45_s300_seed1"]["from_delta"] == 0.0 and by["d45_s300_seed1"]["wall_s"] == pytest.approx(300.0)
     assert by["d0_s100_seed1"]["from_delta"] is None and by["d0_s100_seed1"]["n_measured"] == 2
     assert by["calib_s200_seed1"]["copied"] and by["calib_s200_seed1"]["wall_s"] == pytest.approx(100.0)
-    assert p["all_measured_on_cores_s"] == pytest.approx((6 * 300.0 + 3 * 100.0) / 2)
-    assert p["measured_on_cores_s"] == pytest.approx((6 * 300.0 + 2 * 100.0) / 2)
+    assert by["d0_s300_seed1"]["finished"] and not by["d0_s300_seed1"]["copied"]
+    assert p["all_s"] == pytest.approx((6 * 300.0 + 3 * 100.0) / 2)
+    assert p["to_run_s"] == pytest.approx((5 * 300.0 + 2 * 100.0) / 2)
     # floor: I = 5e-4, half the 80 s of shear plus 20 s of preparation, per case: 60 s
-    assert p["floor_on_cores_s"] == pytest.approx(8 * 60.0 / 2)
+    assert p["to_run_floor_s"] == pytest.approx(7 * 60.0 / 2)
     text = "\n".join(cost.project_markdown(p, "demo"))
-    assert "| δ = 45° | 3 | 0 | δ = 0° | 2 | 300 | 60 |" in text and "| calibration (no bags) | 3 | 1 |" in text
+    assert "| δ = 45° | 3 | 0 | 0 | δ = 0° | 2 | 300 | 60 |" in text
+    assert "| calibration (no bags) | 3 | 0 | 1 | its own | 1 | 100 | 60 |" in text
+    assert "| δ = 0° | 3 | 1 | 0 | its own | 2 | 300 | 60 |" in text
+
+
+def test_projection_keeps_parameter_sets_apart_and_says_why_a_run_is_unpriced(tmp_path):
+    """The accuracy map: the reference and each knob are kinds of their own; runs of a knob
+    nobody measured, and the link comparison, are unpriced, with their reason."""
+    from bagmodel import studies
+    m = tmp_path / "measured"
+    measured(str(m / "ref_d0"), 0.0, 3, 300.0, preset="fast")
+    measured(str(m / "ref_calib"), 0.0, 0, 100.0, preset="fast")
+    from bagmodel.parameters import load_preset
+    fast2 = json.loads(json.dumps(load_preset("fast", overrides={"axial_strain_rate_per_s": 0.8}).as_dict(),
+                                  default=str))
+    write(str(m / "x2_d0"), wall_s=150.0, delta_deg=0.0, sigma3_kPa=100.0, n_bags=3, seed=1, parameters=fast2)
+    runs = studies.expand(studies.get("accuracy"), "fast", str(tmp_path / "res"), None, None, None)
+    p = cost.project(cost.case_costs(str(m)), runs, 1e-3, cores=1)
+    by = {r["name"]: r for r in p["rows"]}
+    assert by["ref/d0_s100"]["wall_s"] == pytest.approx(300.0)
+    assert by["rate_x2/d0_s100"]["wall_s"] == pytest.approx(150.0)
+    assert by["rate_x2/d45_s100"]["from_delta"] == 0.0 and by["rate_x2/d45_s100"]["wall_s"] == pytest.approx(150.0)
+    assert by["ref/d30_s100"]["wall_s"] == pytest.approx(300.0)
+    assert p["unpriced"]["link_backend"] == "not a biaxial case"
+    assert p["unpriced"]["size_1.0/d0_s100"] == "no measured case with its bags and parameters"
+    assert "rate_x2/calib_s100" in p["unpriced"]
+    text = "\n".join(cost.project_markdown(p, "accuracy"))
+    assert "| δ = 0°, axial_strain_rate_per_s=0.8 | 3 | 0 | 0 | its own | 1 | 150 |" in text
+    assert f"Not priced ({len(p['unpriced'])}): " in text

@@ -398,52 +398,109 @@ def test_make_targets_pass_seeds_to_the_runner():
     assert "folder --delta 30 --sigma3 100 --bags 3 --seed 2" in dry("case", "DELTA=30", "SIGMA3=100", "SEED=2")
 
 
-def write_donor(folder, preset="tiny", delta=0.0, sigma3=100.0, bags=0, seed=1, overrides=None, status="complete"):
-    """A finished run's folder as biaxial.py leaves it: summary.json naming its case and
-    parameters, beside a series.csv."""
+def write_donor(folder, preset="tiny", delta=0.0, sigma3=100.0, bags=0, seed=1, overrides=None, status="complete",
+                **extra):
+    """A finished run's folder as biaxial.py leaves it: summary.json naming its case, its
+    parameters and the hash of the mechanics it ran (today's, unless ``extra`` says
+    otherwise), beside a series.csv, a stdout.log and a vtk/ folder."""
     from bagmodel.parameters import load_preset
+    from bagmodel.records import code_hash
     os.makedirs(folder, exist_ok=True)
     with open(os.path.join(folder, "series.csv"), "w") as fh:
         fh.write("step,eps1\n0,0.0\n")
+    with open(os.path.join(folder, "stdout.log"), "w") as fh:
+        fh.write("the donor's own log\n")
     os.makedirs(os.path.join(folder, "vtk"), exist_ok=True)
     params = json.loads(json.dumps(load_preset(preset, overrides=overrides).as_dict(), default=str))
     params["numerics"]["description"] = "an older wording"       # not physics: still the same case
+    summary = dict(status=status, strength_kPa=123.4, failure="peak", delta_deg=delta, sigma3_kPa=sigma3,
+                   n_bags=bags, seed=seed, preset=preset, parameters=params, git_rev="abcdef1234",
+                   git_dirty=True, code_sha256=code_hash(),
+                   checkpoint_records=params["numerics"]["checkpoint_every_records"])
+    summary.update(extra)
     with open(os.path.join(folder, "summary.json"), "w") as fh:
-        json.dump(dict(status=status, strength_kPa=123.4, failure="peak", delta_deg=delta, sigma3_kPa=sigma3,
-                       n_bags=bags, seed=seed, preset=preset, parameters=params, git_rev="abc"), fh)
+        json.dump(summary, fh)
 
 
 def test_a_case_finished_in_another_study_is_copied_not_run(stub):
     """The accuracy map's reference is the matrix's case at the same σ3 and seed: the
     runner copies it (summary gains reused_from, keeps the donor's git_rev) instead of
-    running it; a run with other parameters, seed or status is no donor; --no-reuse runs it."""
+    running it.  No donor: other parameters, seed, status or mechanics, an unsafe time
+    step, another checkpoint interval.  --no-reuse runs it."""
     res = stub["res"]
-    write_donor(os.path.join(res, "accuracy", "ref", "calib_s100"))                      # the same case
-    write_donor(os.path.join(res, "accuracy", "stiff", "calib_s200"), sigma3=200.0,
-                overrides={"stiffness_scale": 1.0})                                       # other parameters
-    write_donor(os.path.join(res, "accuracy", "seed_2", "calib_s300"), sigma3=300.0, seed=2)   # other seed
-    write_donor(os.path.join(res, "old", "calib_s300"), sigma3=300.0, status="blowup")       # not complete
+    acc = os.path.join(res, "accuracy")
+    write_donor(os.path.join(acc, "ref", "calib_s100"))                                  # the same case
+    write_donor(os.path.join(acc, "stiff", "calib_s200"), sigma3=200.0, overrides={"stiffness_scale": 1.0})
+    write_donor(os.path.join(acc, "seed_2", "calib_s300"), sigma3=300.0, seed=2)
+    write_donor(os.path.join(acc, "old", "calib_s300"), sigma3=300.0, status="blowup")
+    write_donor(os.path.join(acc, "mech", "calib_s300"), sigma3=300.0, code_sha256="0" * 64)  # other mechanics
+    write_donor(os.path.join(acc, "unsafe", "calib_s300"), sigma3=300.0, allow_unsafe_dt=True)
+    write_donor(os.path.join(acc, "ckpt", "calib_s300"), sigma3=300.0, checkpoint_records=1)
+    write_donor(os.path.join(acc, "dirty", "calib_s300"), sigma3=300.0, code_sha256=None)  # older, dirty tree
     p = runner(stub, "calibration", "--preset", "tiny", "--seeds", "1")
     assert p.returncode == 0, p.stdout + p.stderr
     lines = p.stdout.splitlines()
-    assert lines[0] == "[1/3] calib_s100_seed1 reused from accuracy/ref/calib_s100 (same case and parameters): " \
-                       "strength 123.4 kPa, peak", lines
+    assert lines[0] == "[1/3] calib_s100_seed1 copied from accuracy/ref/calib_s100 (same case, parameters and " \
+                       "mechanics, git abcdef12): strength 123.4 kPa, peak", lines
     folder = os.path.join(res, "tiny", "calib_s100_seed1")
     with open(os.path.join(folder, "summary.json")) as fh:
         s = json.load(fh)
-    assert s["reused_from"] == "accuracy/ref/calib_s100" and s["git_rev"] == "abc"
+    assert s["reused_from"] == "accuracy/ref/calib_s100" and s["git_rev"] == "abcdef1234"
     assert os.path.exists(os.path.join(folder, "series.csv")) and not os.path.exists(os.path.join(folder, "vtk"))
-    assert not os.path.exists(os.path.join(folder, "stdout.log"))       # nothing ran there
+    assert not os.path.exists(os.path.join(folder, "stub.pid"))          # nothing ran there
+    assert not [f for f in os.listdir(os.path.join(res, "tiny")) if f.startswith(".")]   # no copy left over
     for n in ("calib_s200_seed1", "calib_s300_seed1"):                   # no donor: run by the stub
-        with open(os.path.join(res, "tiny", n, "stdout.log")) as fh:
-            assert fh.read().startswith("stub 1 -n -x "), n
-    assert re.search(r"^3 cases: 3 complete, 0 failed, wall \d+ s$", p.stdout, re.M)
+        assert os.path.exists(os.path.join(res, "tiny", n, "stub.pid")), n
+    assert re.search(r"^3 cases: 3 complete \(1 copied\), 0 failed, wall \d+ s$", p.stdout, re.M), p.stdout
     # --no-reuse: the same case is run
     shutil.rmtree(folder)
     p = runner(stub, "calibration", "--preset", "tiny", "--seeds", "1", "--sigma3s", "100", "--no-reuse")
-    assert p.returncode == 0 and "reused" not in p.stdout, p.stdout
-    with open(os.path.join(folder, "stdout.log")) as fh:
-        assert fh.read().startswith("stub 1 -n -x ")
+    assert p.returncode == 0 and "copied" not in p.stdout, p.stdout
+    assert os.path.exists(os.path.join(folder, "stub.pid"))
+
+
+def test_an_older_run_counts_only_from_a_clean_revision_with_the_same_mechanics(tmp_path):
+    """A summary without code_sha256 (written before it was recorded) stands for a new run
+    only if its revision was clean and its mechanics sources there hash as today's."""
+    from bagmodel.records import code_hash
+    from yade_scripts import reuse
+    head = subprocess.run(["git", "-C", ROOT, "rev-parse", "HEAD"], capture_output=True, text=True).stdout.strip()
+    code = reuse.CodeCheck()
+    base = dict(status="complete", delta_deg=0.0, sigma3_kPa=100.0, n_bags=0, seed=1,
+                parameters=json.loads(json.dumps(__import__("bagmodel.parameters", fromlist=["x"])
+                                                 .load_preset("tiny").as_dict(), default=str)))
+    same_tree = code_hash(head) == code.current          # false only while the mechanics are being edited
+    assert (reuse.summary_key(dict(base, git_rev=head, git_dirty=False), code) is not None) == same_tree
+    assert reuse.summary_key(dict(base, git_rev=head, git_dirty=True), code) is None
+    assert reuse.summary_key(dict(base, git_rev=head), code) is None                 # dirty unknown
+    assert reuse.summary_key(dict(base, git_rev="0" * 40, git_dirty=False), code) is None   # no such revision
+    assert reuse.summary_key(dict(base, code_sha256=code.current), code) is not None
+
+
+def test_a_donor_still_locked_is_not_copied_and_a_failed_copy_leaves_nothing(tmp_path, monkeypatch):
+    import fcntl
+    from bagmodel import studies as St
+    from yade_scripts import reuse
+    res = str(tmp_path / "res")
+    donor = os.path.join(res, "accuracy", "ref", "calib_s100")
+    write_donor(donor)
+    run = [r for r in St.expand(St.get("calibration"), "tiny", res, None, None, 1) if r.name == "calib_s100_seed1"][0]
+    index = reuse.donors(res)
+    assert reuse.find_donor(run, index) == donor
+    with open(os.path.join(donor, ".lock"), "a+") as fh:                 # a run still writing its outputs
+        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        assert reuse.find_donor(run, index) is None
+    assert reuse.find_donor(run, index) == donor
+    calls = []
+
+    def failing_copy(src, dst):
+        calls.append(src)
+        raise OSError(28, "No space left on device")
+    monkeypatch.setattr(reuse.shutil, "copy2", failing_copy)
+    with pytest.raises(OSError, match="No space left"):
+        reuse.copy_run(donor, run.folder, res)
+    assert calls and not os.path.exists(run.folder)
+    assert not [f for f in os.listdir(os.path.dirname(run.folder)) if f.startswith(".")]
 
 
 def test_reuse_refuses_runs_with_other_flags():
@@ -462,9 +519,32 @@ def test_dry_run_says_what_run_would_do_and_runs_nothing(stub):
     write_summary(os.path.join(res, "tiny", "calib_s200_seed1"))
     p = runner(stub, "calibration", "--preset", "tiny", "--seeds", "1", "--dry-run")
     assert p.returncode == 0, p.stdout + p.stderr
-    assert p.stdout.splitlines() == ["calib_s100_seed1 copy from accuracy/ref/calib_s100",
+    write_summary(os.path.join(res, "tiny", "calib_s300_seed2"), status="blowup")
+    assert p.stdout.splitlines() == ["calib_s100_seed1 copy from accuracy/ref/calib_s100 (git abcdef12)",
                                      "calib_s200_seed1 finished", "calib_s300_seed1 run",
                                      "3 cases: 1 finished, 1 to copy, 1 to run"]
-    assert sorted(os.listdir(os.path.join(res, "tiny"))) == ["calib_s200_seed1"]
+    p = runner(stub, "calibration", "--preset", "tiny", "--seeds", "2", "--sigma3s", "300", "--dry-run")
+    assert p.stdout.splitlines()[1] == "calib_s300_seed2 finished, blowup (not run again)", p.stdout
+    assert sorted(os.listdir(os.path.join(res, "tiny"))) == ["calib_s200_seed1", "calib_s300_seed2"]  # nothing run
     p = runner(stub, "calibration", "--preset", "tiny", "--seeds", "1", "--dry-run", "--no-reuse")
     assert p.stdout.splitlines()[0] == "calib_s100_seed1 run"
+
+
+def test_runner_runs_a_case_whose_copy_failed(stub, monkeypatch):
+    import io
+    from bagmodel import studies as St
+    from yade_scripts import reuse, study
+    res = stub["res"]
+    write_donor(os.path.join(res, "accuracy", "ref", "calib_s100"))
+
+    def broken(donor, folder, results):
+        raise OSError(13, "Permission denied")
+    monkeypatch.setattr(reuse, "copy_run", broken)
+    runs = [r for r in St.expand(St.get("calibration"), "tiny", res, None, None, 1) if r.name == "calib_s100_seed1"]
+    out = io.StringIO()
+    assert study.run_all(runs, jobs=1, yade=stub["env"]["YADE"], out=out, reuse_from=res) == 0
+    lines = out.getvalue().splitlines()
+    assert lines[0].startswith("calib_s100_seed1: could not copy ") and lines[0].endswith(
+        "([Errno 13] Permission denied); running it instead"), lines
+    assert lines[1].startswith("[1/1] calib_s100_seed1 complete in ")
+    assert os.path.exists(os.path.join(runs[0].folder, "stub.pid"))

@@ -1,27 +1,36 @@
 """Finished runs of the same case, copied instead of run again.
 
 Studies share cases. The accuracy map's reference at seed N is the paper matrix's case
-at σ3 = 100 kPa and seed N (`fast`, no override), and a folder written before folders
-named their seed is seed 1. A biaxial run is determined by its case (δ, σ3, bags,
-seed) and its parameters: the same case run at revisions 1ebe969 and e3cea4c of this
-repository wrote identical series rows (docs/benchmarks.md, "Runs shared between
-studies"). So before a study runs a case, the runner looks for a complete run of the
-same case with the same parameters anywhere under the results folder and copies it.
+at σ3 = 100 kPa and seed N (`fast`, no override). Before a study runs a case, the
+runner looks for a finished run of the same case anywhere under the results folder and
+copies it, if that run stands for the one it would start:
 
-A run is reused only if every one of its arguments is one of IDENTITY_FLAGS (a run
-asked for with --vtk or --eps1-stop is always run), its folder holds nothing yet, and
-the donor's summary.json says "complete" with equal δ, σ3, bags, seed and parameters
-(the preset's description aside). The copy's summary.json gains ``reused_from`` (the
-donor's folder, relative to the results folder) and keeps the donor's provenance
-(``git_rev``, ``yade_version``, ``wall_s``): it names the code that computed it.
+* every argument of the new run is one of IDENTITY_FLAGS (a run asked for with --vtk,
+  --checkpoint-records or --allow-unsafe-dt is always run), and its folder is empty;
+* the donor's summary.json says "complete", with equal δ, σ3, bags, seed and parameters
+  (the preset's description aside), the preset's checkpoint interval, and no unsafe
+  time step;
+* the donor ran the same mechanics: its ``code_sha256`` (bagmodel.records.code_hash,
+  recorded when it started) equals the working tree's; a run older than that record
+  counts only if its git revision was clean and its mechanics sources at that revision
+  hash the same;
+* no process holds the donor's lock (it is not still writing its outputs).
+
+The copy is made in a hidden sibling folder and renamed into place, so a failure leaves
+nothing half-copied. Its summary.json gains ``reused_from`` (the donor's folder,
+relative to the results folder) and keeps the donor's provenance (``git_rev``,
+``yade_version``, ``wall_s``): it names the code and the time that computed it.
 
 Plain Python: it never imports yade.
 """
 from __future__ import annotations
 
+import fcntl
 import json
 import os
 import shutil
+
+from bagmodel.records import code_hash
 
 IDENTITY_FLAGS = ("--delta", "--sigma3", "--preset", "--bags", "--seed", "--set", "--out")
 NOT_PHYSICS = (("numerics", "description"),)     # keys of `parameters` that do not change a run
@@ -36,41 +45,70 @@ def _canonical(parameters):
 
 
 def case_key(delta_deg, sigma3_kPa, n_bags, seed, parameters):
-    """What decides a run's outputs: (δ, σ3, bags, seed, parameters)."""
+    """What decides a run's outputs, besides the code: (δ, σ3, bags, seed, parameters)."""
     return (round(float(delta_deg), 9), round(float(sigma3_kPa), 9), int(n_bags), int(seed),
             _canonical(parameters))
 
 
 def run_key(args):
     """case_key of a biaxial.py command line, or None when it carries any other flag or
-    does not parse (such a run is always run)."""
+    does not parse (such a run is always run, and reports its own bad input)."""
     flags = [a for a in args if a.startswith("--")]
     if any(f not in IDENTITY_FLAGS for f in flags):
         return None
-    from bagmodel.parameters import ParameterError, load_preset
+    from bagmodel.parameters import load_preset
     from yade_scripts.biaxial import make_parser, parse_overrides
     try:
         ns = make_parser().parse_args(list(args))
         preset = load_preset(ns.preset, overrides=parse_overrides(ns.set))
-    except (SystemExit, ParameterError, Exception):    # bad input is the run's to report, as it runs
+    except (SystemExit, Exception):
         return None
     return case_key(ns.delta, ns.sigma3, ns.bags, ns.seed, preset.as_dict())
 
 
-def summary_key(summary):
-    """case_key of a complete run's summary.json, or None."""
+class CodeCheck:
+    """Does a summary's run come from the mechanics of the working tree?  Hashes of older
+    revisions are computed once each."""
+
+    def __init__(self, current=None):
+        self.current = current if current is not None else code_hash()
+        self._at_rev = {}
+
+    def same(self, summary):
+        if self.current is None:
+            return False
+        h = summary.get("code_sha256")
+        if h is not None:
+            return h == self.current
+        rev = summary.get("git_rev")
+        if summary.get("git_dirty") is not False or not isinstance(rev, str) or len(rev) < 7:
+            return False                       # uncommitted edits of unknown extent
+        if rev not in self._at_rev:
+            self._at_rev[rev] = code_hash(rev)
+        return self._at_rev[rev] == self.current
+
+
+def summary_key(summary, code=None):
+    """case_key of a finished run that can stand for a new one (see the module docstring),
+    or None.  ``code``: a CodeCheck (default: against the working tree)."""
     try:
-        if summary.get("status") != "complete":
+        if summary.get("status") != "complete" or summary.get("allow_unsafe_dt"):
             return None
-        return case_key(summary["delta_deg"], summary["sigma3_kPa"], summary["n_bags"], summary["seed"],
-                        summary["parameters"])
+        params = summary["parameters"]
+        ck = summary.get("checkpoint_records")
+        if ck is not None and ck != params["numerics"]["checkpoint_every_records"]:
+            return None
+        if not (code or CodeCheck()).same(summary):
+            return None
+        return case_key(summary["delta_deg"], summary["sigma3_kPa"], summary["n_bags"], summary["seed"], params)
     except (KeyError, TypeError, ValueError, AttributeError):
         return None
 
 
-def donors(results):
-    """{case_key: folder} of every complete run under ``results`` (the first found, in
-    sorted order, when several hold one case)."""
+def donors(results, code=None):
+    """{case_key: folder} of every finished run under ``results`` that can stand for a new
+    one (the first found, in sorted order, when several hold one case)."""
+    code = code or CodeCheck()
     found = {}
     for top, dirs, files in os.walk(results):
         dirs[:] = sorted(d for d in dirs if not d.startswith("."))
@@ -78,7 +116,7 @@ def donors(results):
             continue
         try:
             with open(os.path.join(top, "summary.json")) as fh:
-                key = summary_key(json.load(fh))
+                key = summary_key(json.load(fh), code)
         except (OSError, ValueError):
             continue
         if key is not None:
@@ -87,35 +125,67 @@ def donors(results):
 
 
 def _empty(folder):
-    return not os.path.exists(folder) or not os.listdir(folder)
+    try:
+        return not os.path.exists(folder) or not os.listdir(folder)
+    except OSError:
+        return False
+
+
+def _locked(folder):
+    """True while a run holds <folder>/.lock (run_case.lock_case)."""
+    path = os.path.join(folder, ".lock")
+    if not os.path.exists(path):
+        return False
+    try:
+        with open(path, "a+") as fh:
+            try:
+                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                return True
+            fcntl.flock(fh, fcntl.LOCK_UN)
+            return False
+    except OSError:
+        return True
 
 
 def copy_run(donor, folder, results):
-    """Copy the files of run ``donor`` into ``folder`` (sub-folders such as vtk/ and
-    checkpoints are left behind), summary.json last, with ``reused_from``."""
-    os.makedirs(folder, exist_ok=True)
-    for name in sorted(os.listdir(donor)):
-        src = os.path.join(donor, name)
-        if name == "summary.json" or name.startswith(".") or not os.path.isfile(src):
-            continue
-        shutil.copy2(src, os.path.join(folder, name))
-    with open(os.path.join(donor, "summary.json")) as fh:
-        summary = json.load(fh)
-    summary["reused_from"] = os.path.relpath(donor, results)
-    tmp = os.path.join(folder, ".summary.json.tmp")
-    with open(tmp, "w") as fh:
-        json.dump(summary, fh, indent=1, sort_keys=True)
-    os.replace(tmp, os.path.join(folder, "summary.json"))
+    """Copy the files of run ``donor`` into ``folder`` (sub-folders such as vtk/ and hidden
+    files such as checkpoints and the lock stay behind), with ``reused_from`` in its
+    summary.json.  Built in a hidden sibling and renamed into place: on any error nothing
+    is left at ``folder``.  Returns the copied summary."""
+    parent, name = os.path.split(os.path.abspath(folder))
+    os.makedirs(parent, exist_ok=True)
+    tmp = os.path.join(parent, f".{name}.copying-{os.getpid()}")
+    shutil.rmtree(tmp, ignore_errors=True)
+    try:
+        os.makedirs(tmp)
+        for entry in sorted(os.listdir(donor)):
+            src = os.path.join(donor, entry)
+            if entry == "summary.json" or entry.startswith(".") or not os.path.isfile(src):
+                continue
+            shutil.copy2(src, os.path.join(tmp, entry))
+        with open(os.path.join(donor, "summary.json")) as fh:
+            summary = json.load(fh)
+        summary["reused_from"] = os.path.relpath(donor, results)
+        with open(os.path.join(tmp, "summary.json"), "w") as fh:
+            json.dump(summary, fh, indent=1, sort_keys=True)
+        if os.path.isdir(folder):
+            os.rmdir(folder)                   # empty (find_donor checked), or this raises
+        os.rename(tmp, folder)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
     return summary
 
 
 def find_donor(run, index):
-    """The folder of a finished run of the same case as ``run`` (bagmodel.studies.Run),
-    or None: not a case, folder not empty, another flag, or no such run."""
+    """The folder of a finished run that can stand for ``run`` (bagmodel.studies.Run), or
+    None: not a case, folder not empty, another flag, no such run, or its run still holds
+    its lock."""
     if not run.is_case or not _empty(run.folder):
         return None
     key = run_key(run.args)
     donor = index.get(key) if key is not None else None
-    if donor is None or os.path.abspath(donor) == os.path.abspath(run.folder):
+    if donor is None or os.path.abspath(donor) == os.path.abspath(run.folder) or _locked(donor):
         return None
     return donor

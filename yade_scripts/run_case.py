@@ -15,7 +15,7 @@ import time
 import numpy as np
 
 from bagmodel import contacts as ct
-from bagmodel.records import git_revision, write_csv, write_json
+from bagmodel.records import code_hash, git_revision, write_csv, write_json
 from bagmodel.strength import failure_summary
 
 # exit status of biaxial.py: 0 ok (or nothing to do), 1 unexpected error, 2 bad input,
@@ -55,9 +55,11 @@ def estimate_cost(test, preset):
 
 def code_revision(args):
     """(git revision, dirty) of the code this process runs, read once when the case starts and
-    kept on ``args``: a run that finishes after a later commit still names the code it ran."""
+    kept on ``args``: a run that finishes after a later commit still names the code it ran.
+    The hash of its mechanics sources (bagmodel.records.code_hash) is read at the same time."""
     if getattr(args, "_git", None) is None:
         args._git = git_revision()
+        args._code_hash = code_hash()
     return args._git
 
 
@@ -310,7 +312,9 @@ def summarise(test, preset, args, status, message, wall):
     rev, dirty = code_revision(args)
     s = dict(delta_deg=args.delta, sigma3_kPa=args.sigma3, preset=preset.name, n_bags=args.bags,
              seed=args.seed, status=status, message=message, steps=int(O.iter),
-             dt_s=st.dt, wall_s=wall, git_rev=rev, git_dirty=dirty,
+             dt_s=st.dt, wall_s=wall, git_rev=rev, git_dirty=dirty, code_sha256=getattr(args, "_code_hash", None),
+             checkpoint_records=int(args.checkpoint_records if getattr(args, "checkpoint_records", None) is not None
+                                    else preset.numerics.checkpoint_every_records),
              threads=int(os.environ.get("OMP_NUM_THREADS", "1")),
              overrides=getattr(args, "overrides", {}), parameters=preset.as_dict(),
              phase_steps=st.phase_steps, growth_scale=st.growth_scale,

@@ -121,18 +121,26 @@ def run_all(runs, jobs=2, yade=None, out=None, poll_s=0.1, reuse_from=None):
     finished = len(done)
     complete = len(done) - len(earlier_bad)
     failed = len(earlier_bad)
+    copied = 0
     if reuse_from is not None and todo:
         index = reuse.donors(reuse_from)
         for r in list(todo):
             donor = reuse.find_donor(r, index)
             if donor is None:
                 continue
-            s = reuse.copy_run(donor, r.folder, reuse_from)
+            try:
+                s = reuse.copy_run(donor, r.folder, reuse_from)
+            except (OSError, ValueError) as exc:
+                say(f"{r.name}: could not copy {donor} ({exc}); running it instead")
+                continue
             todo.remove(r)
             finished += 1
             complete += 1
-            say(f"[{finished}/{n}] {r.name} reused from {s['reused_from']} (same case and parameters): "
-                f"strength {s.get('strength_kPa', float('nan')):.1f} kPa, {s.get('failure', '?')}")
+            copied += 1
+            st = s.get("strength_kPa")
+            st = f"{st:.1f} kPa" if isinstance(st, (int, float)) else "–"
+            say(f"[{finished}/{n}] {r.name} copied from {s['reused_from']} (same case, parameters and "
+                f"mechanics, git {str(s.get('git_rev', '?'))[:8]}): strength {st}, {s.get('failure', '?')}")
 
     def on_signal(signum, frame):
         raise Interrupted(signum)
@@ -169,7 +177,8 @@ def run_all(runs, jobs=2, yade=None, out=None, poll_s=0.1, reuse_from=None):
     finally:
         for s, h in old.items():
             signal.signal(s, h)
-    say(f"{n} cases: {complete} complete, {failed} failed, wall {_duration(time.time() - t_start)}")
+    say(f"{n} cases: {complete} complete{f' ({copied} copied)' if copied else ''}, {failed} failed, "
+        f"wall {_duration(time.time() - t_start)}")
     return 0 if failed == 0 else 1
 
 
@@ -181,10 +190,16 @@ def plan(runs, reuse_from=None, out=None):
     counts = dict(finished=0, copy=0, run=0)
     for r in runs:
         if os.path.exists(r.done_path):
-            what, key = "finished", "finished"
+            status = (_summary(r) or {}).get("status", "unreadable") if r.is_case else "complete"
+            what, key = ("finished" if status == "complete" else f"finished, {status} (not run again)"), "finished"
         else:
             donor = reuse.find_donor(r, index) if reuse_from is not None else None
-            what, key = (f"copy from {os.path.relpath(donor, reuse_from)}", "copy") if donor else ("run", "run")
+            if donor:
+                with open(os.path.join(donor, "summary.json")) as fh:
+                    rev = str(json.load(fh).get("git_rev", "?"))[:8]
+                what, key = f"copy from {os.path.relpath(donor, reuse_from)} (git {rev})", "copy"
+            else:
+                what, key = "run", "run"
         counts[key] += 1
         print(f"{r.name} {what}", file=out)
     print(f"{len(runs)} cases: {counts['finished']} finished, {counts['copy']} to copy, {counts['run']} to run",
