@@ -31,7 +31,7 @@ GRID   = $(if $(strip $(DELTAS)),--deltas "$(DELTAS)") $(if $(strip $(SIGMA3S)),
 SEEDING = $(if $(strip $(SEEDS)),--seeds $(SEEDS))
 study  = YADE=$(YADE) $(STUDY) run $(1) --preset $(2) --jobs $(JOBS) --results $(RESULTS) $(RUNFLAGS)
 
-.PHONY: help setup test demo theory-figures case matrix calibration matrix-status analysis paper
+.PHONY: help setup test demo theory-figures case matrix calibration matrix-status analysis paper cost
 
 help:
 	@echo "make demo                         the main job, small: smoke-preset DEM cases at delta 0,45 x sigma3 100,200,300"
@@ -47,6 +47,7 @@ help:
 	@echo "make square PRESET=fast           delta 0 in the earlier fixed square, with its own calibration"
 	@echo "make strength-sweep PRESET=fast   unbreakable delta 0 runs, seeds 1 2: the bag strengths of the paper's breakage pattern"
 	@echo "make bench                        link cost per step, Python vs native vs none -> docs/benchmarks.md"
+	@echo "make cost PRESET=fast [SEEDS=3]   where the finished cases' time went; make paper priced from them -> docs/cost.md"
 	@echo "make accuracy                     one knob at a time around fast -> docs/accuracy-speed.md"
 	@echo "Studies are declared in bagmodel/studies.toml; JOBS=N cases run at a time (default 2)."
 	@echo "A case another study finished with the same parameters is copied; RUNFLAGS=--no-reuse runs it,"
@@ -140,6 +141,11 @@ accuracy: setup
 # Link-engine cost per step, side by side in one process (docs/benchmarks.md).
 .PHONY: bench bench-paper bench-native
 NATIVE_PRESET ?= tiny
+# Where the cases' time went (every summary under RESULTS) and what `make paper` costs,
+# priced from them: docs/cost.md, and the study's hours in docs/benchmarks.md (make bench).
+cost: setup
+	$(PY) -m analysis.cost $(RESULTS) --study matrix --preset $(PRESET) $(SEEDING) --results $(RESULTS) \
+	  --doc docs/cost.md --json $(RESULTS)/bench/study_projection.json
 bench: setup
 	OMP_NUM_THREADS=1 $(YADE) -n -x yade_scripts/bench.py --preset fast --out $(RESULTS)/bench
 bench-paper: setup

@@ -37,3 +37,21 @@ def test_bench_tiny_writes_contract(tmp_path):
     assert r["by_preset"]["tiny"]["n_links"] == r["n_links"] > 0
     # native links are real interactions: one per link more than the Python scene holds
     assert r["real_interactions"]["native"] > r["real_interactions"]["python"]
+
+
+def test_study_section_sets_all_runs_beside_those_still_to_run(tmp_path):
+    """The projection of analysis.cost --json, as benchmarks.md shows it: hours on the cores,
+    every run against those neither finished nor copied; nothing when it was not written."""
+    import json
+    from yade_scripts import bench_doc
+    assert bench_doc.study_section(str(tmp_path / "none.json")) == []
+    p = dict(label="`study run matrix --preset fast --seeds 3`", measured_from=str(tmp_path), git_rev="abc",
+             inertial_max=1e-3, cores=2, n_priced=54, all_s=3.3 * 3600, all_floor_s=2.0 * 3600, n_finished=4,
+             n_copied=12, n_to_run=38, to_run_s=2.2 * 3600, to_run_floor_s=1.4 * 3600, unpriced={})
+    path = tmp_path / "study_projection.json"
+    path.write_text(json.dumps(p))
+    lines = bench_doc.study_section(str(path))
+    assert lines[0] == "## A study's wall time"
+    assert "| every run computed | 54 | 3.3 | 2.0 |" in lines
+    assert "| without the 4 finished and 12 copied from identical runs (`yade_scripts/reuse.py`) | 38 | 2.2 | 1.4 |" \
+        in lines
