@@ -27,7 +27,8 @@ Quantities per setting (SI inside, kPa and N/m in the outputs):
   machine swings with the load), and its wall time.
 
 The choice of ``fast`` (:func:`choose`): the cheapest setting cheaper than the reference, whose c(0°) and c(45°) stay within ``TOL_C_FRACTION`` × c_ref(0°) of the
-reference's and whose λ(30°) stays within ``TOL_LAMBDA``.  Rate convergence
+reference's, whose λ(30°) stays within ``TOL_LAMBDA``, and whose inertial number at failure
+stays within ``INERTIAL_MAX`` (quasi-static).  Rate convergence
 (:func:`rate_convergence`): halving the loading rate at the reference changes the
 strength by less than ``TOL_RATE_STRENGTH_PCT``.
 
@@ -53,6 +54,7 @@ from bagmodel import studies
 TOL_C_FRACTION = 0.10          # |Δc| ≤ 10 % of the reference c(0°)
 TOL_LAMBDA = 0.05              # |Δλ(30°)| ≤ 0.05
 TOL_RATE_STRENGTH_PCT = 5.0    # halving the rate moves strength < 5 % (our statement)
+INERTIAL_MAX = 1e-3            # quasi-static: I at failure ≤ 1e-3 (the bound fast's rate was set by)
 DELTAS_C = (0.0, 30.0, 45.0)
 
 
@@ -264,10 +266,15 @@ def rate_convergence(metrics, tol_pct=TOL_RATE_STRENGTH_PCT, ref=None, half=None
                 inertial_number_half=h["inertial_number"])
 
 
-def passes(m, c_ref0, tol_c=TOL_C_FRACTION, tol_lambda=TOL_LAMBDA):
+def passes(m, c_ref0, tol_c=TOL_C_FRACTION, tol_lambda=TOL_LAMBDA, inertial_max=INERTIAL_MAX):
     """(passes, reasons): does a setting keep c(0°), c(45°) within tol_c·c_ref(0°) and λ(30°)
-    within tol_lambda of the reference?  A quantity not measured fails with its reason."""
+    within tol_lambda of the reference, and its shear quasi-static (inertial number at
+    failure ``inertial_number`` ≤ inertial_max, where it is known)?  A quantity not measured
+    fails with its reason."""
     why = []
+    inertial = _num(m.get("inertial_number"))
+    if inertial is not None and inertial_max is not None and inertial > inertial_max:
+        why.append(f"I at failure = {inertial:.2g}, beyond the quasi-static {inertial_max:g}")
     lim = tol_c * abs(c_ref0)
     for d in (0.0, 45.0):
         dc = _num(m["d_c_kPa"].get(d))
@@ -289,7 +296,8 @@ def paired(metrics, ref=None, study=None):
     consolidated state), e.g. rate_x2_seed_2 with seed_2 and rate_x2 with ref.  dict knob -> dict(n, seeds,
     d_c_kPa {δ: mean}, d_c_sd_kPa {δ: sd}, d_c_n {δ: seeds averaged}, d_c_ci95_kPa {δ: [low, high]
     or None}, d_lambda30, d_lambda30_sd, d_lambda30_n, d_lambda30_ci95, d_strength_pct,
-    d_strength_sd_pct, cost_ratio); the intervals are :func:`paired_interval`; each mean is over the seeds
+    d_strength_sd_pct, cost_ratio, inertial_number (the largest over the seeds)); the intervals
+    are :func:`paired_interval`; each mean is over the seeds
     that measured that quantity; sd is the sample std of the paired differences (None with one)."""
     ref = _ref(ref, study)
     refs = {}
@@ -325,10 +333,13 @@ def paired(metrics, ref=None, study=None):
               if metrics[by_seed[sd]]["strength_kPa"] is not None and metrics[refs[sd]]["strength_kPa"]]
         stm, sts = stats(st)
         costs = [metrics[by_seed[sd]]["cost_ratio"] for sd in seeds if metrics[by_seed[sd]]["cost_ratio"]]
+        inertial = [_num(metrics[by_seed[sd]].get("inertial_number")) for sd in seeds]
+        inertial = [x for x in inertial if x is not None]
         out[base] = dict(n=len(seeds), seeds=seeds, d_c_kPa=dc, d_c_sd_kPa=dcs, d_c_n=nc, d_c_ci95_kPa=dci,
                          d_lambda30=lam, d_lambda30_sd=lam_sd, d_lambda30_n=len(vl),
                          d_lambda30_ci95=paired_interval(vl), d_strength_pct=stm, d_strength_sd_pct=sts,
-                         cost_ratio=float(np.mean(costs)) if costs else None)
+                         cost_ratio=float(np.mean(costs)) if costs else None,
+                         inertial_number=max(inertial) if inertial else None)
     return out
 
 
@@ -500,7 +511,8 @@ def main(argv=None):
                                            for k, v in verdicts.items()},
                                  link_backend=link_backend(args.folder),
                                  tolerances=dict(c_fraction_of_ref_c0=TOL_C_FRACTION, lambda30=TOL_LAMBDA,
-                                                 rate_strength_pct=TOL_RATE_STRENGTH_PCT))),
+                                                 rate_strength_pct=TOL_RATE_STRENGTH_PCT,
+                                                 inertial_number_max=INERTIAL_MAX))),
                   fh, indent=2)
     print(table)
     print(f"frontier: {os.path.join(args.folder, 'frontier.png')}")

@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 import os
 
-from analysis.accuracy import (DELTAS_C, TOL_C_FRACTION, TOL_LAMBDA, _ref, _ref_repeats, differences, paired,
+from analysis.accuracy import (DELTAS_C, INERTIAL_MAX, TOL_C_FRACTION, TOL_LAMBDA, _ref, _ref_repeats, differences, paired,
                                reference_c0, resolution, role)
 
 
@@ -129,7 +129,7 @@ def markdown(metrics, spread, rate, chosen, verdicts, ref=None, study=None):
                "(`single_stress_cohesion`); Δc in kPa. * λ still drifting at the end of the run. "
                f"Tolerances: |Δc| ≤ {100 * TOL_C_FRACTION:.0f} % of c_ref(0°) = "
                f"{_f(None if reference_c0(metrics, ref, study) is None else TOL_C_FRACTION * abs(reference_c0(metrics, ref, study)), '.1f')} kPa "
-               f"for c(0°) and c(45°); |Δλ(30°)| ≤ {TOL_LAMBDA}.")
+               f"for c(0°) and c(45°); |Δλ(30°)| ≤ {TOL_LAMBDA}; I at failure ≤ {INERTIAL_MAX:g} (quasi-static).")
     if spread:
         parts = []
         for q, lab, fmt in (("strength_kPa", "strength", ".1f"), ("T_N_per_m", "T at failure", ".0f"),

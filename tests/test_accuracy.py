@@ -331,3 +331,12 @@ def test_paired_table_gives_each_knobs_interval_and_its_resolution(study):
     assert cells[10] == "unresolved, outside, inside", cells
     assert A.resolution(p["d_c_ci95_kPa"][0.0], tol) == "unresolved"
     assert A.resolution(p["d_c_ci95_kPa"][0.0], 4.5) == "inside"
+
+
+def test_a_shear_beyond_the_quasi_static_bound_does_not_pass():
+    m = dict(d_c_kPa={0.0: 1.0, 45.0: -1.0}, d_lambda30=0.01, inertial_number=1.1e-3)
+    ok, why = A.passes(m, 40.0)
+    assert not ok and why == ["I at failure = 0.0011, beyond the quasi-static 0.001"]
+    assert A.passes(dict(m, inertial_number=1e-3), 40.0) == (True, [])
+    assert A.passes(dict(m, inertial_number=None), 40.0) == (True, [])       # unknown: not held against it
+    assert A.passes(m, 40.0, inertial_max=None) == (True, [])
