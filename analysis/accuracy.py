@@ -168,7 +168,9 @@ def setting_metrics(rs, ref_rs=None):
         calib_from = None
     m = dict(sigma3_kPa=s3, calib_from=calib_from, phi_fill_deg=None,
              strength_kPa=None, strength_peak_raw_kPa=None, T_N_per_m=None, failure=None, wall_s=None, steps=None, n_bodies=None,
-             dt_s=None, inertial_number=None, sigma3_error_max_pct=None, overrides=None, seed=None,
+             dt_s=None, inertial_number=None, sigma3_error_max_pct=None,
+             overrides=next((c.summary.get("overrides") for c in rs.complete()), None),
+             seed=next((c.summary.get("seed") for c in rs.complete()), None),
              c_kPa={}, lambda30=None, lambda30_stabilised=None, lambda30_f=None,
              cases=sorted(c.name for c in rs.complete()),
              params=flat_parameters(next((c.summary for c in rs.complete()), None)))

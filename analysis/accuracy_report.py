@@ -95,6 +95,20 @@ def _f(v, fmt):
     return "–" if v is None else format(v, fmt)
 
 
+def _overrides(m, r):
+    """What a setting moves against the reference, as its runs were asked for: their --set
+    overrides beyond the reference's, and the seed; the parameters that differ when the
+    runs do not record their overrides.  "–" for none."""
+    ov, ref_ov = m.get("overrides"), r.get("overrides") or {}
+    if ov is None:
+        diff = differences(m["params"], r["params"])
+    else:
+        diff = {k: v for k, v in sorted(ov.items()) if ref_ov.get(k) != v}
+        if m.get("seed") not in (None, r.get("seed")):
+            diff["seed"] = m["seed"]
+    return ", ".join(f"{a}={b}" for a, b in diff.items()) or "–"
+
+
 def markdown(metrics, spread, rate, chosen, verdicts, ref=None, study=None):
     ref = _ref(ref, study)
     r = metrics[ref]
@@ -107,7 +121,7 @@ def markdown(metrics, spread, rate, chosen, verdicts, ref=None, study=None):
     order = [ref] + repeats + sorted(k for k in metrics if k != ref and k not in repeats)
     for k in order:
         m = metrics[k]
-        ov = ", ".join(f"{a}={b}" for a, b in differences(m["params"], r["params"]).items()) or "–"
+        ov = _overrides(m, r)
         c = m["c_kPa"]
         dc = m["d_c_kPa"]
         lam = _f(m["lambda30"], ".2f") + ("" if m["lambda30_stabilised"] in (None, True) else "*")
