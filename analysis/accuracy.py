@@ -26,9 +26,11 @@ Quantities per setting (SI inside, kPa and N/m in the outputs):
 * cost: body-steps of the δ = 0 case over the reference's (wall time on this shared
   machine swings with the load), and its wall time.
 
-The choice of ``fast`` (:func:`choose`): the cheapest setting cheaper than the reference, whose c(0°) and c(45°) stay within ``TOL_C_FRACTION`` × c_ref(0°) of the
-reference's, whose λ(30°) stays within ``TOL_LAMBDA``, and whose inertial number at failure
-stays within ``INERTIAL_MAX`` (quasi-static).  Rate convergence
+The choice of ``fast`` (:func:`choose`): the cheapest setting cheaper than the reference whose
+paired differences from it are resolved inside their tolerances (95 % interval of the mean
+over seeds wholly within): c(0°) and c(45°) within ``TOL_C_FRACTION`` × c_ref(0°), λ(30°)
+within ``TOL_LAMBDA``, and whose inertial number at failure stays within ``INERTIAL_MAX``
+(quasi-static).  Rate convergence
 (:func:`rate_convergence`): halving the loading rate at the reference changes the
 strength by less than ``TOL_RATE_STRENGTH_PCT``.
 
@@ -268,27 +270,37 @@ def rate_convergence(metrics, tol_pct=TOL_RATE_STRENGTH_PCT, ref=None, half=None
                 inertial_number_half=h["inertial_number"])
 
 
-def passes(m, c_ref0, tol_c=TOL_C_FRACTION, tol_lambda=TOL_LAMBDA, inertial_max=INERTIAL_MAX):
+def passes(m, c_ref0, tol_c=TOL_C_FRACTION, tol_lambda=TOL_LAMBDA, inertial_max=INERTIAL_MAX, resolved=True):
     """(passes, reasons): does a setting keep c(0°), c(45°) within tol_c·c_ref(0°) and λ(30°)
     within tol_lambda of the reference, and its shear quasi-static (inertial number at
-    failure ``inertial_number`` ≤ inertial_max, where it is known)?  A quantity not measured
-    fails with its reason."""
+    failure ``inertial_number`` ≤ inertial_max, where it is known)?
+
+    With ``resolved`` (the rule that chooses ``fast``) each difference must be resolved
+    inside its tolerance: the 95 % interval of its paired mean (``d_c_ci95_kPa``,
+    ``d_lambda30_ci95``, :func:`paired_interval`) lies wholly within it (:func:`resolution`);
+    a mean within the tolerance whose interval straddles a bound, or one seed without an
+    interval, is unresolved and does not pass.  Without it the means alone are judged.
+    A quantity not measured fails with its reason."""
     why = []
     inertial = _num(m.get("inertial_number"))
     if inertial is not None and inertial_max is not None and inertial > inertial_max:
         why.append(f"I at failure = {inertial:.2g}, beyond the quasi-static {inertial_max:g}")
     lim = tol_c * abs(c_ref0)
-    for d in (0.0, 45.0):
-        dc = _num(m["d_c_kPa"].get(d))
-        if dc is None:
-            why.append(f"c({d:g}°) not measured")
-        elif abs(dc) > lim:
-            why.append(f"Δc({d:g}°) = {dc:+.1f} kPa, beyond ±{lim:.1f}")
-    dl = _num(m["d_lambda30"])
-    if dl is None:
-        why.append("λ(30°) not measured")
-    elif abs(dl) > tol_lambda:
-        why.append(f"Δλ(30°) = {dl:+.2f}, beyond ±{tol_lambda:.2f}")
+    checks = [(f"c({d:g}°)", f"Δc({d:g}°)", _num(m["d_c_kPa"].get(d)), (m.get("d_c_ci95_kPa") or {}).get(d),
+               lim, "+.1f", " kPa") for d in (0.0, 45.0)]
+    checks.append(("λ(30°)", "Δλ(30°)", _num(m["d_lambda30"]), m.get("d_lambda30_ci95"), tol_lambda, "+.2f", ""))
+    for name, dname, mean, ci, tol, fmt, unit in checks:
+        if mean is None:
+            why.append(f"{name} not measured")
+        elif abs(mean) > tol:
+            why.append(f"{dname} = {mean:{fmt}}{unit}, beyond ±{tol:{fmt.lstrip('+')}}")
+        elif resolved:
+            r = resolution(ci, tol)
+            if r is None:
+                why.append(f"{dname} = {mean:{fmt}}{unit} from one seed: unresolved")
+            elif r != "inside":
+                why.append(f"{dname} = {mean:{fmt}}{unit}, 95 % interval [{ci[0]:{fmt}}, {ci[1]:{fmt}}] "
+                           f"crosses ±{tol:{fmt.lstrip('+')}}: unresolved")
     return (not why), why
 
 
@@ -379,11 +391,12 @@ def reference_c0(metrics, ref=None, study=None):
     return float(np.mean(v)) if v else None
 
 
-def choose(metrics, ref=None, tol_c=TOL_C_FRACTION, tol_lambda=TOL_LAMBDA, study=None):
+def choose(metrics, ref=None, tol_c=TOL_C_FRACTION, tol_lambda=TOL_LAMBDA, study=None, resolved=True):
     """The cheapest setting cheaper than the reference (cost ratio < 1) that passes (:func:`passes`);
-    the reference itself when none does.  A knob run with several seeds is judged on
-    its paired differences averaged over the seeds (:func:`paired`), a knob with one seed on
-    its single difference.  The c tolerance is tol_c × the reference's c(0°) averaged over its
+    the reference itself when none does.  A knob is judged on its paired differences over
+    the seeds (:func:`paired`); with ``resolved`` (the default, the rule) each must be
+    resolved inside its tolerance, so a knob run at one seed never passes; without it, on the
+    means (one seed: its single difference).  The c tolerance is tol_c × the reference's c(0°) averaged over its
     seeds.  Returns (name, verdicts) where verdicts maps every candidate knob with a cost to
     (passes, reasons, cost_ratio, n_seeds), n_seeds being the fewest seeds behind any judged
     quantity.  λ(30°) enters whether or not its plateau was flagged stabilised (the table
@@ -397,7 +410,7 @@ def choose(metrics, ref=None, tol_c=TOL_C_FRACTION, tol_lambda=TOL_LAMBDA, study
     for k, p in pairs.items():
         if p["cost_ratio"] is None:
             continue
-        ok, why = passes(p, c_ref0, tol_c, tol_lambda)
+        ok, why = passes(p, c_ref0, tol_c, tol_lambda, resolved=resolved)
         n_judged = min([p["d_c_n"].get(0.0, 0), p["d_c_n"].get(45.0, 0), p["d_lambda30_n"]])
         verdicts[k] = (ok, why, p["cost_ratio"], n_judged)
     cheaper = sorted((v[2], k) for k, v in verdicts.items() if v[0] and v[2] < 1.0)

@@ -75,9 +75,15 @@ def test_choice_is_the_cheapest_within_tolerance(study):
     assert m["rate_x2"]["d_c_kPa"][0.0] == pytest.approx(-3.0, rel=1e-9)
     assert m["rate_x2"]["cost_ratio"] == pytest.approx(0.5)
     assert m["ref"]["lambda30"] == pytest.approx(0.5, abs=1e-9)      # T(30)/T(0) = 5000/10000
-    chosen, verdicts = A.choose(m)
+    chosen, verdicts = A.choose(m, resolved=False)         # judged on the single differences
     assert chosen == "rate_x2"
     assert verdicts["dt_0.8"][0] is False and "Δc(45°) = +7.0 kPa" in verdicts["dt_0.8"][1][0]
+    # the rule: one seed resolves nothing, so nothing cheaper is certified
+    chosen, verdicts = A.choose(m)
+    assert chosen == "ref"
+    assert verdicts["rate_x2"][1] == ["Δc(0°) = -3.0 kPa from one seed: unresolved",
+                                      "Δc(45°) = -2.0 kPa from one seed: unresolved",
+                                      "Δλ(30°) = +0.00 from one seed: unresolved"]
     assert verdicts["rate_half"][0] is False        # not measured at 30/45: cannot pass
     assert m["rate_x2"]["params"]["numerics.loading_rate_m_per_s"] == 0.5
     assert A.differences(m["rate_x2"]["params"], m["ref"]["params"]) == {"numerics.loading_rate_m_per_s": 0.5}
@@ -105,7 +111,8 @@ def test_rate_convergence_against_tolerance(study):
 def test_main_writes_outputs_and_refuses_without_reference(study, tmp_path, capsys):
     assert A.main([study]) == 0
     data = json.load(open(os.path.join(study, "accuracy.json")))
-    assert data["chosen"] == "rate_x2" and data["rate_convergence"]["converged"] is True
+    assert data["chosen"] == "ref" and data["rate_convergence"]["converged"] is True      # one seed: unresolved
+    assert data["verdicts"]["rate_x2"]["passes"] is False
     assert os.path.exists(os.path.join(study, "frontier.png"))
     empty = tmp_path / "none"
     empty.mkdir()
@@ -134,7 +141,7 @@ def test_seed_repeats_are_paired_with_the_reference_seed(study):
 
 
 def test_a_nan_is_never_a_measurement():
-    ok, why = A.passes(dict(d_c_kPa={0.0: 1.0, 45.0: float("nan")}, d_lambda30=float("nan")), 40.0)
+    ok, why = A.passes(dict(d_c_kPa={0.0: 1.0, 45.0: float("nan")}, d_lambda30=float("nan")), 40.0, resolved=False)
     assert not ok and why == ["c(45°) not measured", "λ(30°) not measured"]
 
 
@@ -334,9 +341,21 @@ def test_paired_table_gives_each_knobs_interval_and_its_resolution(study):
 
 
 def test_a_shear_beyond_the_quasi_static_bound_does_not_pass():
-    m = dict(d_c_kPa={0.0: 1.0, 45.0: -1.0}, d_lambda30=0.01, inertial_number=1.1e-3)
+    m = dict(d_c_kPa={0.0: 1.0, 45.0: -1.0}, d_lambda30=0.01, inertial_number=1.1e-3,
+             d_c_ci95_kPa={0.0: [-2.0, 3.0], 45.0: [-3.0, 1.0]}, d_lambda30_ci95=[-0.02, 0.04])
     ok, why = A.passes(m, 40.0)
     assert not ok and why == ["I at failure = 0.0011, beyond the quasi-static 0.001"]
     assert A.passes(dict(m, inertial_number=1e-3), 40.0) == (True, [])
     assert A.passes(dict(m, inertial_number=None), 40.0) == (True, [])       # unknown: not held against it
     assert A.passes(m, 40.0, inertial_max=None) == (True, [])
+
+
+def test_a_mean_within_the_tolerance_on_an_interval_across_it_does_not_pass():
+    """The map's size_2.0 on 2026-12-17: Δc(0°) +3.3 kPa on an interval of [-63.8, +70.4]
+    (3 seeds) against ±9.0: within on the mean, unresolved on the interval."""
+    m = dict(d_c_kPa={0.0: 3.3, 45.0: -4.0}, d_lambda30=-0.03, inertial_number=7e-4,
+             d_c_ci95_kPa={0.0: [-63.8, 70.4], 45.0: [-8.8, 0.9]}, d_lambda30_ci95=[-0.45, 0.39])
+    ok, why = A.passes(m, 90.5)
+    assert not ok and why == ["Δc(0°) = +3.3 kPa, 95 % interval [-63.8, +70.4] crosses ±9.1: unresolved",
+                              "Δλ(30°) = -0.03, 95 % interval [-0.45, +0.39] crosses ±0.05: unresolved"]
+    assert A.passes(m, 90.5, resolved=False) == (True, [])
