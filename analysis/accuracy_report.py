@@ -171,7 +171,8 @@ def markdown(metrics, spread, rate, chosen, verdicts, ref=None, study=None):
     multi = {k: p for k, p in pairs.items() if p["n"] > 1}
     if multi:
         out += ["", "Paired differences over seeds (knob at seed N minus the reference at seed N: the same "
-                "packing and consolidated state), mean ± sample std:", "",
+                "discs, and for a knob outside the preparation the same consolidated state; a size knob "
+                "draws other discs), mean ± sample std:", "",
                 "| knob | seeds | Δ strength (%) | Δc(0°) (kPa) | Δc(30°) (kPa) | Δc(45°) (kPa) | Δλ(30°) "
                 "| 95 % interval Δc(0°) | Δc(45°) | Δλ(30°) | against the tolerance (c(0°), c(45°), λ(30°)) | cost / ref |",
                 "|---|---|---|---|---|---|---|---|---|---|---|---|"]
