@@ -99,12 +99,13 @@ MECHANICS_SOURCES = (
     "yade_scripts/shear.py")
 
 
-def code_hash(rev=None):
-    """sha256 (hex) of MECHANICS_SOURCES: their contents in the working tree, or at git
-    revision ``rev``; None when a file cannot be read (outside git, unknown revision)."""
+def code_hash(rev=None, sources=MECHANICS_SOURCES):
+    """sha256 (hex) of ``sources`` (default MECHANICS_SOURCES): their contents in the working
+    tree, or at git revision ``rev``; None when a file cannot be read (outside git, unknown
+    revision)."""
     import hashlib
     h = hashlib.sha256()
-    for path in MECHANICS_SOURCES:
+    for path in sources:
         try:
             if rev is None:
                 with open(os.path.join(REPO, path), "rb") as fh:

@@ -159,3 +159,23 @@ def test_a_run_names_the_code_it_started_with(monkeypatch):
     first = rc.code_revision(args)
     monkeypatch.setattr(rc, "git_revision", lambda: ("b" * 40, True))
     assert rc.code_revision(args) == first == ("a" * 40, False)
+
+
+def test_a_checkpoint_survives_a_commit_that_leaves_mechanics_and_driver_alone(monkeypatch):
+    """The fingerprint names the hash of the mechanics sources and run_case.py, not the git
+    revision: moving HEAD (docs, analysis) keeps it, a change to those sources does not."""
+    import types
+
+    from bagmodel.parameters import load_preset
+    from yade_scripts import run_case as rc
+    preset = load_preset("tiny")
+
+    def args():
+        return types.SimpleNamespace(delta=0.0, sigma3=100.0, bags=3, seed=1)
+    monkeypatch.setattr(rc, "git_revision", lambda: ("a" * 40, False))
+    first = rc.fingerprint(args(), preset)
+    monkeypatch.setattr(rc, "git_revision", lambda: ("b" * 40, True))
+    assert rc.fingerprint(args(), preset) == first
+    monkeypatch.setattr(rc, "code_hash", lambda rev=None, sources=R.MECHANICS_SOURCES: "c" * 64)
+    assert rc.fingerprint(args(), preset) != first
+    assert "yade_scripts/run_case.py" in rc.RESUME_SOURCES and set(R.MECHANICS_SOURCES) < set(rc.RESUME_SOURCES)

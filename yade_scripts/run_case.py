@@ -15,7 +15,7 @@ import time
 import numpy as np
 
 from bagmodel import contacts as ct
-from bagmodel.records import code_hash, git_revision, write_csv, write_json
+from bagmodel.records import MECHANICS_SOURCES, code_hash, git_revision, write_csv, write_json
 from bagmodel.strength import failure_summary
 
 # exit status of biaxial.py: 0 ok (or nothing to do), 1 unexpected error, 2 bad input,
@@ -56,17 +56,28 @@ def estimate_cost(test, preset):
 def code_revision(args):
     """(git revision, dirty) of the code this process runs, read once when the case starts and
     kept on ``args``: a run that finishes after a later commit still names the code it ran.
-    The hash of its mechanics sources (bagmodel.records.code_hash) is read at the same time."""
+    The hash of its mechanics sources (bagmodel.records.code_hash) is read at the same time,
+    and that of the mechanics and this driver, which the checkpoints' fingerprint uses."""
     if getattr(args, "_git", None) is None:
         args._git = git_revision()
         args._code_hash = code_hash()
+        args._resume_hash = code_hash(sources=RESUME_SOURCES)
     return args._git
 
 
+# A checkpoint is resumed by code whose mechanics and driver are those that wrote it: a
+# commit that touches neither (docs, analysis, studies) leaves a run resumable.
+RESUME_SOURCES = MECHANICS_SOURCES + ("yade_scripts/run_case.py",)
+
+
 def fingerprint(args, preset):
-    """Hash of everything that defines a case: a checkpoint is resumed only by the same case."""
+    """Hash of everything that defines a case: a checkpoint is resumed only by the same case,
+    run by the same mechanics and driver (RESUME_SOURCES; the git revision when they cannot be
+    read)."""
+    code_revision(args)
+    code = getattr(args, "_resume_hash", None) or args._git[0]
     blob = json.dumps(dict(delta=args.delta, sigma3=args.sigma3, bags=args.bags, seed=args.seed,
-                           parameters=preset.as_dict(), code=code_revision(args)[0]),
+                           parameters=preset.as_dict(), code=code),
                       sort_keys=True, default=str)
     return hashlib.sha256(blob.encode()).hexdigest()
 
