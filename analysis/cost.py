@@ -139,9 +139,10 @@ def project(cases, runs, inertial_max=1e-3, cores=2, reuse_from=None):
             kinds.setdefault(_kind_key(c["delta_deg"], c["n_bags"], c["parameters"]), []).append(c)
         except (TypeError, ValueError, AttributeError, KeyError):
             continue                           # a summary without its case or parameters
-    index = R.donors(reuse_from) if reuse_from else {}
+    from yade_scripts.study import classify
+    planned = classify(runs, reuse_from or None)          # as `study run` sorts them
     rows, unpriced = [], {}
-    for r in runs:
+    for r, plan in zip(runs, planned):
         if not r.is_case:
             unpriced[r.name] = "not a biaxial case"
             continue
@@ -156,8 +157,7 @@ def project(cases, runs, inertial_max=1e-3, cores=2, reuse_from=None):
             continue
         near = min(same, key=lambda k: (abs(k[0] - delta), k[0]))
         cs = kinds[near]
-        finished = os.path.exists(r.done_path)
-        copied = not finished and bool(index) and R.find_donor(r, index) is not None
+        finished, copied = plan.kind == "finished", plan.kind == "copy"
         rows.append(dict(name=r.name, delta_deg=delta, bags=bags, overrides=_overrides(r.args),
                          from_delta=None if near[0] == delta else near[0], n_measured=len(cs),
                          finished=finished, copied=copied,

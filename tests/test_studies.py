@@ -548,3 +548,22 @@ def test_runner_runs_a_case_whose_copy_failed(stub, monkeypatch):
         "([Errno 13] Permission denied); running it instead"), lines
     assert lines[1].startswith("[1/1] calib_s100_seed1 complete in ")
     assert os.path.exists(os.path.join(runs[0].folder, "stub.pid"))
+
+
+def test_the_dry_run_predicts_what_the_run_does(stub):
+    """Both call study.classify: the runs the dry run says it would copy are the ones
+    copied, those it would run are run, the finished are left alone."""
+    res = stub["res"]
+    write_donor(os.path.join(res, "accuracy", "ref", "calib_s100"))
+    write_donor(os.path.join(res, "accuracy", "seed_2", "calib_s300"), sigma3=300.0, seed=2)
+    write_summary(os.path.join(res, "tiny", "calib_s200_seed1"))
+    p = runner(stub, "calibration", "--preset", "tiny", "--seeds", "2", "--dry-run")
+    plan = dict(line.split(" ", 1) for line in p.stdout.splitlines()[:-1])
+    p = runner(stub, "calibration", "--preset", "tiny", "--seeds", "2")
+    assert p.returncode == 0, p.stdout + p.stderr
+    copied = {line.split()[1] for line in p.stdout.splitlines() if " copied from " in line}
+    ran = {n for n in plan if os.path.exists(os.path.join(res, "tiny", n, "stub.pid"))}
+    assert copied == {n for n, what in plan.items() if what.startswith("copy")} == \
+        {"calib_s100_seed1", "calib_s300_seed2"}
+    assert ran == {n for n, what in plan.items() if what == "run"} and len(ran) == 3
+    assert plan["calib_s200_seed1"] == "finished" and "calib_s200_seed1" not in copied | ran

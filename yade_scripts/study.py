@@ -27,6 +27,7 @@ import signal
 import subprocess
 import sys
 import time
+from dataclasses import dataclass
 
 from bagmodel import studies as S
 from bagmodel.cases import case_dir
@@ -92,6 +93,33 @@ def _stop(running, out):
             p.wait()
 
 
+@dataclass(frozen=True)
+class Planned:
+    """What `run` does with one run: ``kind`` is "finished" (its done file exists;
+    ``status`` is its summary's status, "complete" for a comparison), "copy" (an identical
+    finished run, ``donor``, can stand for it) or "run"."""
+    run: S.Run
+    kind: str
+    status: str | None = None
+    donor: str | None = None
+
+
+def classify(runs, reuse_from=None):
+    """[Planned] for ``runs``, in their order: the one sorting that both `run` and
+    `run --dry-run` use.  ``reuse_from``: the results folder searched for donors, or None
+    (copy nothing)."""
+    index = reuse.donors(reuse_from) if reuse_from is not None else {}
+    planned = []
+    for r in runs:
+        if os.path.exists(r.done_path):
+            status = (_summary(r) or {}).get("status", "unreadable") if r.is_case else "complete"
+            planned.append(Planned(r, "finished", status=status))
+            continue
+        donor = reuse.find_donor(r, index) if reuse_from is not None else None
+        planned.append(Planned(r, "copy", donor=donor) if donor else Planned(r, "run"))
+    return planned
+
+
 def run_all(runs, jobs=2, yade=None, out=None, poll_s=0.1, reuse_from=None):
     """Run ``runs`` (bagmodel.studies.Run), ``jobs`` at a time; returns the exit status.
 
@@ -106,14 +134,16 @@ def run_all(runs, jobs=2, yade=None, out=None, poll_s=0.1, reuse_from=None):
 
     t_start = time.time()
     n = len(runs)
-    done = [r for r in runs if os.path.exists(r.done_path)]
-    todo = [r for r in runs if not os.path.exists(r.done_path)]
-    earlier_bad = [r for r in done if r.is_case and (_summary(r) or {}).get("status") != "complete"]
+    sorted_runs = classify(runs, reuse_from)
+    done = [c.run for c in sorted_runs if c.kind == "finished"]
+    todo = [c.run for c in sorted_runs if c.kind != "finished"]
+    earlier_bad = [c.run for c in sorted_runs if c.kind == "finished" and c.status != "complete"]
     if done:
         extra = ""
         if earlier_bad:
             extra = "; not complete: " + ", ".join(
-                f"{r.name} ({(_summary(r) or {}).get('status', 'unreadable')})" for r in earlier_bad) + \
+                f"{c.run.name} ({c.status})" for c in sorted_runs
+                if c.kind == "finished" and c.status != "complete") + \
                 " (delete a summary.json to run that case again)"
         say(f"{len(done)} of {n} finished already, skipped{extra}")
     env = dict(os.environ, OMP_NUM_THREADS="1")
@@ -122,25 +152,21 @@ def run_all(runs, jobs=2, yade=None, out=None, poll_s=0.1, reuse_from=None):
     complete = len(done) - len(earlier_bad)
     failed = len(earlier_bad)
     copied = 0
-    if reuse_from is not None and todo:
-        index = reuse.donors(reuse_from)
-        for r in list(todo):
-            donor = reuse.find_donor(r, index)
-            if donor is None:
-                continue
-            try:
-                s = reuse.copy_run(donor, r.folder, reuse_from)
-            except (OSError, ValueError) as exc:
-                say(f"{r.name}: could not copy {donor} ({exc}); running it instead")
-                continue
-            todo.remove(r)
-            finished += 1
-            complete += 1
-            copied += 1
-            st = s.get("strength_kPa")
-            st = f"{st:.1f} kPa" if isinstance(st, (int, float)) else "–"
-            say(f"[{finished}/{n}] {r.name} copied from {s['reused_from']} (same case, parameters and "
-                f"mechanics, git {str(s.get('git_rev', '?'))[:8]}): strength {st}, {s.get('failure', '?')}")
+    for c in (c for c in sorted_runs if c.kind == "copy"):
+        r = c.run
+        try:
+            s = reuse.copy_run(c.donor, r.folder, reuse_from)
+        except (OSError, ValueError) as exc:
+            say(f"{r.name}: could not copy {c.donor} ({exc}); running it instead")
+            continue
+        todo.remove(r)
+        finished += 1
+        complete += 1
+        copied += 1
+        st = s.get("strength_kPa")
+        st = f"{st:.1f} kPa" if isinstance(st, (int, float)) else "–"
+        say(f"[{finished}/{n}] {r.name} copied from {s['reused_from']} (same case, parameters and "
+            f"mechanics, git {str(s.get('git_rev', '?'))[:8]}): strength {st}, {s.get('failure', '?')}")
 
     def on_signal(signum, frame):
         raise Interrupted(signum)
@@ -186,22 +212,18 @@ def plan(runs, reuse_from=None, out=None):
     """Print, one line per run, what `run` would do with it: finished, copy from <folder>,
     or run; then the counts.  Runs nothing; returns 0."""
     out = out or sys.stdout
-    index = reuse.donors(reuse_from) if reuse_from is not None else {}
     counts = dict(finished=0, copy=0, run=0)
-    for r in runs:
-        if os.path.exists(r.done_path):
-            status = (_summary(r) or {}).get("status", "unreadable") if r.is_case else "complete"
-            what, key = ("finished" if status == "complete" else f"finished, {status} (not run again)"), "finished"
+    for c in classify(runs, reuse_from):
+        if c.kind == "finished":
+            what = "finished" if c.status == "complete" else f"finished, {c.status} (not run again)"
+        elif c.kind == "copy":
+            with open(os.path.join(c.donor, "summary.json")) as fh:
+                rev = str(json.load(fh).get("git_rev", "?"))[:8]
+            what = f"copy from {os.path.relpath(c.donor, reuse_from)} (git {rev})"
         else:
-            donor = reuse.find_donor(r, index) if reuse_from is not None else None
-            if donor:
-                with open(os.path.join(donor, "summary.json")) as fh:
-                    rev = str(json.load(fh).get("git_rev", "?"))[:8]
-                what, key = f"copy from {os.path.relpath(donor, reuse_from)} (git {rev})", "copy"
-            else:
-                what, key = "run", "run"
-        counts[key] += 1
-        print(f"{r.name} {what}", file=out)
+            what = "run"
+        counts[c.kind] += 1
+        print(f"{c.run.name} {what}", file=out)
     print(f"{len(runs)} cases: {counts['finished']} finished, {counts['copy']} to copy, {counts['run']} to run",
           file=out)
     return 0
