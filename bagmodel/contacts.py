@@ -127,3 +127,29 @@ def time_step(preset):
     if preset.numerics.dt_s > 0:
         return preset.numerics.dt_s
     return preset.numerics.dt_safety * critical_dt(preset)[0]
+
+
+def between(soft, stiff, x):
+    """Contacts a fraction ``x`` (0..1) of the way from ``soft`` to ``stiff``, geometrically:
+    every k_n, k_s is soft^(1-x) stiff^x (N/m/m); η, μ and the density are ``stiff``'s.
+    The stiffening of a specimen prepared with soft contacts (PreparePhase.stiffen) walks
+    x = j/n, j = 0..n."""
+    import dataclasses
+
+    def geo(a, b):
+        return a if a <= 0.0 or b <= 0.0 else a ** (1.0 - x) * b ** x
+    pairs = {}
+    for pair in PAIR_KINDS:
+        s, t = getattr(soft, pair), getattr(stiff, pair)
+        pairs[pair] = dataclasses.replace(t, kn=geo(s.kn, t.kn), ks=geo(s.ks, t.ks))
+    return dataclasses.replace(stiff, **pairs)
+
+
+def step_factors(before, after, thickness=1.0):
+    """{pair: {"kn": f, "ks": f}}: what multiplies an existing contact's k_n and k_s when
+    the contacts go from ``before`` to ``after`` (ratio of :func:`pair_table` values, 1
+    where ``before`` has none).  YADE fixes a contact's k when the contact is made, so a
+    change of materials reaches only new contacts; the old ones are scaled by these."""
+    b, a = pair_table(before, thickness), pair_table(after, thickness)
+    return {pair: {k: (a[pair][k] / b[pair][k] if b[pair][k] > 0 else 1.0) for k in ("kn", "ks")}
+            for pair in PAIR_KINDS}

@@ -123,6 +123,7 @@ class Numerics:
     bag_density_scale: float
     damping_scale: float
     stiffness_scale: float
+    prep_stiffness_scale: float      # 0: prepare at stiffness_scale; else prepare at it, shear at stiffness_scale
     bag_stiffness_scale: float
     dt_safety: float
     dt_s: float
@@ -147,14 +148,23 @@ class Numerics:
 class Preset:
     name: str
     geometry: Geometry        # after coarsening
-    contacts: Contacts        # after stiffness/damping scaling
+    contacts: Contacts        # after stiffness/damping scaling: the contacts of the test
     bag: BagLaw               # the link law as used (J/L0, C/L0 after the numerics)
     numerics: Numerics
     table1: Contacts          # the paper's values, unscaled, for the record
     bag_material: BagMaterial  # [bag] as written, unscaled, for the record
+    prep_contacts: Contacts | None = None   # contacts while the specimen is prepared, if not ``contacts``
 
     def as_dict(self):
         return dataclasses.asdict(self)
+
+    def preparation(self):
+        """The preset as the specimen is prepared: ``contacts`` replaced by ``prep_contacts``
+        (``prep_stiffness_scale`` x Table 1 stiffnesses), or the preset itself when the
+        preparation uses the test's contacts."""
+        if self.prep_contacts is None:
+            return self
+        return dataclasses.replace(self, contacts=self.prep_contacts, prep_contacts=None)
 
 
 # accepted ranges: (lo, hi, lo_open, hi_open)
@@ -163,6 +173,7 @@ _RANGES = {
     "bag_density_scale": (0.0, 1e4, True, False),
     "damping_scale": (0.0, 10.0, False, False),
     "stiffness_scale": (0.0, 10.0, True, False),
+    "prep_stiffness_scale": (0.0, 10.0, False, False),
     "bag_stiffness_scale": (0.0, 1.0, True, False),
     "axial_strain_rate_per_s": (0.0, 100.0, True, False),
     "wall_clearance_m": (0.0, 1.0, False, False),
@@ -259,7 +270,9 @@ def load_preset(name, path=PRESETS_FILE, overrides=None):
     Coarsening by ``size_scale`` k: disc and bag-particle diameters x k, discs per
     bag / k², bag particles / k (the gap between bag particles keeps its ratio to
     the smallest disc).  ``stiffness_scale`` multiplies every contact k,
-    ``damping_scale`` every η.  The bag keeps its axial stiffness J and strength
+    ``damping_scale`` every η.  ``prep_stiffness_scale`` > 0 (and unlike
+    ``stiffness_scale``) prepares the specimen with contact k x it (``prep_contacts``,
+    :meth:`Preset.preparation`); the scene then raises k to the test's before shear.  The bag keeps its axial stiffness J and strength
     (:func:`bag_law`).
     """
     raw = read_presets(path)
@@ -326,18 +339,25 @@ def load_preset(name, path=PRESETS_FILE, overrides=None):
     if geom.specimen not in SPECIMENS:
         raise ParameterError(f"geometry.specimen={geom.specimen!r} is not accepted "
                              f"(accepted: {', '.join(SPECIMENS)})")
-    fs, fd = num.stiffness_scale, num.damping_scale
+    contacts = _scaled_contacts(table1, num.stiffness_scale, num.damping_scale, contact_overrides)
+    prep = None
+    if num.prep_stiffness_scale > 0 and num.prep_stiffness_scale != num.stiffness_scale:
+        prep = _scaled_contacts(table1, num.prep_stiffness_scale, num.damping_scale, contact_overrides)
+    bag = bag_law(material, geom, num)
+    return Preset(name=name, geometry=geom, contacts=contacts, bag=bag, numerics=num, table1=table1,
+                  bag_material=material, prep_contacts=prep)
+
+
+def _scaled_contacts(table1, fs, fd, contact_overrides):
+    """Table 1 with every contact k x ``fs`` and every η x ``fd``; then the contact
+    overrides, which give the value as used (an experiment on one pair)."""
     scaled = {p: dataclasses.replace(getattr(table1, p), kn=getattr(table1, p).kn * fs,
                                      ks=getattr(table1, p).ks * fs,
                                      eta_n=getattr(table1, p).eta_n * fd,
                                      eta_s=getattr(table1, p).eta_s * fd) for p in PAIRS}
     for (pair, key), v in contact_overrides.items():
-        # the value as used (after scaling): an experiment on one pair, recorded in the summary
         scaled[pair] = dataclasses.replace(scaled[pair], **{key: v})
-    contacts = Contacts(density_kg_per_m3=table1.density_kg_per_m3, **scaled)
-    bag = bag_law(material, geom, num)
-    return Preset(name=name, geometry=geom, contacts=contacts, bag=bag, numerics=num, table1=table1,
-                  bag_material=material)
+    return Contacts(density_kg_per_m3=table1.density_kg_per_m3, **scaled)
 
 
 def bag_law(material, geom, num):

@@ -67,6 +67,33 @@ def make_materials(preset):
     return ids
 
 
+def set_contact_stiffness(mat_ids, contacts, before, thickness):
+    """Give the scene the contact stiffnesses of ``contacts`` (bagmodel.parameters.Contacts)
+    when it has those of ``before``: the materials' k_n, k_s (contacts made from now on)
+    and every existing contact's, multiplied by :func:`bagmodel.contacts.step_factors`
+    (YADE fixes a contact's k when it is made).  ``mat_ids``: kind -> material id, as
+    :func:`make_materials` returns.  Returns the number of contacts changed."""
+    kinds = ct.kind_materials(contacts)
+    kind_of_mat = {}
+    for kind, mid in mat_ids.items():
+        O.materials[mid].kn = kinds[kind].kn * thickness
+        O.materials[mid].ks = kinds[kind].ks * thickness
+        kind_of_mat[mid] = kind
+    factor = ct.step_factors(before, contacts, thickness)
+    pair_of = {}
+    for pair, (a, b) in ct.PAIR_KINDS.items():
+        pair_of[(a, b)] = pair_of[(b, a)] = pair
+    n = 0
+    for it in O.interactions:
+        if not it.isReal:
+            continue
+        pair = pair_of[(kind_of_mat[O.bodies[it.id1].material.id], kind_of_mat[O.bodies[it.id2].material.id])]
+        it.phys.kn *= factor[pair]["kn"]
+        it.phys.ks *= factor[pair]["ks"]
+        n += 1
+    return n
+
+
 def add_disc(x, y, radius, material, density, thickness, dynamic=True):
     """A sphere confined to the x-y plane with the mass and inertia of a disc."""
     b = Body()

@@ -350,3 +350,35 @@ def test_contact_override_is_an_experiment_on_one_pair():
         load_preset("fast", overrides={"contacts.particle_wal.mu": 0})
     with pytest.raises(ParameterError, match=r"contacts.particle_wall.mu=-1.0 is outside"):
         load_preset("fast", overrides={"contacts.particle_wall.mu": -1})
+
+
+def test_prep_stiffness_scale_prepares_with_soft_contacts_and_tests_with_the_presets():
+    from bagmodel import contacts as ct
+    p = load_preset("fast", overrides={"stiffness_scale": 1.0, "prep_stiffness_scale": 0.1})
+    soft = load_preset("fast")                                   # stiffness_scale 0.1
+    assert p.preparation().contacts == soft.contacts              # prepared as `fast`
+    assert p.contacts == load_preset("fast", overrides={"stiffness_scale": 1.0}).contacts
+    assert p.preparation().prep_contacts is None and p.preparation().bag == p.bag   # J stays the bag's
+    for off in (0.0, 1.0):                                        # 0, or the test's own scale: no stiffening
+        q = load_preset("fast", overrides={"stiffness_scale": 1.0, "prep_stiffness_scale": off})
+        assert q.prep_contacts is None and q.preparation() is q
+    with pytest.raises(ParameterError, match=r"prep_stiffness_scale=-0.1 is outside the accepted range \[0.0, 10.0\]"):
+        load_preset("fast", overrides={"prep_stiffness_scale": -0.1})
+    # the stiffening walk: its ends are the two contact sets, and the factors of its steps
+    # multiply to the ratio of the pair stiffnesses (what an old contact must end with)
+    assert ct.between(soft.contacts, p.contacts, 0.0) == soft.contacts
+    assert ct.between(soft.contacts, p.contacts, 1.0).particle_particle.kn == pytest.approx(
+        p.contacts.particle_particle.kn, rel=1e-12)
+    n, total = 20, {}
+    before = soft.contacts
+    for j in range(1, n + 1):
+        now = ct.between(soft.contacts, p.contacts, j / n)
+        for pair, f in ct.step_factors(before, now).items():
+            for k, v in f.items():
+                total[(pair, k)] = total.get((pair, k), 1.0) * v
+        before = now
+    a, b = ct.pair_table(soft.contacts), ct.pair_table(p.contacts)
+    for (pair, k), v in total.items():
+        want = b[pair][k] / a[pair][k] if a[pair][k] > 0 else 1.0
+        assert v == pytest.approx(want, rel=1e-9), (pair, k)
+    assert total[("particle_particle", "kn")] == pytest.approx(10.0, rel=1e-9)

@@ -87,3 +87,74 @@ def test_one_bag_and_three_bags_are_sheared_at_the_same_strain_rate():
     # ... yet the wall moves at ε̇ h0 in both: measured rates within 1e-9 of ε̇
     assert m1 == pytest.approx(asked, rel=1e-9)
     assert m3 == pytest.approx(asked, rel=1e-9)
+
+
+# consolidated to equilibrium (the stiffening must not be mistaken for more consolidation)
+SOFT = load_preset("tiny", overrides={"consolidation_max_steps": 6000, "growth_steps": 900})
+SOFT_THEN_STIFF = load_preset("tiny", overrides={"consolidation_max_steps": 6000, "growth_steps": 900,
+                                                 "stiffness_scale": 1.0, "prep_stiffness_scale": 0.1})
+
+
+def prepared(preset):
+    from yade import O
+    t = BiaxialTest(preset, 0.0, 100, n_bags=3, seed=1, log=lambda m: None)
+    t.build()
+    t.grow()
+    t.consolidate()
+    xy = np.array([(O.bodies[i].state.pos[0], O.bodies[i].state.pos[1]) for i in t.state.disc_ids])
+    return t, xy
+
+
+def test_prepared_soft_then_stiffened_keeps_the_packing_and_has_the_test_contacts(monkeypatch):
+    """prep_stiffness_scale: the specimen is prepared exactly as with the soft preset
+    (same dt, same positions to round-off), then every contact and material carries the
+    test's k (Table 1 here) at the test's time step, σ3 held, the packing kept."""
+    from yade import O
+    from bagmodel import contacts as ct
+    from yade_scripts import prepare
+    monkeypatch.setattr(prepare, "STIFFEN_CHUNK", 100)   # 20 x 100 steps: enough for a tiny scene
+    _, xy_soft = prepared(SOFT)                       # tiny: stiffness_scale 0.1
+    t, xy = prepared(SOFT_THEN_STIFF)
+    assert t.state.dt == ct.time_step(SOFT)
+    assert np.array_equal(xy, xy_soft)
+    t.stiffen()
+    thick = SOFT_THEN_STIFF.geometry.thickness_m
+    table = ct.pair_table(SOFT_THEN_STIFF.contacts, thick)
+    kinds = ct.kind_materials(SOFT_THEN_STIFF.contacts)
+    kind_of = {mid: kind for kind, mid in t.state.mats.items()}
+    for kind, mid in t.state.mats.items():
+        assert O.materials[mid].kn == pytest.approx(kinds[kind].kn * thick, rel=1e-12)
+    pair_of = {frozenset(ab): pair for pair, ab in ct.PAIR_KINDS.items()}
+    n = 0
+    for it in O.interactions:
+        if not it.isReal:
+            continue
+        ab = (kind_of[O.bodies[it.id1].material.id], kind_of[O.bodies[it.id2].material.id])
+        pair = pair_of[frozenset(ab)]
+        assert it.phys.kn == pytest.approx(table[pair]["kn"], rel=1e-9), pair
+        assert it.phys.ks == pytest.approx(table[pair]["ks"], rel=1e-9, abs=1e-12), pair
+        n += 1
+    assert n > 100
+    assert table["particle_particle"]["kn"] == pytest.approx(10 * ct.pair_table(SOFT.contacts, thick)
+                                                             ["particle_particle"]["kn"], rel=1e-12)
+    assert O.dt == t.state.dt == ct.time_step(SOFT_THEN_STIFF) < ct.time_step(SOFT)
+    s = t.state.stiffening
+    assert s["kn_ratio"] == pytest.approx(10.0) and s["dt_prep_s"] == ct.time_step(SOFT)
+    # σ3 held: wall stresses (means over the last chunk) back within 5 % of 100 kPa
+    assert s["stress_error"] < 0.05, s
+    assert s["converged"] == (s["stress_error"] < SOFT_THEN_STIFF.numerics.stress_tol and
+                              s["unbalanced"] < SOFT_THEN_STIFF.numerics.unbalanced_tol)
+    # the packing is kept: the bags' and the fill's area fractions move by less than 0.01
+    before, after = t.state.soft_prepared_state, t.preparation_state()
+    for a, b in zip(before["bag_area_fraction"], after["bag_area_fraction"]):
+        assert abs(a - b) < 0.01
+    assert abs(before["fill_area_fraction"] - after["fill_area_fraction"]) < 0.01
+
+
+def test_a_preset_prepared_with_its_own_contacts_is_not_stiffened():
+    from yade import O
+    t, _ = prepared(TINY)
+    kn = [it.phys.kn for it in O.interactions if it.isReal]
+    t.stiffen()
+    assert t.state.stiffening is None and t.state.soft_prepared_state is None
+    assert [it.phys.kn for it in O.interactions if it.isReal] == kn

@@ -146,6 +146,7 @@ C, D0, D30, D45 = "calib_s100", "d0_s100", "d30_s100", "d45_s100"
 KNOBS = {   # knob: (its --set, its cases)
     "ref": ("", [C, D0, D30, D45]),
     "stiffness_1.0": ("--set stiffness_scale=1.0", [C, D0, D30, D45]),
+    "stiffness_1.0_soft_prep": ("--set stiffness_scale=1.0 --set prep_stiffness_scale=0.1", [C, D0, D30, D45]),
     "rate_half": ("--set axial_strain_rate_per_s=0.2", [C, D0, D30, D45]),
     "clearance_0.04": ("--set geometry.wall_clearance_m=0.04", [C, D0, D30, D45]),
     "size_1.0": ("--set size_scale=1.0", [C, D0, D30, D45]),

@@ -27,10 +27,11 @@ class BuildPhase:
         p, g = self.p, self.p.geometry
         st = self.state
         O.reset()
-        st.dt = ct.time_step(p)
+        prep = p.preparation()            # the contacts the specimen is prepared with
+        st.dt = ct.time_step(prep)
         st.layout = L = geometry.build_specimen(g, self.n_bags, self.delta, self.seed,
                                                 with_fill=not self.unconfined)
-        st.mats = mats = ya.make_materials(p)
+        st.mats = mats = ya.make_materials(prep)
         t = g.thickness_m
         rho = p.contacts.density_kg_per_m3
         st.rho_bag = rho * p.numerics.bag_density_scale
@@ -72,6 +73,10 @@ class BuildPhase:
                  f"area fraction bag {L.area_fraction_bag:.3f} fill {L.area_fraction_fill:.3f}; "
                  f"dt={st.dt:.3e} s")
 
+    def contacts_now(self):
+        """The contacts the scene has now: the preparation's until :meth:`stiffen` ran, then the test's."""
+        return self.p.contacts if self.state.stiffening is not None else self.p.preparation().contacts
+
     def make_python_engines(self):
         """(Re)create the Python objects the scene's PyRunners call, and register them.
 
@@ -90,7 +95,7 @@ class BuildPhase:
                  "bottom": (w["bottom"], 1, -1), "top": (w["top"], 1, 1)},
                 goal_Pa=self.sigma3, tau_steps=p.numerics.servo_tau_steps,
                 max_vel=p.numerics.servo_max_vel_m_per_s, length_of=lambda n: loaded[n](),
-                thickness=t, kn_min=ct.pair_table(p.contacts, t)["particle_wall"]["kn"])
+                thickness=t, kn_min=ct.pair_table(self.contacts_now(), t)["particle_wall"]["kn"])
             self.servo.active = {n: False for n in self.servo.walls}
             ya.register("servo", self.servo)
         self.links = None

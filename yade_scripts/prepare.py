@@ -22,6 +22,9 @@ from yade import O, Vector3, utils
 
 from .build import WALL_THICKNESS
 
+STIFFEN_INCREMENTS = 20    # the contact k rises by (k_test / k_prep)^(1/20) per increment
+STIFFEN_CHUNK = 500        # steps per increment, and per equilibrium check after the last
+
 
 class PreparePhase:
     def grow(self):
@@ -179,6 +182,62 @@ class PreparePhase:
         self.state.consolidation_unbalanced = unb
         self.log(f"consolidation done after {done} steps: sigma1={s1 / 1e3:.2f} kPa "
                  f"sigma3={0.5 * (sl + sr) / 1e3:.2f} kPa unbalanced={unb:.3g}")
+
+    def stiffen(self):
+        """Raise the contact stiffness from the preparation's to the test's, at σ3.
+
+        Only for a preset that prepares with other contacts (``prep_stiffness_scale``,
+        :meth:`bagmodel.parameters.Preset.preparation`); otherwise nothing happens.  The
+        specimen is grown and consolidated with the preparation's contacts, whose overlaps
+        let the discs reach full size at the density the preset is meant to have.  Then,
+        friction on and the servo holding σ3 on all four walls, every contact's k_n and k_s
+        (existing contacts and the materials new ones take) go geometrically from the
+        preparation's to the test's in STIFFEN_INCREMENTS increments of STIFFEN_CHUNK steps
+        each, at the test's stable time step; the specimen is then held until the wall
+        stresses (means over STIFFEN_CHUNK steps) and the unbalanced force are back within
+        stress_tol and unbalanced_tol, for at most consolidation_max_steps more steps.  Overlaps shrink by the stiffness ratio; the packing,
+        the bags' fill and the links are those of the preparation.  The state before and
+        after is kept (soft_prepared_state, then prepared_state at the start of shear).
+        """
+        soft = self.p.preparation()
+        if soft is self.p:
+            return
+        st, p = self.state, self.p.numerics
+        t = self.p.geometry.thickness_m
+        st.soft_prepared_state = self.preparation_state()
+        dt_prep = st.dt
+        st.dt = ct.time_step(self.p)
+        O.dt = st.dt
+        n, chunk = STIFFEN_INCREMENTS, STIFFEN_CHUNK
+        if self.servo is not None:
+            self.servo.active = {w: True for w in self.servo.walls}
+        before = soft.contacts
+        for j in range(1, n + 1):
+            now = ct.between(soft.contacts, self.p.contacts, j / n)
+            ya.set_contact_stiffness(st.mats, now, before, t)
+            before = now
+            self.run(chunk, "stiffening")
+            self.check_sane("stiffening")
+        if self.servo is not None:
+            self.servo.kn_min = ct.pair_table(self.p.contacts, t)["particle_wall"]["kn"]
+        held = 0
+        self.meter.take_mean_forces()
+        while True:
+            self.run(chunk, "stiffening")
+            held += chunk
+            s1, sl, sr = self.mean_stresses()
+            err = max(abs(s1 - self.sigma3), abs(sl - self.sigma3), abs(sr - self.sigma3)) / self.sigma3
+            unb = utils.unbalancedForce()
+            self.check_sane("stiffening")
+            if (err < p.stress_tol and unb < p.unbalanced_tol) or held >= p.consolidation_max_steps:
+                break
+        done = n * chunk + held
+        ratio = self.p.contacts.particle_particle.kn / soft.contacts.particle_particle.kn
+        st.stiffening = dict(steps=done, stress_error=err, unbalanced=unb, dt_prep_s=dt_prep, dt_s=st.dt,
+                             kn_ratio=ratio, converged=bool(err < p.stress_tol and unb < p.unbalanced_tol))
+        self.log(f"stiffened: contact k x {ratio:g} in {n} increments, dt {dt_prep:.3e} -> {st.dt:.3e} s, "
+                 f"held {done} steps: stress error {err:.3%}, unbalanced {unb:.3g}"
+                 + ("" if st.stiffening["converged"] else " (warning: step budget reached before equilibrium)"))
 
     def seat_unconfined(self):
         """Unconfined test: bring top and bottom walls to the bags, no side support."""

@@ -48,7 +48,7 @@ def estimate_cost(test, preset):
     """(steps, wall seconds) expected for the whole run: growth + consolidation + shear."""
     from yade import O
     n = preset.numerics
-    shear = n.eps1_max / (n.axial_strain_rate_per_s * test.state.dt)
+    shear = n.eps1_max / (n.axial_strain_rate_per_s * ct.time_step(preset))   # the test's dt
     steps = int(n.growth_steps + 0.5 * n.consolidation_max_steps + shear)
     return steps, steps * len(O.bodies) * COST_PER_BODY_STEP_S
 
@@ -289,10 +289,13 @@ def run_case(args, preset):
             test.build()
             dtc, limiting = ct.critical_dt(preset)
             steps_est, wall_est = estimate_cost(test, preset)
-            log(f"preset {preset.name}: dt={test.state.dt:.3e} s (critical {dtc:.3e} s, limited by {limiting}); "
-                f"estimated {steps_est:.3g} steps, {wall_est / 3600:.3g} h of wall time at one thread")
+            soft = "" if preset.preparation() is preset else \
+                f" while prepared with soft contacts, {ct.time_step(preset):.3e} s once stiffened"
+            log(f"preset {preset.name}: dt={test.state.dt:.3e} s{soft} (critical {dtc:.3e} s, limited by "
+                f"{limiting}); estimated {steps_est:.3g} steps, {wall_est / 3600:.3g} h of wall time at one thread")
             test.grow()
             test.consolidate()
+            test.stiffen()
             test.start_shear()
             test.state.phase_done = "consolidation"
             ck.save(test, time.time() - t0, force=True)
@@ -359,6 +362,9 @@ def summarise(test, preset, args, status, message, wall):
             s["T_start_of_shear_N_per_m"] = ps["T_start_N_per_m"]
             s["slack_link_fraction_start_of_shear"] = ps["slack_link_fraction"]
         s["fill_frictionless_stage"] = st.fill_state_frictionless
+        if st.stiffening is not None:        # prepared soft, sheared at the test's contacts
+            s["stiffening"] = st.stiffening
+            s["prepared_soft"] = st.soft_prepared_state
         dtc, limiting = ct.critical_dt(preset)
         s["dt_critical_s"], s["dt_limited_by"] = dtc, limiting
         s["contact_pairs_used"] = ct.pair_table(preset.contacts, preset.geometry.thickness_m)

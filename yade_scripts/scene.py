@@ -4,7 +4,8 @@
 
 =====================  ==========================================================
 ``build.py``           the scene: walls, discs, bag particles, engines
-``prepare.py``         bags filled, fill grown, bags released, consolidation to σ3
+``prepare.py``         bags filled, fill grown, bags released, consolidation to σ3,
+                       contacts stiffened to the test's (if prepared soft)
 ``shear.py``           shear at the axial strain rate, records, profiles, VTK
 ``checks.py``          blow-up checks (:class:`BlowUp`)
 =====================  ==========================================================
@@ -14,7 +15,7 @@ What a checkpoint must carry besides the YADE scene file is one dataclass,
 rebuilt from it and restored from their own ``state()`` after a reload.
 
     test = BiaxialTest(preset, delta_deg=30, sigma3_kPa=100)
-    test.build(); test.grow(); test.consolidate(); test.start_shear(); test.shear()
+    test.build(); test.grow(); test.consolidate(); test.stiffen(); test.start_shear(); test.shear()
     test.state.records["deviator_kPa"]
 """
 from __future__ import annotations
@@ -67,6 +68,8 @@ class CaseState:
     consolidation_error: float | None = None     # relative stress error at the end
     consolidation_unbalanced: float | None = None
     fill_state_frictionless: dict | None = None  # steps, stress error, unbalanced of the frictionless stage
+    stiffening: dict | None = None               # PreparePhase.stiffen(): what it did (None: not run yet)
+    soft_prepared_state: dict | None = None      # preparation_state() before stiffening (prepared soft)
     prepared_state: dict | None = None           # ShearPhase.preparation_state() at the start of shear
     # shear
     w0: float | None = None                      # box width and height (m) at the start of shear
