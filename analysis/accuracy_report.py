@@ -12,6 +12,16 @@ from analysis.accuracy import (DELTAS_C, INERTIAL_MAX, TOL_C_FRACTION, TOL_LAMBD
                                reference_c0, resolution, role)
 
 
+def _verdict(v):
+    """The last column of a setting: a cheaper one is a candidate for ``fast`` (passes or
+    why not); a costlier one (cost ≥ the reference's: a finer numerical knob, or a larger
+    specimen) checks the reference, which agrees with it when every paired difference is
+    resolved inside its tolerance."""
+    ok, why, cost, _n = v
+    if cost < 1.0:
+        return "**pass**" if ok else "no: " + "; ".join(why)
+    return "costlier; `ref` agrees (resolved)" if ok else "costlier; `ref` not certified against it: " + "; ".join(why)
+
 def link_markdown(lb):
     w = lb["window_eps1"] or ("?", "?")
     out = [f"Link backend, paired: each variant sheared from the same consolidated reference state, δ = 0, "
@@ -125,10 +135,9 @@ def markdown(metrics, spread, rate, chosen, verdicts, ref=None, study=None):
         c = m["c_kPa"]
         dc = m["d_c_kPa"]
         lam = _f(m["lambda30"], ".2f") + ("" if m["lambda30_stabilised"] in (None, True) else "*")
-        verdict = "reference" if k == ref else (
-            "–" if k not in verdicts else (("**pass**" if verdicts[k][2] < 1.0 else "within tolerance, but costlier")
-                                           if verdicts[k][0] else "no: " + "; ".join(verdicts[k][1]))
-            + ("" if verdicts[k][3] <= 1 else f" (paired means over {verdicts[k][3]} seeds)"))
+        verdict = "reference" if k == ref else ("–" if k not in verdicts else _verdict(verdicts[k])
+                                                + ("" if verdicts[k][3] <= 1
+                                                   else f" (paired means over {verdicts[k][3]} seeds)"))
         calib = "" if m["calib_from"] in ("own", None) else f" ({m['calib_from']} calib)"
         out.append(
             f"| {k} | {ov} | {len(m['cases'])}{calib} | {_f(m['strength_kPa'], '.1f')} | "

@@ -359,3 +359,12 @@ def test_a_mean_within_the_tolerance_on_an_interval_across_it_does_not_pass():
     assert not ok and why == ["Δc(0°) = +3.3 kPa, 95 % interval [-63.8, +70.4] crosses ±9.1: unresolved",
                               "Δλ(30°) = -0.03, 95 % interval [-0.45, +0.39] crosses ±0.05: unresolved"]
     assert A.passes(m, 90.5, resolved=False) == (True, [])
+
+
+def test_a_costlier_setting_reads_as_a_check_of_the_reference_not_as_a_candidate():
+    from analysis.accuracy_report import _verdict
+    assert _verdict((True, [], 0.5, 3)) == "**pass**"
+    assert _verdict((False, ["Δc(0°) = +20.0 kPa, beyond ±9.0"], 0.5, 3)) == "no: Δc(0°) = +20.0 kPa, beyond ±9.0"
+    assert _verdict((True, [], 2.3, 3)) == "costlier; `ref` agrees (resolved)"
+    assert _verdict((False, ["λ(30°) not measured"], 2.3, 1)) == \
+        "costlier; `ref` not certified against it: λ(30°) not measured"
