@@ -137,13 +137,11 @@ def run_all(runs, jobs=2, yade=None, out=None, poll_s=0.1, reuse_from=None):
     sorted_runs = classify(runs, reuse_from)
     done = [c.run for c in sorted_runs if c.kind == "finished"]
     todo = [c.run for c in sorted_runs if c.kind != "finished"]
-    earlier_bad = [c.run for c in sorted_runs if c.kind == "finished" and c.status != "complete"]
+    earlier_bad = [c for c in sorted_runs if c.kind == "finished" and c.status != "complete"]
     if done:
         extra = ""
         if earlier_bad:
-            extra = "; not complete: " + ", ".join(
-                f"{c.run.name} ({c.status})" for c in sorted_runs
-                if c.kind == "finished" and c.status != "complete") + \
+            extra = "; not complete: " + ", ".join(f"{c.run.name} ({c.status})" for c in earlier_bad) + \
                 " (delete a summary.json to run that case again)"
         say(f"{len(done)} of {n} finished already, skipped{extra}")
     env = dict(os.environ, OMP_NUM_THREADS="1")
