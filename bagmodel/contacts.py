@@ -12,6 +12,7 @@ pair (:func:`pair_table`); docs/model.md lists both.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -65,6 +66,13 @@ def pair_table(contacts, thickness=1.0):
                          eta_n=series(ma.cn, mb.cn) * thickness, eta_s=series(ma.cs, mb.cs) * thickness,
                          mu=min(ma.mu, mb.mu))
     return out
+
+
+def wall_kn_min(contacts, thickness=1.0):
+    """The least stiffness (N/m) the wall servo divides by: one particle-wall contact's k_n,
+    as YADE combines the pair (:func:`pair_table`), so a wall without contacts does not
+    make the servo's step unbounded."""
+    return pair_table(contacts, thickness)["particle_wall"]["kn"]
 
 
 def disc_mass(radius, density, thickness=1.0):
@@ -134,8 +142,6 @@ def between(soft, stiff, x):
     every k_n, k_s is soft^(1-x) stiff^x (N/m/m); η, μ and the density are ``stiff``'s.
     The stiffening of a specimen prepared with soft contacts (PreparePhase.stiffen) walks
     x = j/n, j = 0..n."""
-    import dataclasses
-
     def geo(a, b):
         return a if a <= 0.0 or b <= 0.0 else a ** (1.0 - x) * b ** x
     pairs = {}

@@ -154,9 +154,21 @@ class Preset:
     table1: Contacts          # the paper's values, unscaled, for the record
     bag_material: BagMaterial  # [bag] as written, unscaled, for the record
     prep_contacts: Contacts | None = None   # contacts while the specimen is prepared, if not ``contacts``
+    budget_dt_s: float = 0.0  # s: the time step the file's step budgets are counted at (0: this preset's own)
 
     def as_dict(self):
         return dataclasses.asdict(self)
+
+    def budget_steps(self, steps, dt_s):
+        """A step budget of the presets file (``growth_steps``, ``consolidation_max_steps``)
+        as steps at the time step ``dt_s`` (s) the scene runs with: the same physical time,
+        steps x budget_dt_s / dt_s, rounded (at least 1).  ``budget_dt_s`` is the preparation's
+        time step of the preset as written, so the preset itself runs exactly the file's
+        steps and a knob that changes the time step (dt_safety, dt_s, stiffness_scale,
+        damping_scale, size_scale, bag_density_scale) gets the same physical time."""
+        if self.budget_dt_s <= 0.0 or dt_s <= 0.0:
+            return int(steps)
+        return max(1, int(round(steps * (self.budget_dt_s / dt_s))))
 
     def preparation(self):
         """The preset as the specimen is prepared: ``contacts`` replaced by ``prep_contacts``
@@ -344,8 +356,12 @@ def load_preset(name, path=PRESETS_FILE, overrides=None):
     if num.prep_stiffness_scale > 0 and num.prep_stiffness_scale != num.stiffness_scale:
         prep = _scaled_contacts(table1, num.prep_stiffness_scale, num.damping_scale, contact_overrides)
     bag = bag_law(material, geom, num)
-    return Preset(name=name, geometry=geom, contacts=contacts, bag=bag, numerics=num, table1=table1,
-                  bag_material=material, prep_contacts=prep)
+    preset = Preset(name=name, geometry=geom, contacts=contacts, bag=bag, numerics=num, table1=table1,
+                    bag_material=material, prep_contacts=prep)
+    # the step budgets are counted at the preparation's time step of the preset as written
+    from .contacts import time_step
+    written = preset if not overrides else load_preset(name, path)
+    return dataclasses.replace(preset, budget_dt_s=time_step(written.preparation()))
 
 
 def _scaled_contacts(table1, fs, fd, contact_overrides):

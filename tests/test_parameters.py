@@ -382,3 +382,28 @@ def test_prep_stiffness_scale_prepares_with_soft_contacts_and_tests_with_the_pre
         want = b[pair][k] / a[pair][k] if a[pair][k] > 0 else 1.0
         assert v == pytest.approx(want, rel=1e-9), (pair, k)
     assert total[("particle_particle", "kn")] == pytest.approx(10.0, rel=1e-9)
+
+
+def test_step_budgets_are_physical_time_counted_at_the_preset_as_written():
+    """Preset.budget_steps: the preset itself runs the file's steps exactly; a knob that
+    changes the time step keeps the physical time (steps x dt) of the budget."""
+    from bagmodel.contacts import time_step
+    fast = load_preset("fast")
+    dt = time_step(fast.preparation())
+    assert fast.budget_dt_s == dt
+    n = fast.numerics
+    assert fast.budget_steps(n.growth_steps, dt) == n.growth_steps
+    assert fast.budget_steps(n.consolidation_max_steps, dt) == n.consolidation_max_steps
+    for overrides in ({"dt_safety": 0.25}, {"damping_scale": 0.2}, {"stiffness_scale": 1.0},
+                      {"size_scale": 2.0}):
+        q = load_preset("fast", overrides=overrides)
+        assert q.budget_dt_s == dt                       # counted at fast's own step
+        dq = time_step(q.preparation())
+        steps = q.budget_steps(n.growth_steps, dq)
+        assert steps * dq == pytest.approx(n.growth_steps * dt, rel=1 / n.growth_steps), overrides
+    # dt_safety 0.25 halves fast's step: twice the steps
+    q = load_preset("fast", overrides={"dt_safety": 0.25})
+    assert q.budget_steps(6000, time_step(q)) == 12000
+    # prepared soft: the preparation's step is fast's, so the growth keeps fast's steps
+    soft = load_preset("fast", overrides={"stiffness_scale": 1.0, "prep_stiffness_scale": 0.1})
+    assert soft.budget_steps(n.growth_steps, time_step(soft.preparation())) == n.growth_steps

@@ -179,3 +179,17 @@ def test_a_checkpoint_survives_a_commit_that_leaves_mechanics_and_driver_alone(m
     monkeypatch.setattr(rc, "code_hash", lambda rev=None, sources=R.MECHANICS_SOURCES: "c" * 64)
     assert rc.fingerprint(args(), preset) != first
     assert "yade_scripts/run_case.py" in rc.RESUME_SOURCES and set(R.MECHANICS_SOURCES) < set(rc.RESUME_SOURCES)
+
+
+def test_mechanics_hash_ignores_descriptions_comments_and_layout_of_the_presets():
+    base = b'[presets.a]\ndescription = "one"\nx = 1.0   # a comment\n[geometry]\nd = 0.004\n'
+    same = b'# a new comment\n[geometry]\nd = 0.004\n\n[presets.a]\ndescription = "reworded"\nx = 1.0\n'
+    other = b'[presets.a]\ndescription = "one"\nx = 1.5\n[geometry]\nd = 0.004\n'
+    assert R.canonical_toml(base) == R.canonical_toml(same)
+    assert R.canonical_toml(base) != R.canonical_toml(other)
+    assert R.canonical_toml(b"not = [toml") == b"not = [toml"       # unparsable: hashed as is
+    # the real presets file parses, so its hash is of its values
+    with open(os.path.join(R.REPO, "bagmodel", "presets.toml"), "rb") as fh:
+        text = fh.read()
+    assert json.loads(R.canonical_toml(text))["presets"]["fast"]["size_scale"] == 1.5
+    assert "description" not in json.loads(R.canonical_toml(text))["presets"]["fast"]

@@ -95,7 +95,7 @@ class BuildPhase:
                  "bottom": (w["bottom"], 1, -1), "top": (w["top"], 1, 1)},
                 goal_Pa=self.sigma3, tau_steps=p.numerics.servo_tau_steps,
                 max_vel=p.numerics.servo_max_vel_m_per_s, length_of=lambda n: loaded[n](),
-                thickness=t, kn_min=ct.pair_table(self.contacts_now(), t)["particle_wall"]["kn"])
+                thickness=t, kn_min=ct.wall_kn_min(self.contacts_now(), t))
             self.servo.active = {n: False for n in self.servo.walls}
             ya.register("servo", self.servo)
         self.links = None

@@ -63,7 +63,7 @@ class PreparePhase:
         t, rho = self.p.geometry.thickness_m, self.p.contacts.density_kg_per_m3
         radius = dict(zip(self.state.disc_ids, self.state.disc_radius))
         growing = {g: True for g, _ in groups}
-        per = max(1, p.growth_steps // (n_inc + 5))
+        per = max(1, self.p.budget_steps(p.growth_steps, self.state.dt) // (n_inc + 5))
         for k in range(1, n_inc + 1):
             for g, ids in groups:
                 if not growing[g]:
@@ -150,20 +150,17 @@ class PreparePhase:
         else:
             self.servo.active = {n: True for n in self.servo.walls}
         chunk = 500
+        budget = self.p.budget_steps(p.consolidation_max_steps, self.state.dt)
         done = 0
         friction_on = False
         self.meter.take_mean_forces()
         while True:
-            self.run(chunk, "consolidation")
+            err, unb, (s1, sl, sr) = self.hold(chunk, "consolidation")
             done += chunk
-            s1, sl, sr = self.mean_stresses()     # means over the chunk, not snapshots
-            err = max(abs(s1 - self.sigma3), abs(sl - self.sigma3), abs(sr - self.sigma3)) / self.sigma3
-            unb = utils.unbalancedForce()
-            self.check_sane("consolidation")
             # frictionless stage: the stress target and equilibrium (a dense packing);
             # it may take up to half the step budget, then friction is restored anyway
             if err < p.stress_tol and (unb < p.unbalanced_tol or
-                                       (not friction_on and done >= p.consolidation_max_steps // 2)):
+                                       (not friction_on and done >= budget // 2)):
                 if friction_on:
                     break
                 self.set_friction(True)
@@ -172,7 +169,7 @@ class PreparePhase:
                 self.log(f"consolidated (frictionless) after {done} steps: stress error {err:.3%}, "
                          f"unbalanced {unb:.3g}; friction restored")
                 continue
-            if done >= p.consolidation_max_steps:
+            if done >= budget:
                 if not friction_on:
                     self.set_friction(True)
                 self.log(f"warning: consolidation stopped at {done} steps with stress error {err:.2%}, "
@@ -182,6 +179,20 @@ class PreparePhase:
         self.state.consolidation_unbalanced = unb
         self.log(f"consolidation done after {done} steps: sigma1={s1 / 1e3:.2f} kPa "
                  f"sigma3={0.5 * (sl + sr) / 1e3:.2f} kPa unbalanced={unb:.3g}")
+
+    def stress_error(self, stresses):
+        """Largest relative deviation of wall stresses (σ_top, σ_left, σ_right; Pa) from σ3."""
+        return max(abs(s - self.sigma3) for s in stresses) / self.sigma3
+
+    def hold(self, steps, phase):
+        """Run ``steps`` with the servo on; then (stress error, unbalanced force, the
+        interval-mean wall stresses (Pa)) of that interval.  A blow-up stops the run."""
+        self.run(steps, phase)
+        stresses = self.mean_stresses()     # means over the interval, not snapshots
+        err = self.stress_error(stresses)
+        unb = utils.unbalancedForce()
+        self.check_sane(phase)
+        return err, unb, stresses
 
     def stiffen(self):
         """Raise the contact stiffness from the preparation's to the test's, at σ3.
@@ -195,7 +206,8 @@ class PreparePhase:
         preparation's to the test's in STIFFEN_INCREMENTS increments of STIFFEN_CHUNK steps
         each, at the test's stable time step; the specimen is then held until the wall
         stresses (means over STIFFEN_CHUNK steps) and the unbalanced force are back within
-        stress_tol and unbalanced_tol, for at most consolidation_max_steps more steps.  Overlaps shrink by the stiffness ratio; the packing,
+        stress_tol and unbalanced_tol, for at most consolidation_max_steps more steps (its
+        physical time: Preset.budget_steps).  Overlaps shrink by the stiffness ratio; the packing,
         the bags' fill and the links are those of the preparation.  The state before and
         after is kept (soft_prepared_state, then prepared_state at the start of shear).
         """
@@ -219,17 +231,14 @@ class PreparePhase:
             self.run(chunk, "stiffening")
             self.check_sane("stiffening")
         if self.servo is not None:
-            self.servo.kn_min = ct.pair_table(self.p.contacts, t)["particle_wall"]["kn"]
+            self.servo.kn_min = ct.wall_kn_min(self.p.contacts, t)
         held = 0
+        budget = self.p.budget_steps(p.consolidation_max_steps, st.dt)
         self.meter.take_mean_forces()
         while True:
-            self.run(chunk, "stiffening")
+            err, unb, _ = self.hold(chunk, "stiffening")
             held += chunk
-            s1, sl, sr = self.mean_stresses()
-            err = max(abs(s1 - self.sigma3), abs(sl - self.sigma3), abs(sr - self.sigma3)) / self.sigma3
-            unb = utils.unbalancedForce()
-            self.check_sane("stiffening")
-            if (err < p.stress_tol and unb < p.unbalanced_tol) or held >= p.consolidation_max_steps:
+            if (err < p.stress_tol and unb < p.unbalanced_tol) or held >= budget:
                 break
         done = n * chunk + held
         ratio = self.p.contacts.particle_particle.kn / soft.contacts.particle_particle.kn
@@ -247,5 +256,5 @@ class PreparePhase:
         top, bot = O.bodies[self.state.walls["top"]], O.bodies[self.state.walls["bottom"]]
         top.state.pos = Vector3(0, max(ys) + r + WALL_THICKNESS / 2, 0)
         bot.state.pos = Vector3(0, min(ys) - r - WALL_THICKNESS / 2, 0)
-        self.run(max(500, self.p.numerics.growth_steps // 4), "consolidation")
+        self.run(max(500, self.p.budget_steps(self.p.numerics.growth_steps, self.state.dt) // 4), "consolidation")
         self.check_sane("consolidation")

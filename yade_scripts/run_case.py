@@ -49,7 +49,9 @@ def estimate_cost(test, preset):
     from yade import O
     n = preset.numerics
     shear = n.eps1_max / (n.axial_strain_rate_per_s * ct.time_step(preset))   # the test's dt
-    steps = int(n.growth_steps + 0.5 * n.consolidation_max_steps + shear)
+    dt_prep = ct.time_step(preset.preparation())
+    steps = int(preset.budget_steps(n.growth_steps, dt_prep)
+                + 0.5 * preset.budget_steps(n.consolidation_max_steps, dt_prep) + shear)
     return steps, steps * len(O.bodies) * COST_PER_BODY_STEP_S
 
 
@@ -367,6 +369,12 @@ def summarise(test, preset, args, status, message, wall):
             s["prepared_soft"] = st.soft_prepared_state
         dtc, limiting = ct.critical_dt(preset)
         s["dt_critical_s"], s["dt_limited_by"] = dtc, limiting
+        dt_prep = ct.time_step(preset.preparation())
+        n = preset.numerics
+        s["preparation_budgets"] = dict(          # the file's budgets in physical time (Preset.budget_steps)
+            counted_at_dt_s=preset.budget_dt_s, dt_s=dt_prep,
+            growth_steps=preset.budget_steps(n.growth_steps, dt_prep),
+            consolidation_max_steps=preset.budget_steps(n.consolidation_max_steps, dt_prep))
         s["contact_pairs_used"] = ct.pair_table(preset.contacts, preset.geometry.thickness_m)
     if R["eps1"].size:
         f = failure_summary(R)                # the one failure rule, bagmodel/strength.py
