@@ -102,10 +102,10 @@ def paper_damping_scale(preset):
     return preset.numerics.damping_scale * z_table1 / z_preset
 
 
-def paper_rate_for_share(preset, paper_rate_per_s, damping_scale):
-    """The strain rate (1/s) at which a preset with dashpots x ``damping_scale`` has the
-    viscous share Π that Table 1's dashpots have at the paper's rate: Π ∝ η ε̇, so
-    ε̇ = paper_rate / damping_scale."""
+def paper_rate_for_share(paper_rate_per_s, damping_scale):
+    """The strain rate (1/s) at which dashpots of Table 1 x ``damping_scale`` have the
+    viscous share Π that Table 1's own have at the paper's rate: Π ∝ η ε̇, so
+    ε̇ = paper_rate / damping_scale (Π does not depend on the masses or springs)."""
     return paper_rate_per_s / damping_scale
 
 
@@ -169,7 +169,7 @@ def main(argv=None):
     pp1 = p.table1.particle_particle.eta_n
     print(f"Table 1's zeta there needs damping_scale {f:.3f}; Table 1's viscous share at the paper's rate "
           f"{args.paper_rate:g} /s (Pi = {viscous_share(pp1, args.paper_rate, s):.4f}) then needs "
-          f"a strain rate of {paper_rate_for_share(p, args.paper_rate, f):.3g} /s")
+          f"a strain rate of {paper_rate_for_share(args.paper_rate, f):.3g} /s")
     return 0
 
 

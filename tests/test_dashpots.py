@@ -113,3 +113,10 @@ def test_cli_prints_the_table_and_refuses_bad_input():
         assert bad.returncode == 2
         lines = bad.stderr.strip().splitlines()
         assert len(lines) == 1 and word in lines[0], bad.stderr
+
+
+def test_the_rate_that_keeps_table1_viscous_share_at_a_scaled_dashpot():
+    from bagmodel.dashpots import paper_rate_for_share
+    rate = paper_rate_for_share(0.029, 0.474)
+    assert viscous_share(7.9e4 * 0.474, rate, 100e3) == pytest.approx(viscous_share(7.9e4, 0.029, 100e3),
+                                                                      rel=1e-12)
