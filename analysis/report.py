@@ -349,6 +349,14 @@ def uncertainty_section(study):
           f"95 % interval {_ci(pu.get('ci95'), '{:.2f}')}° (t over {pu.get('n_seeds', 0)} seeds' own fits"
           f"{': ' + ', '.join(f'{k}: ' + _f(v, '{:.2f}') for k, v in pu.get('per_seed_phi_deg').items()) if pu.get('per_seed_phi_deg') else ''}); "
           f"paper: {PAPER_PHI_DEG:g}°.", ""]
+    scales = sorted({c.get("parameters", {}).get("numerics", {}).get("damping_scale")
+                     for c in r.complete()} - {None})
+    L += ["These intervals hold the preset's numerics and model choices fixed: they cover the "
+          "scatter between packings only. What the numerics change is measured in "
+          "`docs/accuracy-speed.md`. The dashpots here are Table 1's × "
+          f"{', '.join(f'{x:g}' for x in scales) or '–'}, a choice of model that no step size "
+          "converges. Between 0.025 and 0.1 of Table 1's, the δ = 0° strength moved by more than "
+          "the packings scatter (`docs/model.md`, \"The dashpots\").", ""]
     return L
 
 

@@ -64,7 +64,8 @@ def write_case(root, delta, sigma3, strength_kPa, T_of_eps, bags=3, status="comp
                "steps": 1000, "dt_s": 1e-6, "wall_s": 10.0, "n_bodies": 100, "inertial_number": 1e-4,
                "sigma3_error_max_pct": 0.5, "broken_links_final": 0, "git_rev": "synthetic",
                "yade_version": "none", "message": "" if status == "complete" else "synthetic blow-up",
-               "parameters": {"geometry": {"bag_width_m": B, "bag_height_m": H}}}
+               "parameters": {"geometry": {"bag_width_m": B, "bag_height_m": H},
+                              "numerics": {"damping_scale": 0.05}}}
     write_json(os.path.join(folder, "summary.json"), summary)
     return folder
 
@@ -414,6 +415,9 @@ def test_seeded_study_fits_all_seeds_and_gives_intervals_over_packings(seeded):
     assert cal["phi_n_seeds"] == 3 and cal["phi_deg"] == pytest.approx(PHI_FILL, abs=1e-6)
     report = open(os.path.join(seeded, "analysis", "report.md")).read()
     assert "## Uncertainty over packings" in report and "Seeds: 1, 2, 3." in report
+    # the intervals say what they leave out, with the dashpot scale the runs used
+    assert "cover the scatter between packings only" in report
+    assert "The dashpots here are Table 1's × 0.05," in report
 
 
 def test_older_folders_without_a_seed_are_not_pooled_with_seeded_ones(seeded, tmp_path):
