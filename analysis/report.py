@@ -355,8 +355,8 @@ def uncertainty_section(study):
           "scatter between packings only. What the numerics change is measured in "
           "`docs/accuracy-speed.md`. The dashpots here are Table 1's × "
           f"{', '.join(f'{x:g}' for x in scales) or '–'}, a choice of model that no step size "
-          "converges. Between 0.025 and 0.1 of Table 1's, the δ = 0° strength moved by more than "
-          "the packings scatter (`docs/model.md`, \"The dashpots\").", ""]
+          "converges; what other scales do to the strength is in `docs/model.md` (\"The dashpots\").",
+          ""]
     return L
 
 

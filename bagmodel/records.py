@@ -125,22 +125,19 @@ def code_hash(rev=None, sources=MECHANICS_SOURCES):
 
 def canonical_toml(data):
     """The values of a TOML file (bytes) as sorted JSON (bytes), without comments, layout
-    or any ``description`` key: rewording a preset's description or a comment leaves the
-    mechanics hash alone; changing a value does not.  Unparsable TOML is hashed as is."""
+    or the presets' ``description`` (presets.<name>.description): rewording one or a comment
+    leaves the mechanics hash alone; changing a value does not.  Unparsable TOML is hashed
+    as is."""
     import json
     import tomllib
-
-    def strip(x):
-        if isinstance(x, dict):
-            return {k: strip(v) for k, v in x.items() if k != "description"}
-        if isinstance(x, list):
-            return [strip(v) for v in x]
-        return x
     try:
         table = tomllib.loads(data.decode("utf-8"))
     except (UnicodeDecodeError, tomllib.TOMLDecodeError):
         return data
-    return json.dumps(strip(table), sort_keys=True).encode()
+    for preset in (table.get("presets") or {}).values():
+        if isinstance(preset, dict):
+            preset.pop("description", None)
+    return json.dumps(table, sort_keys=True, default=str).encode()
 
 
 def git_revision():

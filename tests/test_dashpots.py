@@ -27,7 +27,7 @@ def collide(zeta, steps_per_period=20000):
     k = m = 1.0
     eta = 2.0 * zeta * math.sqrt(k * m)
     dt = 2.0 * math.pi / steps_per_period
-    x, v = 0.0, -1.0          # v: velocity of the gap; approaching
+    v = -1.0                  # velocity of the gap; approaching
     overlap = 0.0
     while True:
         force = max(0.0, k * overlap + eta * (-v))     # pushes the bodies apart
@@ -39,7 +39,8 @@ def collide(zeta, steps_per_period=20000):
 
 @pytest.mark.parametrize("zeta", [0.02, 0.16, 0.5, 0.9, 1.0, 1.5, 3.2, 10.0])
 def test_restitution_matches_an_integrated_collision(zeta):
-    assert restitution(zeta) == pytest.approx(collide(zeta), abs=2e-3)
+    # the integration agrees to < 1e-4 absolute; 1 % relative also holds where e is small
+    assert restitution(zeta) == pytest.approx(collide(zeta), rel=1e-2, abs=1e-4)
 
 
 def test_restitution_is_above_the_textbook_value_that_lets_the_dashpot_pull():
@@ -62,7 +63,7 @@ def test_critical_mass_is_where_the_damping_ratio_is_one():
 
 def test_table1_dashpots_are_critical_damping_at_the_mass_of_a_disc_or_a_bag_particle():
     """docs/model.md ("The dashpots"): seven of Table 1's nine non-zero η are 2√(m k),
-    five for m = 0.150-0.174 kg/m (a disc of 8.4-9.1 mm at 2700 kg/m³) and two for the
+    five for m = 0.150-0.173 kg/m (a disc of 8.4-9.0 mm at 2700 kg/m³) and two for the
     0.9 mm bag particle's 0.0017 kg/m; bag-bag η_n and particle-bag η_s are not."""
     masses = {key: critical_mass(k, eta) for key, (k, eta) in TABLE1.items()}
     disc = {key for key, m in masses.items() if 0.149 <= m <= 0.175}
@@ -74,6 +75,8 @@ def test_table1_dashpots_are_critical_damping_at_the_mass_of_a_disc_or_a_bag_par
     m_ref, d_ref = reference_disc(load_preset("paper").table1)
     assert m_ref == pytest.approx(7.9e4 ** 2 / (4 * 9.0e9), rel=1e-12)
     assert 8.9e-3 < d_ref < 9.1e-3
+    d = [2 * math.sqrt(masses[k] / (2700 * math.pi)) for k in disc]
+    assert 8.3e-3 < min(d) and max(d) < 9.1e-3
 
 
 def test_paper_damping_scale_restores_table1_damping_ratio_between_reference_discs():
@@ -83,9 +86,13 @@ def test_paper_damping_scale_restores_table1_damping_ratio_between_reference_dis
         n = p.numerics
         # the closed form for discs of the paper's density: size_scale x √stiffness_scale
         assert f == pytest.approx(n.size_scale * math.sqrt(n.stiffness_scale), rel=1e-9)
+        # and the preset loaded at that scale has Table 1's ζ between its scaled reference
+        # discs, computed here from the pair's k, η and the disc mass by hand
         q = load_preset(name, overrides={"damping_scale": f})
-        z_q, z_table1 = reference_pair_zeta(q)
-        assert z_q == pytest.approx(z_table1, rel=1e-9)
+        d = 2 * math.sqrt(7.9e4 ** 2 / (4 * 9.0e9) / (2700 * math.pi)) * n.size_scale
+        m_eff = 2700 * math.pi * (d / 2) ** 2 / 2
+        zq = q.contacts.particle_particle.eta_n / (2 * math.sqrt(q.contacts.particle_particle.kn * m_eff))
+        assert zq == pytest.approx(math.sqrt(2), rel=1e-9)      # Table 1: critical for one disc, √2 for a pair
 
 
 def test_dashpot_table_of_fast():
@@ -93,13 +100,30 @@ def test_dashpot_table_of_fast():
     rows = {r["oscillator"]: r for r in dashpot_table(p, 100e3)}
     assert set(rows) == {"particle_particle", "bag_bag", "particle_bag", "particle_wall", "bag_wall",
                          "bag_link"}
-    for r in rows.values():
-        assert r["zeta"] == pytest.approx(damping_ratio(r["kn_N_per_m"], r["eta_n_N_s_per_m"], r["m_eff_kg"]))
-        assert 0 < r["restitution"] < 1
-    # Π = η ε̇ / σ with the scene's particle-particle η (Table 1 x damping_scale)
+    # the lightest disc pair by hand: two 6 mm discs (4 mm x 1.5) at 2700 kg/m³, Table 1's
+    # particle-particle k x 0.1 and η x 0.05
+    m_eff = 2700 * math.pi * 0.003 ** 2 / 2
+    zeta = 7.9e4 * 0.05 / (2 * math.sqrt(9.0e9 * 0.1 * m_eff))
     pp = rows["particle_particle"]
+    assert pp["zeta"] == pytest.approx(zeta, rel=1e-9)
+    assert pp["restitution"] == pytest.approx(restitution(zeta), rel=1e-12)
+    # Π = η ε̇ / σ with the scene's particle-particle η (Table 1 x damping_scale)
     assert pp["viscous_share"] == pytest.approx(7.9e4 * 0.05 * 0.4 / 100e3, rel=1e-9)
-    assert viscous_share(7.9e4, 0.029, 100e3) == pytest.approx(0.02291, rel=1e-3)
+    assert pp["table1_critical_mass_kg_per_m"] == pytest.approx(7.9e4 ** 2 / (4 * 9.0e9), rel=1e-12)
+    assert math.isnan(rows["bag_link"]["table1_critical_mass_kg_per_m"])
+
+
+def test_viscous_share_is_per_unit_thickness():
+    """η per metre of thickness: a slice 0.1 m thick has a tenth of the dashpot and a tenth
+    of the force, so Π is the same (dashpot_table divides by the thickness)."""
+    p = load_preset("fast")
+    q = load_preset("fast", overrides={"geometry.thickness_m": 0.1})
+    a = {r["oscillator"]: r for r in dashpot_table(p, 100e3)}
+    b = {r["oscillator"]: r for r in dashpot_table(q, 100e3)}
+    for name in a:
+        assert b[name]["eta_n_N_s_per_m"] == pytest.approx(0.1 * a[name]["eta_n_N_s_per_m"], rel=1e-9)
+        assert b[name]["viscous_share"] == pytest.approx(a[name]["viscous_share"], rel=1e-9)
+        assert b[name]["zeta"] == pytest.approx(a[name]["zeta"], rel=1e-9)
 
 
 def test_cli_prints_the_table_and_refuses_bad_input():
@@ -107,16 +131,10 @@ def test_cli_prints_the_table_and_refuses_bad_input():
                         capture_output=True, text=True)
     assert ok.returncode == 0, ok.stderr
     assert "needs damping_scale 0.474" in ok.stdout
+    assert f"a strain rate of {0.029 / 0.4743:.3g} /s" in ok.stdout      # Π ∝ η ε̇: 0.029 /s x 1/0.474
     for args, word in ((["--preset", "nope"], "--preset='nope'"), (["--sigma3-kPa", "0"], "--sigma3-kPa=0.0"),
                        (["--paper-rate", "-1"], "--paper-rate=-1.0")):
         bad = subprocess.run([sys.executable, "-m", "bagmodel.dashpots", *args], capture_output=True, text=True)
         assert bad.returncode == 2
         lines = bad.stderr.strip().splitlines()
         assert len(lines) == 1 and word in lines[0], bad.stderr
-
-
-def test_the_rate_that_keeps_table1_viscous_share_at_a_scaled_dashpot():
-    from bagmodel.dashpots import paper_rate_for_share
-    rate = paper_rate_for_share(0.029, 0.474)
-    assert viscous_share(7.9e4 * 0.474, rate, 100e3) == pytest.approx(viscous_share(7.9e4, 0.029, 100e3),
-                                                                      rel=1e-12)

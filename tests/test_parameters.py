@@ -388,9 +388,15 @@ def test_step_budgets_are_physical_time_counted_at_the_preset_as_written():
     """Preset.budget_steps: the preset itself runs the file's steps exactly; a knob that
     changes the time step keeps the physical time (steps x dt) of the budget."""
     from bagmodel.contacts import time_step
+    from bagmodel.parameters import preset_names
+    for name in preset_names():                 # every preset as written runs the file's steps
+        p = load_preset(name)
+        d = time_step(p.preparation())
+        assert p.budget_dt_s == d
+        assert p.budget_steps(p.numerics.growth_steps, d) == p.numerics.growth_steps
+        assert p.budget_steps(p.numerics.consolidation_max_steps, d) == p.numerics.consolidation_max_steps
     fast = load_preset("fast")
     dt = time_step(fast.preparation())
-    assert fast.budget_dt_s == dt
     n = fast.numerics
     assert fast.budget_steps(n.growth_steps, dt) == n.growth_steps
     assert fast.budget_steps(n.consolidation_max_steps, dt) == n.consolidation_max_steps

@@ -188,8 +188,37 @@ def test_mechanics_hash_ignores_descriptions_comments_and_layout_of_the_presets(
     assert R.canonical_toml(base) == R.canonical_toml(same)
     assert R.canonical_toml(base) != R.canonical_toml(other)
     assert R.canonical_toml(b"not = [toml") == b"not = [toml"       # unparsable: hashed as is
+    # only a preset's description is dropped: a preset named "description" still counts
+    named = b'[presets.description]\nx = 1.0\n'
+    assert R.canonical_toml(named) != R.canonical_toml(b'[presets.other]\nx = 1.0\n')
+    assert b"description" in R.canonical_toml(named)
     # the real presets file parses, so its hash is of its values
     with open(os.path.join(R.REPO, "bagmodel", "presets.toml"), "rb") as fh:
         text = fh.read()
     assert json.loads(R.canonical_toml(text))["presets"]["fast"]["size_scale"] == 1.5
     assert "description" not in json.loads(R.canonical_toml(text))["presets"]["fast"]
+
+
+def test_a_finished_run_is_the_same_case_whatever_its_description_or_budget_record():
+    """run_case._same_case: a summary written before the budgets were physical time (no
+    budget_dt_s), or with another description of its preset, stands for the case; a value
+    that changes the run does not."""
+    import argparse
+    import dataclasses
+    from bagmodel.parameters import load_preset
+    from yade_scripts.run_case import _same_case
+    p = load_preset("fast")
+    args = argparse.Namespace(delta=0.0, sigma3=100.0, bags=3, seed=1)
+    base = dict(delta_deg=0.0, sigma3_kPa=100.0, n_bags=3, seed=1)
+    old = p.as_dict()
+    old.pop("budget_dt_s")
+    old["numerics"]["description"] = "an earlier wording"
+    old = json.loads(json.dumps(old))
+    assert _same_case(dict(base, parameters=old), args, p)
+    assert _same_case(dict(base, parameters=json.loads(json.dumps(p.as_dict()))), args, p)
+    other = json.loads(json.dumps(p.as_dict()))
+    other["numerics"]["damping_scale"] = 0.1
+    assert not _same_case(dict(base, parameters=other), args, p)
+    assert not _same_case(dict(base, parameters=old, seed=2), args, p)
+    q = dataclasses.replace(p, budget_dt_s=p.budget_dt_s / 2)        # a new run's budget differs
+    assert not _same_case(dict(base, parameters=json.loads(json.dumps(p.as_dict()))), args, q)

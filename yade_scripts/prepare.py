@@ -243,7 +243,8 @@ class PreparePhase:
         done = n * chunk + held
         ratio = self.p.contacts.particle_particle.kn / soft.contacts.particle_particle.kn
         st.stiffening = dict(steps=done, stress_error=err, unbalanced=unb, dt_prep_s=dt_prep, dt_s=st.dt,
-                             kn_ratio=ratio, converged=bool(err < p.stress_tol and unb < p.unbalanced_tol))
+                             kn_ratio=ratio, hold_budget_steps=budget,
+                             converged=bool(err < p.stress_tol and unb < p.unbalanced_tol))
         self.log(f"stiffened: contact k x {ratio:g} in {n} increments, dt {dt_prep:.3e} -> {st.dt:.3e} s, "
                  f"held {done} steps: stress error {err:.3%}, unbalanced {unb:.3g}"
                  + ("" if st.stiffening["converged"] else " (warning: step budget reached before equilibrium)"))

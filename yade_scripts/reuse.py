@@ -36,7 +36,7 @@ IDENTITY_FLAGS = ("--delta", "--sigma3", "--preset", "--bags", "--seed", "--set"
 NOT_PHYSICS = (("numerics", "description"),)     # keys of `parameters` that do not change a run
 
 
-def _canonical(parameters):
+def canonical_parameters(parameters):
     """The parameters as JSON text, without the keys that do not change a run."""
     p = json.loads(json.dumps(parameters, sort_keys=True, default=str))
     for section, key in NOT_PHYSICS:
@@ -47,7 +47,7 @@ def _canonical(parameters):
 def case_key(delta_deg, sigma3_kPa, n_bags, seed, parameters):
     """What decides a run's outputs, besides the code: (δ, σ3, bags, seed, parameters)."""
     return (round(float(delta_deg), 9), round(float(sigma3_kPa), 9), int(n_bags), int(seed),
-            _canonical(parameters))
+            canonical_parameters(parameters))
 
 
 def run_key(args):
