@@ -170,6 +170,14 @@ class Preset:
             return int(steps)
         return max(1, int(round(steps * (self.budget_dt_s / dt_s))))
 
+    def preparation_budgets(self):
+        """(growth steps, consolidation steps at most) at the preparation's own time step:
+        :meth:`budget_steps` of the file's ``growth_steps`` and ``consolidation_max_steps``."""
+        from .contacts import time_step
+        dt = time_step(self.preparation())
+        n = self.numerics
+        return self.budget_steps(n.growth_steps, dt), self.budget_steps(n.consolidation_max_steps, dt)
+
     def preparation(self):
         """The preset as the specimen is prepared: ``contacts`` replaced by ``prep_contacts``
         (``prep_stiffness_scale`` x Table 1 stiffnesses), or the preset itself when the

@@ -63,7 +63,7 @@ class PreparePhase:
         t, rho = self.p.geometry.thickness_m, self.p.contacts.density_kg_per_m3
         radius = dict(zip(self.state.disc_ids, self.state.disc_radius))
         growing = {g: True for g, _ in groups}
-        per = max(1, self.p.budget_steps(p.growth_steps, self.state.dt) // (n_inc + 5))
+        per = max(1, self.p.preparation_budgets()[0] // (n_inc + 5))
         for k in range(1, n_inc + 1):
             for g, ids in groups:
                 if not growing[g]:
@@ -150,7 +150,7 @@ class PreparePhase:
         else:
             self.servo.active = {n: True for n in self.servo.walls}
         chunk = 500
-        budget = self.p.budget_steps(p.consolidation_max_steps, self.state.dt)
+        budget = self.p.preparation_budgets()[1]
         done = 0
         friction_on = False
         self.meter.take_mean_forces()
@@ -257,5 +257,5 @@ class PreparePhase:
         top, bot = O.bodies[self.state.walls["top"]], O.bodies[self.state.walls["bottom"]]
         top.state.pos = Vector3(0, max(ys) + r + WALL_THICKNESS / 2, 0)
         bot.state.pos = Vector3(0, min(ys) - r - WALL_THICKNESS / 2, 0)
-        self.run(max(500, self.p.budget_steps(self.p.numerics.growth_steps, self.state.dt) // 4), "consolidation")
+        self.run(max(500, self.p.preparation_budgets()[0] // 4), "consolidation")
         self.check_sane("consolidation")

@@ -49,9 +49,8 @@ def estimate_cost(test, preset):
     from yade import O
     n = preset.numerics
     shear = n.eps1_max / (n.axial_strain_rate_per_s * ct.time_step(preset))   # the test's dt
-    dt_prep = ct.time_step(preset.preparation())
-    steps = int(preset.budget_steps(n.growth_steps, dt_prep)
-                + 0.5 * preset.budget_steps(n.consolidation_max_steps, dt_prep) + shear)
+    growth, consolidation = preset.preparation_budgets()
+    steps = int(growth + 0.5 * consolidation + shear)
     return steps, steps * len(O.bodies) * COST_PER_BODY_STEP_S
 
 
@@ -375,12 +374,10 @@ def summarise(test, preset, args, status, message, wall):
             s["prepared_soft"] = st.soft_prepared_state
         dtc, limiting = ct.critical_dt(preset)
         s["dt_critical_s"], s["dt_limited_by"] = dtc, limiting
-        dt_prep = ct.time_step(preset.preparation())
-        n = preset.numerics
+        growth, consolidation = preset.preparation_budgets()
         s["preparation_budgets"] = dict(          # the file's budgets in physical time (Preset.budget_steps)
-            counted_at_dt_s=preset.budget_dt_s, dt_s=dt_prep,
-            growth_steps=preset.budget_steps(n.growth_steps, dt_prep),
-            consolidation_max_steps=preset.budget_steps(n.consolidation_max_steps, dt_prep))
+            counted_at_dt_s=preset.budget_dt_s, dt_s=ct.time_step(preset.preparation()),
+            growth_steps=growth, consolidation_max_steps=consolidation)
         s["contact_pairs_used"] = ct.pair_table(preset.contacts, preset.geometry.thickness_m)
     if R["eps1"].size:
         f = failure_summary(R)                # the one failure rule, bagmodel/strength.py
