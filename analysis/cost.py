@@ -59,8 +59,17 @@ def case_costs(root):
                         inertial_number=float(s.get("inertial_number") or math.nan),
                         n_bodies=int(s.get("n_bodies") or 0),
                         delta_deg=s.get("delta_deg"), sigma3_kPa=s.get("sigma3_kPa"), n_bags=s.get("n_bags"),
-                        parameters=s.get("parameters")))
+                        parameters=_recorded_parameters(s)))
     return out
+
+
+def _recorded_parameters(summary):
+    """The summary's parameters as today's presets give them (yade_scripts.reuse), or None."""
+    from yade_scripts.reuse import recorded_parameters
+    try:
+        return recorded_parameters(summary)
+    except (KeyError, TypeError, AttributeError):
+        return None
 
 
 def shear_floor(case, inertial_max=1e-3):

@@ -111,3 +111,29 @@ def test_projection_keeps_parameter_sets_apart_and_says_why_a_run_is_unpriced(tm
     text = "\n".join(cost.project_markdown(p, "accuracy"))
     assert "| δ = 0°, axial_strain_rate_per_s=0.8 | 3 | 0 | 0 | its own | 1 | 150 |" in text
     assert f"Not priced ({len(p['unpriced'])}): " in text
+
+
+def test_runs_measured_before_the_physical_time_budgets_price_their_preset_but_not_a_dt_knob(tmp_path):
+    """A summary without budget_dt_s (written before the budgets were physical time) ran the
+    file's steps at its own time step: it prices today's run of its preset as written
+    (whose budget is that step), and no longer prices a knob that changes the time step."""
+    from bagmodel import studies
+    from bagmodel.contacts import time_step
+    from bagmodel.parameters import load_preset
+
+    def old_summary(folder, preset, wall):
+        d = json.loads(json.dumps(preset.as_dict(), default=str))
+        for key in ("budget_dt_s", "prep_contacts"):
+            d.pop(key)
+        d["numerics"].pop("prep_stiffness_scale")
+        write(folder, wall_s=wall, delta_deg=0.0, sigma3_kPa=100.0, n_bags=3, seed=1, parameters=d,
+              dt_s=time_step(preset))
+
+    m = tmp_path / "measured"
+    old_summary(str(m / "ref_d0"), load_preset("fast"), 300.0)
+    old_summary(str(m / "dt_d0"), load_preset("fast", overrides={"dt_safety": 0.25}), 1200.0)
+    runs = studies.expand(studies.get("accuracy"), "fast", str(tmp_path / "res"), None, None, None)
+    p = cost.project(cost.case_costs(str(m)), runs, 1e-3, cores=1)
+    by = {r["name"]: r for r in p["rows"]}
+    assert by["ref/d0_s100"]["wall_s"] == pytest.approx(300.0) and by["ref/d0_s100"]["n_measured"] == 1
+    assert p["unpriced"]["dt_0.25/d0_s100"] == "no measured case with its bags and parameters"

@@ -201,24 +201,40 @@ def test_mechanics_hash_ignores_descriptions_comments_and_layout_of_the_presets(
 
 def test_a_finished_run_is_the_same_case_whatever_its_description_or_budget_record():
     """run_case._same_case: a summary written before the budgets were physical time (no
-    budget_dt_s), or with another description of its preset, stands for the case; a value
-    that changes the run does not."""
+    budget_dt_s) stands for the case when the file's steps at its own time step are the
+    budget asked for, and so does one with another description of its preset; a value that
+    changes the run does not, nor an older run of a knob that changes the time step (it
+    counted the file's steps at its smaller step, a shorter preparation than asked now)."""
     import argparse
     import dataclasses
+    from bagmodel.contacts import time_step
     from bagmodel.parameters import load_preset
     from yade_scripts.run_case import _same_case
     p = load_preset("fast")
     args = argparse.Namespace(delta=0.0, sigma3=100.0, bags=3, seed=1)
     base = dict(delta_deg=0.0, sigma3_kPa=100.0, n_bags=3, seed=1)
-    old = p.as_dict()
-    old.pop("budget_dt_s")
-    old["numerics"]["description"] = "an earlier wording"
-    old = json.loads(json.dumps(old))
-    assert _same_case(dict(base, parameters=old), args, p)
+
+    def before_budgets(preset):            # a summary of the code before budget_dt_s
+        d = preset.as_dict()               # and before the soft preparation's keys
+        for key in ("budget_dt_s", "prep_contacts"):
+            d.pop(key)
+        d["numerics"].pop("prep_stiffness_scale")
+        d["numerics"]["description"] = "an earlier wording"
+        return dict(base, parameters=json.loads(json.dumps(d)), dt_s=time_step(preset))
+
+    old = before_budgets(p)
+    assert _same_case(old, args, p)
+    assert not _same_case(dict(old, dt_s=None), args, p)      # its budget not on record
     assert _same_case(dict(base, parameters=json.loads(json.dumps(p.as_dict()))), args, p)
     other = json.loads(json.dumps(p.as_dict()))
     other["numerics"]["damping_scale"] = 0.1
     assert not _same_case(dict(base, parameters=other), args, p)
-    assert not _same_case(dict(base, parameters=old, seed=2), args, p)
+    assert not _same_case(dict(old, seed=2), args, p)
     q = dataclasses.replace(p, budget_dt_s=p.budget_dt_s / 2)        # a new run's budget differs
     assert not _same_case(dict(base, parameters=json.loads(json.dumps(p.as_dict()))), args, q)
+    knob = load_preset("fast", overrides={"dt_safety": 0.25})
+    assert knob.budget_dt_s == p.budget_dt_s and time_step(knob) == pytest.approx(0.5 * time_step(p))
+    assert _same_case(dict(base, parameters=json.loads(json.dumps(knob.as_dict()))), args, knob)
+    assert not _same_case(before_budgets(knob), args, knob)
+    soft = load_preset("fast", overrides={"prep_stiffness_scale": 0.1})   # not what old code did
+    assert not _same_case(before_budgets(p), args, soft)

@@ -8,8 +8,9 @@ copies it, if that run stands for the one it would start:
 * every argument of the new run is one of IDENTITY_FLAGS (a run asked for with --vtk,
   --checkpoint-records or --allow-unsafe-dt is always run), and its folder is empty;
 * the donor's summary.json says "complete", with equal δ, σ3, bags, seed and parameters
-  (the preset's description aside), the preset's checkpoint interval, and no unsafe
-  time step;
+  (the preset's description aside; keys added since the donor ran are read as what its
+  code did, :func:`recorded_parameters`), the preset's checkpoint interval, and no
+  unsafe time step;
 * the donor ran the same mechanics: its ``code_sha256`` (bagmodel.records.code_hash,
   recorded when it started) equals the working tree's; a run older than that record
   counts only if its git revision was clean and its mechanics sources at that revision
@@ -42,6 +43,37 @@ def canonical_parameters(parameters):
     for section, key in NOT_PHYSICS:
         p.get(section, {}).pop(key, None)
     return json.dumps(p, sort_keys=True)
+
+
+# keys added to the parameters after runs were recorded, with the value that does what the
+# code before them did: no soft preparation (prep_stiffness_scale 0, no prep_contacts)
+ADDED_KEYS = ((("numerics", "prep_stiffness_scale"), 0.0), (("prep_contacts",), None))
+
+
+def recorded_parameters(summary):
+    """A finished run's ``parameters`` as :meth:`Preset.as_dict` gives them today.
+
+    A key added since the run was recorded (ADDED_KEYS) takes the value that does what the
+    code of the run did.  A summary written before the step budgets were counted in
+    physical time has no ``budget_dt_s``: that run counted the file's steps at its own
+    preparation time step, which is what ``budget_dt_s`` equal to that step means.  Where
+    the specimen was prepared with the test's contacts (no ``prep_contacts``) that step is
+    the summary's ``dt_s`` (s); otherwise it is not on record, the key stays missing and
+    the run stands for no case of today's code.  So a preset as written matches its older
+    runs, and a knob that changes the time step (whose budgets now keep the physical time)
+    does not."""
+    params = json.loads(json.dumps(summary["parameters"]))
+    for path, value in ADDED_KEYS:
+        section = params
+        for key in path[:-1]:
+            section = section.setdefault(key, {})
+        section.setdefault(path[-1], value)
+    if "budget_dt_s" in params or params.get("prep_contacts") is not None:
+        return params
+    dt = summary.get("dt_s")
+    if isinstance(dt, (int, float)) and dt > 0:
+        params["budget_dt_s"] = float(dt)
+    return params
 
 
 def case_key(delta_deg, sigma3_kPa, n_bags, seed, parameters):
@@ -94,7 +126,7 @@ def summary_key(summary, code=None):
     try:
         if summary.get("status") != "complete" or summary.get("allow_unsafe_dt"):
             return None
-        params = summary["parameters"]
+        params = recorded_parameters(summary)
         ck = summary.get("checkpoint_records")
         if ck is not None and ck != params["numerics"]["checkpoint_every_records"]:
             return None

@@ -183,15 +183,12 @@ def lock_case(out):
 
 def _same_case(summary, args, preset):
     """Does a finished summary.json describe the case (δ, σ3, bags, seed, parameters) asked for?
-    A preset's description does not count (reuse.NOT_PHYSICS); nor does ``budget_dt_s`` for a
-    summary written before the budgets were physical time, whose preset as written ran the
-    same steps."""
-    from .reuse import canonical_parameters
+    A preset's description does not count (reuse.NOT_PHYSICS); a summary written before the
+    budgets were physical time is read with the budget it ran (reuse.recorded_parameters)."""
+    from .reuse import canonical_parameters, recorded_parameters
     try:
-        old = summary["parameters"]
+        old = recorded_parameters(summary)
         new = preset.as_dict()
-        if "budget_dt_s" not in old:
-            new.pop("budget_dt_s", None)
         return (abs(float(summary["delta_deg"]) - float(args.delta)) < 1e-12
                 and abs(float(summary["sigma3_kPa"]) - float(args.sigma3)) < 1e-12
                 and int(summary["n_bags"]) == int(args.bags) and int(summary["seed"]) == int(args.seed)
