@@ -55,3 +55,4 @@ def test_study_section_sets_all_runs_beside_those_still_to_run(tmp_path):
     assert "| every run computed | 54 | 3.3 | 2.0 |" in lines
     assert "| without the 4 finished and 12 copied from identical runs (`yade_scripts/reuse.py`) | 38 | 2.2 | 1.4 |" \
         in lines
+    assert any("docs/results.md" in x for x in lines)

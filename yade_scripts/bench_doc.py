@@ -199,7 +199,9 @@ def study_section(path):
             f"| without the {p['n_finished']} finished and {p['n_copied']} copied from identical runs "
             f"(`yade_scripts/reuse.py`) | {p['n_to_run']} | {p['to_run_s'] / h:.1f} | {p['to_run_floor_s'] / h:.1f} |",
             ""] + ([f"Not priced: {len(p['unpriced'])} runs (no measured case of their kind).", ""]
-                   if p.get("unpriced") else [])
+                   if p.get("unpriced") else []) + [
+            "What the three-seed `fast` study took as it ran, against this pricing and the one-seed "
+            "study, is in `docs/results.md` (\"Wall time\").", ""]
 
 
 def write(path, by_preset, folder):
