@@ -236,5 +236,11 @@ def test_a_finished_run_is_the_same_case_whatever_its_description_or_budget_reco
     assert knob.budget_dt_s == p.budget_dt_s and time_step(knob) == pytest.approx(0.5 * time_step(p))
     assert _same_case(dict(base, parameters=json.loads(json.dumps(knob.as_dict()))), args, knob)
     assert not _same_case(before_budgets(knob), args, knob)
-    soft = load_preset("fast", overrides={"prep_stiffness_scale": 0.1})   # not what old code did
-    assert not _same_case(before_budgets(p), args, soft)
+    # an older run prepared soft (prep_contacts kept) is no case of today's code, even where
+    # its test step equals today's budget step: its stiffening hold was counted in steps
+    soft = load_preset("fast", overrides={"prep_stiffness_scale": 0.01})
+    assert time_step(soft) == soft.budget_dt_s
+    d = json.loads(json.dumps(soft.as_dict()))
+    d.pop("budget_dt_s")
+    assert not _same_case(dict(base, parameters=d, dt_s=time_step(soft)), args, soft)
+    assert not _same_case(dict(base, parameters=None, dt_s=time_step(p)), args, p)     # no crash

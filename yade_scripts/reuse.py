@@ -58,11 +58,14 @@ def recorded_parameters(summary):
     physical time has no ``budget_dt_s``: that run counted the file's steps at its own
     preparation time step, which is what ``budget_dt_s`` equal to that step means.  Where
     the specimen was prepared with the test's contacts (no ``prep_contacts``) that step is
-    the summary's ``dt_s`` (s); otherwise it is not on record, the key stays missing and
-    the run stands for no case of today's code.  So a preset as written matches its older
-    runs, and a knob that changes the time step (whose budgets now keep the physical time)
-    does not."""
+    the summary's ``dt_s`` (s).  A run prepared soft is left without the key, so it stands
+    for no case of today's code: its stiffening hold ran ``consolidation_max_steps`` at the
+    test's step, which no single ``budget_dt_s`` reproduces.  So a preset as written
+    matches its older runs, and a knob that changes the time step (whose budgets now keep
+    the physical time) does not.  A ``parameters`` that is not a dict raises TypeError."""
     params = json.loads(json.dumps(summary["parameters"]))
+    if not isinstance(params, dict):
+        raise TypeError(f"parameters={params!r} is not a table of parameters")
     for path, value in ADDED_KEYS:
         section = params
         for key in path[:-1]:
