@@ -320,7 +320,7 @@ def uncertainty_section(study):
     seeds = [x for x in getattr(r, "seeds", (None,)) if x is not None]
     L = ["## Uncertainty over packings", "",
          f"Seeds: {', '.join(map(str, seeds)) if seeds else 'one packing (folders without a seed)'}. "
-         "c is fitted to every seed's failure points (φ from the calibration); its 95 % interval "
+         "c is fitted to every seed's failure points (φ from the calibration runs of the same seeds); its 95 % interval "
          "comes from the per-seed c, each at its own seed's calibration φ: the Student-t interval "
          "below 30 seeds, the BCa bootstrap over seeds from there (a bootstrap over 3 seeds covers "
          "the true c in only about 75 % of synthetic studies, the t-interval in 95 %: "
@@ -338,7 +338,10 @@ def uncertainty_section(study):
         lu = (study.lambda_uncertainty or {}).get(d) or {}
         per = ", ".join(f"{s}: {_f(v)}" for s, v in zip(u.get("seeds") or [], u.get("per_seed_c_kPa") or []))
         need = (study.seeds_for_10pct or {}).get(d)
-        L.append(f"| {d:g} | {u.get('n_seeds', 0)} | {_f(p['c_kPa'])} | {_f(p['c_stderr_kPa'])} "
+        # the pooled c at the calibration phi of the seeds this delta has (uncertainty.c_interval
+        # pairs them), so it agrees with its interval in a study some seeds have not finished
+        c_pooled = u.get("c_kPa") if u.get("c_kPa") is not None else p["c_kPa"]
+        L.append(f"| {d:g} | {u.get('n_seeds', 0)} | {_f(c_pooled)} | {_f(p['c_stderr_kPa'])} "
                  f"| {_ci(u.get('c_ci95_kPa'))} | {u.get('c_ci95_method') or '–'} | {per or '–'} "
                  f"| {need if need is not None else '–'} "
                  f"| {'1 (def.)' if d == 0 else _f(lam.mean if lam else math.nan, '{:.2f}')} "

@@ -444,3 +444,29 @@ def test_intervals_when_the_calibration_cannot_be_fitted(seeded, tmp_path):
     assert not math.isfinite(st.phi_calibration_deg) and st.phi_fixed_deg == 24.0
     u = st.uncertainty[0.0]
     assert u["n_seeds"] == 3 and u["c_ci95_kPa"] is not None and u["c_ci95_method"] == "t"
+
+
+def test_a_delta_short_of_a_seed_pools_the_calibration_of_its_own_seeds(seeded, tmp_path):
+    """A study part-way: δ = 30° has seeds 1 and 2 only, and seed 3's fill is stronger (φ = PHI_FILL + 6°).
+    The pooled c of δ = 30° is fitted at the φ of seeds 1 and 2 (PHI_FILL), so it is their
+    mean c, inside its own interval, and the report's uncertainty table prints that c (not the
+    envelope's at the all-seed φ); δ = 0° pools all three calibrations."""
+    import shutil
+    root = str(tmp_path / "partial")
+    shutil.copytree(seeded, root, ignore=shutil.ignore_patterns("analysis", "d30_*_seed3"))
+    for s3 in (100.0, 200.0, 300.0):
+        shutil.rmtree(os.path.join(root, f"calib_s{s3:g}_seed3"))
+        write_case(root, 0, s3, (kp(PHI_FILL + 6.0) - 1) * s3, None, bags=0, packing_seed=3)
+    st = study_mod.analyse(root, deltas="present")
+    u = st.uncertainty[30.0]
+    assert u["n_seeds"] == 2
+    mean12 = C_BY_DELTA[30.0] + (C_SEED_SHIFT[1] + C_SEED_SHIFT[2]) / 2
+    assert u["c_kPa"] == pytest.approx(mean12, abs=1e-6)
+    lo, hi = u["c_ci95_kPa"]
+    assert lo <= u["c_kPa"] <= hi
+    assert u["phi_deg"] == pytest.approx(PHI_FILL, abs=1e-6)
+    assert st.uncertainty[0.0]["phi_deg"] > PHI_FILL + 1.0          # seed 3's φ pooled in
+    assert abs(__import__("analysis.envelopes", fromlist=["as_kPa"]).as_kPa(st.envelopes[30.0].primary)["c_kPa"] - mean12) > 1.0   # the all-seed φ's c
+    sec = report.uncertainty_section(st)
+    row = next(x for x in sec if x.startswith("| 30 | 2 |"))
+    assert row.startswith(f"| 30 | 2 | {mean12:.1f} |")
