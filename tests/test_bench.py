@@ -56,3 +56,9 @@ def test_study_section_sets_all_runs_beside_those_still_to_run(tmp_path):
     assert "| without the 4 finished and 12 copied from identical runs (`yade_scripts/reuse.py`) | 38 | 2.2 | 1.4 |" \
         in lines
     assert any("docs/results.md" in x for x in lines)
+    done = dict(p, n_finished=54, n_copied=0, n_to_run=0, to_run_s=0.0, to_run_floor_s=0.0)
+    path.write_text(json.dumps(done))
+    lines = bench_doc.study_section(str(path))
+    assert "| every run computed | 54 | 3.3 | 2.0 |" in lines
+    assert not any(x.startswith("| without") for x in lines)
+    assert any(x.startswith("None is left to run: 54 are finished and 0 would be copied") for x in lines)

@@ -181,27 +181,32 @@ def compare_section(files):
 def study_section(path):
     """A study's wall time, from analysis.cost's projection (``--json``), if it was written:
     every run priced from the measured cases, all computed against only those not
-    finished or copied, beside the floor at I ≤ 1e-3."""
+    finished or copied (or a line saying none is left), beside the floor at I ≤ 1e-3."""
     if not os.path.exists(path):
         return []
     with open(path) as fh:
         p = json.load(fh)
     h = 3600.0
-    return ["## A study's wall time", "",
-            f"{p['label']}, priced from the measured cases in `{os.path.relpath(p['measured_from'], ROOT)}` "
-            f"(`python3 -m analysis.cost <folder> --study ... --json {os.path.relpath(path, ROOT)}`, git "
-            f"{str(p.get('git_rev', '?'))[:12]}; the table per kind of case and where each case's time goes: "
-            "`docs/cost.md`).  Both columns come from the same measurements, side by side; the floor keeps "
-            f"the inertial number at failure at {p['inertial_max']:g} (`analysis/cost.py`).", "",
-            f"| on {p['cores']} cores | runs | as measured (h) | at the floor (h) |",
-            "|---|---|---|---|",
-            f"| every run computed | {p['n_priced']} | {p['all_s'] / h:.1f} | {p['all_floor_s'] / h:.1f} |",
-            f"| without the {p['n_finished']} finished and {p['n_copied']} copied from identical runs "
-            f"(`yade_scripts/reuse.py`) | {p['n_to_run']} | {p['to_run_s'] / h:.1f} | {p['to_run_floor_s'] / h:.1f} |",
-            ""] + ([f"Not priced: {len(p['unpriced'])} runs (no measured case of their kind).", ""]
-                   if p.get("unpriced") else []) + [
-            "What the three-seed `fast` study took as it ran, against this pricing and the one-seed "
-            "study, is in `docs/results.md` (\"Wall time\").", ""]
+    lines = ["## A study's wall time", "",
+             f"{p['label']}, priced from the measured cases in `{os.path.relpath(p['measured_from'], ROOT)}` "
+             f"(`python3 -m analysis.cost <folder> --study ... --json {os.path.relpath(path, ROOT)}`, git "
+             f"{str(p.get('git_rev', '?'))[:12]}; the table per kind of case and where each case's time goes: "
+             "`docs/cost.md`).  Both columns come from the same measurements, side by side; the floor keeps "
+             f"the inertial number at failure at {p['inertial_max']:g} (`analysis/cost.py`).", "",
+             f"| on {p['cores']} cores | runs | as measured (h) | at the floor (h) |",
+             "|---|---|---|---|",
+             f"| every run computed | {p['n_priced']} | {p['all_s'] / h:.1f} | {p['all_floor_s'] / h:.1f} |"]
+    if p["n_to_run"]:
+        lines += [f"| without the {p['n_finished']} finished and {p['n_copied']} copied from identical runs "
+                  f"(`yade_scripts/reuse.py`) | {p['n_to_run']} | {p['to_run_s'] / h:.1f} | "
+                  f"{p['to_run_floor_s'] / h:.1f} |", ""]
+    else:
+        lines += ["", f"None is left to run: {p['n_finished']} are finished and {p['n_copied']} would be "
+                  "copied, so the row prices the study as if it were run afresh.", ""]
+    if p.get("unpriced"):
+        lines += [f"Not priced: {len(p['unpriced'])} runs (no measured case of their kind).", ""]
+    return lines + ["What the three-seed `fast` study took as it ran, against this pricing and the one-seed "
+                    "study, is in `docs/results.md` (\"Wall time\").", ""]
 
 
 def write(path, by_preset, folder):
