@@ -183,16 +183,14 @@ def lock_case(out):
 
 def _same_case(summary, args, preset):
     """Does a finished summary.json describe the case (δ, σ3, bags, seed, parameters) asked for?
-    A preset's description does not count (reuse.NOT_PHYSICS); a summary written before the
-    budgets were physical time is read with the budget it ran (reuse.recorded_parameters)."""
-    from .reuse import canonical_parameters, recorded_parameters
+    The one identity the donor search uses too (reuse.case_key): a preset's description does
+    not count (reuse.NOT_PHYSICS), and a summary written before a key existed is read as what
+    its code did (reuse.recorded_parameters)."""
+    from .reuse import case_key, recorded_parameters
     try:
-        old = recorded_parameters(summary)
-        new = preset.as_dict()
-        return (abs(float(summary["delta_deg"]) - float(args.delta)) < 1e-12
-                and abs(float(summary["sigma3_kPa"]) - float(args.sigma3)) < 1e-12
-                and int(summary["n_bags"]) == int(args.bags) and int(summary["seed"]) == int(args.seed)
-                and canonical_parameters(old) == canonical_parameters(new))
+        return (case_key(summary["delta_deg"], summary["sigma3_kPa"], summary["n_bags"], summary["seed"],
+                         recorded_parameters(summary))
+                == case_key(args.delta, args.sigma3, args.bags, args.seed, preset.as_dict()))
     except (KeyError, TypeError, ValueError):
         return False
 
