@@ -19,10 +19,10 @@ table for one preset.
 """
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 
+from .cli import OneLineParser
 from .contacts import disc_mass, oscillators, pair_table
 from .parameters import ParameterError, load_preset, preset_names
 
@@ -128,14 +128,10 @@ def dashpot_table(preset, sigma3_Pa):
     return rows
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):
-        self.exit(2, f"bagmodel.dashpots: {message}\n")
-
-
 def main(argv=None):
     names = preset_names()
-    ap = _Parser(description="The dashpots of a preset: damping ratio, restitution and viscous share "
+    ap = OneLineParser(prog="python3 -m bagmodel.dashpots", error_prefix="bagmodel.dashpots: ",
+                       description="The dashpots of a preset: damping ratio, restitution and viscous share "
                              "per pair, and what Table 1's dashpots would need (docs/model.md, 'The dashpots').")
     ap.add_argument("--preset", default="fast", help=f"one of {', '.join(names)} (default fast)")
     ap.add_argument("--sigma3-kPa", type=float, default=100.0, help="stress for the viscous share (kPa, > 0)")
@@ -143,15 +139,15 @@ def main(argv=None):
                     help="the paper's strain rate (1/s): 1 cm/s on the 0.343 m specimen at δ = 0°")
     args = ap.parse_args(argv)
     if args.preset not in names:
-        ap.exit(2, f"bagmodel.dashpots: --preset={args.preset!r} is not defined (accepted: {', '.join(names)})\n")
+        ap.error(f"--preset={args.preset!r} is not defined (accepted: {', '.join(names)})")
     if not args.sigma3_kPa > 0 or not math.isfinite(args.sigma3_kPa):
-        ap.exit(2, f"bagmodel.dashpots: --sigma3-kPa={args.sigma3_kPa!r} must be > 0\n")
+        ap.error(f"--sigma3-kPa={args.sigma3_kPa!r} must be > 0")
     if not args.paper_rate > 0 or not math.isfinite(args.paper_rate):
-        ap.exit(2, f"bagmodel.dashpots: --paper-rate={args.paper_rate!r} must be > 0\n")
+        ap.error(f"--paper-rate={args.paper_rate!r} must be > 0")
     try:
         p = load_preset(args.preset)
     except ParameterError as e:
-        ap.exit(2, f"bagmodel.dashpots: {e}\n")
+        ap.error(f"{e}")
     s = args.sigma3_kPa * 1e3
     print(f"preset {p.name}: damping_scale {p.numerics.damping_scale:g}, strain rate "
           f"{p.numerics.axial_strain_rate_per_s:g} /s, sigma3 {args.sigma3_kPa:g} kPa")

@@ -43,11 +43,12 @@ Command line::
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 
 import numpy as np
+
+from .cli import OneLineParser
 
 __all__ = [
     "passive_coefficient",
@@ -416,17 +417,9 @@ def failure_sigma1(sigma3, delta_deg, T, B, H, phi_deg, c_s=0.0):
 # Command line
 # --------------------------------------------------------------------------
 
-class _Parser(argparse.ArgumentParser):
-    """ArgumentParser whose errors are a single 'error: ...' line on stderr, exit 2."""
-
-    def error(self, message):
-        sys.stderr.write(f"error: {message}\n")
-        sys.exit(2)
-
-
 def _build_parser():
-    p = _Parser(
-        prog="python3 -m bagmodel.theory",
+    p = OneLineParser(
+        prog="python3 -m bagmodel.theory", error_prefix="error: ",
         description="Apparent cohesion of a soilbag under inclined loads "
                     "(Eqs. 4, 14, 18, 19). SI inputs; cohesions printed in kPa.")
     p.add_argument("--delta", type=float, required=True,
@@ -493,8 +486,7 @@ def main(argv=None):
     try:
         text = _report(args)
     except ValueError as exc:
-        sys.stderr.write(f"error: {exc}\n")
-        return 2
+        parser.error(str(exc))
     print(text)
     return 0
 
