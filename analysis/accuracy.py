@@ -1,6 +1,9 @@
 """The accuracy map: one knob at a time around a reference setting.
 
-    /usr/bin/python3 -m analysis.accuracy results/accuracy [--doc docs/accuracy-speed.md]
+This module computes the map: it loads the settings' folders, measures each setting,
+pairs its differences from the reference over the seeds and chooses ``fast``.  Writing
+it out (the tables, the frontier plot, the JSON and the command line
+``/usr/bin/python3 -m analysis.accuracy_report``) is analysis/accuracy_report.py.
 
 Layout (``make accuracy``): one folder per setting, ``results/accuracy/<setting>/``,
 holding the cases that setting needs at one confining stress σ3 (normally 100 kPa):
@@ -33,18 +36,12 @@ within ``TOL_LAMBDA``, and whose inertial number at failure stays within ``INERT
 (quasi-static).  Rate convergence
 (:func:`rate_convergence`): halving the loading rate at the reference changes the
 strength by less than ``TOL_RATE_STRENGTH_PCT``.
-
-Writes <folder>/accuracy.json, <folder>/accuracy.md and <folder>/frontier.png, and
-with ``--doc`` the table into the markdown file between the accuracy-table markers
-(the tables and the plot: analysis/accuracy_report.py).
 """
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import os
-import sys
 
 from bagmodel.cases import seed_sort_key
 import numpy as np
@@ -126,11 +123,12 @@ def lender(name, study=None):
     return accuracy_study(study).lender(name)
 
 
-def _ref(ref, study):
+def reference_name(ref=None, study=None):
+    """The reference setting's name: ``ref`` when given, else the one the study declares."""
     return ref if ref is not None else accuracy_study(study).reference
 
 
-def _ref_repeats(metrics, ref, study):
+def reference_repeats(metrics, ref, study=None):
     """The reference's own seed repeats present in ``metrics`` (its knob, another seed), sorted."""
     return sorted(k for k in metrics if k != ref and role(k, study)[0] == ref)
 
@@ -219,7 +217,7 @@ def _pct(a, b):
 
 def compare(metrics, ref=None, study=None):
     """Add differences from the reference and the cost ratio to every setting's metrics (in place)."""
-    r = metrics[_ref(ref, study)]
+    r = metrics[reference_name(ref, study)]
     c_ref0 = r["c_kPa"].get(0.0)
     for m in metrics.values():
         m["d_strength_pct"] = _pct(m["strength_kPa"], r["strength_kPa"])
@@ -237,8 +235,8 @@ def compare(metrics, ref=None, study=None):
 def seed_spread(metrics, ref=None, study=None):
     """Sample mean and std over the reference and its seed_* repeats of strength, T at failure,
     c(0°), c(45°) and λ(30°), each where at least two repeats have it; None if none has."""
-    ref = _ref(ref, study)
-    keys = [ref] + _ref_repeats(metrics, ref, study)
+    ref = reference_name(ref, study)
+    keys = [ref] + reference_repeats(metrics, ref, study)
     out = {}
     for q, get in (("strength_kPa", lambda m: m["strength_kPa"]), ("T_N_per_m", lambda m: m["T_N_per_m"]),
                    ("c0_kPa", lambda m: m["c_kPa"].get(0.0)), ("c45_kPa", lambda m: m["c_kPa"].get(45.0)),
@@ -255,7 +253,7 @@ def rate_convergence(metrics, tol_pct=TOL_RATE_STRENGTH_PCT, ref=None, half=None
     Δc(δ) (kPa) where both have it.  With seed repeats (rate_half_seed_N) the differences are the
     paired means over the seeds (:func:`paired`), with their sample std.  None when either run
     is missing.  ``half``: default the study's ``rate_half`` setting."""
-    ref = _ref(ref, study)
+    ref = reference_name(ref, study)
     half = half if half is not None else accuracy_study(study).rate_half
     if half not in metrics or metrics[half]["strength_kPa"] is None or metrics[ref]["strength_kPa"] is None:
         return None
@@ -313,7 +311,7 @@ def paired(metrics, ref=None, study=None):
     d_strength_sd_pct, cost_ratio, inertial_number (the largest over the seeds)); the intervals
     are :func:`paired_interval`; each mean is over the seeds
     that measured that quantity; sd is the sample std of the paired differences (None with one)."""
-    ref = _ref(ref, study)
+    ref = reference_name(ref, study)
     refs = {}
     groups = {}
     for k in metrics:
@@ -361,7 +359,7 @@ def paired_interval(diffs, level=0.95):
     """Student-t interval of the mean of paired differences d_i (knob − reference at seed i):
     mean ± t_{(1+level)/2, n−1} · sd / √n, [low, high]; None with fewer than two seeds.
     (Below 30 seeds the t-interval keeps its coverage and the bootstrap does not:
-    analysis/uncertainty.py.)"""
+    analysis/coverage.py.)"""
     from scipy import stats as st
     v = np.asarray([x for x in diffs if x is not None and math.isfinite(x)], float)
     if v.size < 2:
@@ -386,7 +384,7 @@ def resolution(interval, tol):
 
 def reference_c0(metrics, ref=None, study=None):
     """c(0°) of the reference: the mean over ref and its seed repeats where they have it, kPa."""
-    ref = _ref(ref, study)
+    ref = reference_name(ref, study)
     v = [m["c_kPa"][0.0] for k, m in metrics.items() if role(k, study)[0] == ref and 0.0 in m["c_kPa"]]
     return float(np.mean(v)) if v else None
 
@@ -401,7 +399,7 @@ def choose(metrics, ref=None, tol_c=TOL_C_FRACTION, tol_lambda=TOL_LAMBDA, study
     (passes, reasons, cost_ratio, n_seeds), n_seeds being the fewest seeds behind any judged
     quantity.  λ(30°) enters whether or not its plateau was flagged stabilised (the table
     marks a drifting one with *)."""
-    ref = _ref(ref, study)
+    ref = reference_name(ref, study)
     c_ref0 = reference_c0(metrics, ref, study)
     if c_ref0 is None:
         raise ValueError("the reference has no c(0°): it needs calib and d0 cases")
@@ -451,95 +449,8 @@ def link_backend(root):
                 overrides=res.get("overrides", {}), rows=rows)
 
 
-def _jsonable(metrics):
-    def fix(v):
-        if isinstance(v, dict):
-            return {(f"{k:g}" if isinstance(k, float) else k): fix(x) for k, x in v.items()}
-        if isinstance(v, float) and not math.isfinite(v):
-            return None
-        return v
-    return fix(metrics)
-
-
-def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python3 -m analysis.accuracy", description=__doc__.split("\n\n")[0])
-    ap.add_argument("folder")
-    ap.add_argument("--doc", help="also write the table into this markdown file (between markers)")
-    ap.add_argument("--studies", default=studies.STUDIES_FILE,
-                    help="the studies file declaring the `accuracy` study (default bagmodel/studies.toml)")
-    args = ap.parse_args(argv)
-    if not os.path.isdir(args.folder):
-        print(f"error: {args.folder!r} is not a folder", file=sys.stderr)
-        return 2
-    try:
-        study = studies.get("accuracy", studies.load(args.studies))
-    except (OSError, ValueError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    reference = study.reference
-    settings = load_settings(args.folder)
-    if reference not in settings:
-        print(f"error: no reference setting (folder {reference!r}) in {args.folder!r}", file=sys.stderr)
-        return 2
-    pending = sorted(k for k, rs in settings.items() if not rs.complete())
-    if reference in pending:
-        print(f"error: the reference setting {os.path.join(args.folder, reference)!r} has no complete case yet",
-              file=sys.stderr)
-        return 2
-    metrics, unusable = {}, []
-    for k, rs in settings.items():
-        if k in pending:
-            continue
-        # a setting declared fill-neutral borrows the calibration of the reference at its seed
-        lend = lender(k, study)
-        try:
-            metrics[k] = setting_metrics(rs, settings[lend] if lend in settings else None)
-        except ValueError as exc:
-            unusable.append(f"{k} ({exc})")
-    if reference not in metrics:
-        print(f"error: the reference setting is unusable: {'; '.join(unusable)}", file=sys.stderr)
-        return 2
-    try:
-        compare(metrics, study=study)
-        chosen, verdicts = choose(metrics, study=study)
-    except ValueError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    from analysis.accuracy_report import frontier_plot, link_markdown, markdown
-    spread = seed_spread(metrics, study=study)
-    rate = rate_convergence(metrics, study=study)
-    frontier_plot(metrics, spread, os.path.join(args.folder, "frontier.png"), study=study)
-    table = markdown(metrics, spread, rate, chosen, verdicts, study=study)
-    if pending:
-        table += "\n\nNo complete case yet (not run, running or failed): " + ", ".join(pending) + "."
-    if unusable:
-        table += "\n\nLeft out, their outputs cannot be read: " + "; ".join(unusable) + "."
-    lb = link_backend(args.folder)
-    if lb:
-        table += "\n\n" + link_markdown(lb)
-    with open(os.path.join(args.folder, "accuracy.md"), "w") as fh:
-        fh.write(table + "\n")
-    with open(os.path.join(args.folder, "accuracy.json"), "w") as fh:
-        json.dump(_jsonable(dict(settings=metrics, seed_spread=spread, rate_convergence=rate, chosen=chosen,
-                                 paired=paired(metrics, study=study),
-                                 verdicts={k: dict(passes=v[0], reasons=v[1], cost_ratio=v[2], n_seeds=v[3])
-                                           for k, v in verdicts.items()},
-                                 link_backend=link_backend(args.folder),
-                                 tolerances=dict(c_fraction_of_ref_c0=TOL_C_FRACTION, lambda30=TOL_LAMBDA,
-                                                 rate_strength_pct=TOL_RATE_STRENGTH_PCT,
-                                                 inertial_number_max=INERTIAL_MAX))),
-                  fh, indent=2)
-    print(table)
-    print(f"frontier: {os.path.join(args.folder, 'frontier.png')}")
-    if args.doc and os.path.exists(args.doc):
-        text = open(args.doc).read()
-        a, b = "<!-- accuracy-table -->", "<!-- /accuracy-table -->"
-        if a in text and b in text:
-            text = text[: text.index(a) + len(a)] + "\n" + table + "\n" + text[text.index(b):]
-            with open(args.doc, "w") as fh:
-                fh.write(text)
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())
+if __name__ == "__main__":      # the command line moved with the writing of the map
+    import sys
+    print("error: the accuracy map's command line is "
+          "`python3 -m analysis.accuracy_report <folder> [--doc FILE]`", file=sys.stderr)
+    sys.exit(2)

@@ -1,15 +1,29 @@
-"""The accuracy map written out: its tables (markdown) and its frontier plot.
+"""The accuracy map written out: its tables (markdown), its frontier plot and its command line.
+
+    /usr/bin/python3 -m analysis.accuracy_report results/accuracy [--doc docs/accuracy-speed.md]
+
+Writes <folder>/accuracy.json, <folder>/accuracy.md and <folder>/frontier.png, and
+with ``--doc`` the table into the markdown file between the accuracy-table markers.
 
 The quantities, the pairing over seeds and the rule that chooses ``fast`` are in
 analysis/accuracy.py; this module only presents them.
 """
 from __future__ import annotations
 
+import argparse
+import json
 import math
 import os
+import sys
 
-from analysis.accuracy import (DELTAS_C, INERTIAL_MAX, TOL_C_FRACTION, TOL_LAMBDA, _ref, _ref_repeats, differences, paired,
-                               reference_c0, resolution, role)
+from analysis.accuracy import (DELTAS_C, INERTIAL_MAX, TOL_C_FRACTION, TOL_LAMBDA, TOL_RATE_STRENGTH_PCT, choose,
+                               compare, differences, lender, link_backend, load_settings, paired,
+                               rate_convergence, reference_c0, reference_name, reference_repeats, resolution,
+                               role, seed_spread, setting_metrics)
+from bagmodel import studies
+
+#: the first line of ``--help`` (the map's own title, analysis/accuracy.py)
+DESCRIPTION = "The accuracy map: one knob at a time around a reference setting."
 
 
 def _verdict(v):
@@ -22,7 +36,9 @@ def _verdict(v):
         return "**pass**" if ok else "no: " + "; ".join(why)
     return "costlier; `ref` agrees (resolved)" if ok else "costlier; `ref` not certified against it: " + "; ".join(why)
 
+
 def link_markdown(lb):
+    """The paired link-backend comparison (analysis.accuracy.link_backend) as a markdown table."""
     w = lb["window_eps1"] or ("?", "?")
     out = [f"Link backend, paired: each variant sheared from the same consolidated reference state, δ = 0, "
            f"in one process (`{os.path.basename(lb['file'])}`; window means over ε1 {w[0]}–{w[1]}). "
@@ -45,7 +61,7 @@ def frontier_plot(metrics, spread, path, ref=None, study=None):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.5))
-    ref = _ref(ref, study)
+    ref = reference_name(ref, study)
     c_ref0 = abs(reference_c0(metrics, ref, study) or math.nan)
     pairs = paired(metrics, ref, study)
     points = {}
@@ -120,14 +136,17 @@ def _overrides(m, r):
 
 
 def markdown(metrics, spread, rate, chosen, verdicts, ref=None, study=None):
-    ref = _ref(ref, study)
+    """The map as markdown: one row per setting (the reference, its seed repeats, then the knobs),
+    the tolerances, the seed spread, the rate convergence, the paired differences over seeds
+    with their 95 % intervals and resolution, and the choice of ``fast``."""
+    ref = reference_name(ref, study)
     r = metrics[ref]
     head = ("| setting | overrides vs reference | cases | strength δ=0 (kPa) | Δ (%) | raw peak (kPa) | Δ raw (%) "
             "| T at failure (N/m) | Δ (%) "
             "| φ fill (°) | c(0°) (kPa) | Δc(0°) | c(30°) | c(45°) | Δc(45°) | λ(30°) | Δλ(30°) | λ_f(30°) "
             "| cost / ref | wall δ=0 (s) | I | fast? |")
     out = [head, "|" + "---|" * (head.count("|") - 1)]
-    repeats = _ref_repeats(metrics, ref, study)
+    repeats = reference_repeats(metrics, ref, study)
     order = [ref] + repeats + sorted(k for k in metrics if k != ref and k not in repeats)
     for k in order:
         m = metrics[k]
@@ -207,3 +226,101 @@ def markdown(metrics, spread, rate, chosen, verdicts, ref=None, study=None):
     out.append("")
     out.append(f"Choice of `fast`: **{chosen}**" + (" (no cheaper setting passes)." if chosen == ref else "."))
     return "\n".join(out)
+
+
+def _jsonable(metrics):
+    """``metrics`` as JSON can hold it: float keys as their %g text, non-finite floats as None."""
+    def fix(v):
+        if isinstance(v, dict):
+            return {(f"{k:g}" if isinstance(k, float) else k): fix(x) for k, x in v.items()}
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        return v
+    return fix(metrics)
+
+
+def main(argv=None):
+    """The command line: load, measure, pair and choose (analysis/accuracy.py), then write
+    accuracy.md, accuracy.json and frontier.png into the folder and, with ``--doc``, the table
+    between the accuracy-table markers of that markdown file.  Returns the exit status:
+    0 when written, 2 with a one-line error (no folder, no usable reference, bad study file)."""
+    ap = argparse.ArgumentParser(prog="python3 -m analysis.accuracy_report", description=DESCRIPTION)
+    ap.add_argument("folder")
+    ap.add_argument("--doc", help="also write the table into this markdown file (between markers)")
+    ap.add_argument("--studies", default=studies.STUDIES_FILE,
+                    help="the studies file declaring the `accuracy` study (default bagmodel/studies.toml)")
+    args = ap.parse_args(argv)
+    if not os.path.isdir(args.folder):
+        print(f"error: {args.folder!r} is not a folder", file=sys.stderr)
+        return 2
+    try:
+        study = studies.get("accuracy", studies.load(args.studies))
+    except (OSError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    reference = study.reference
+    settings = load_settings(args.folder)
+    if reference not in settings:
+        print(f"error: no reference setting (folder {reference!r}) in {args.folder!r}", file=sys.stderr)
+        return 2
+    pending = sorted(k for k, rs in settings.items() if not rs.complete())
+    if reference in pending:
+        print(f"error: the reference setting {os.path.join(args.folder, reference)!r} has no complete case yet",
+              file=sys.stderr)
+        return 2
+    metrics, unusable = {}, []
+    for k, rs in settings.items():
+        if k in pending:
+            continue
+        # a setting declared fill-neutral borrows the calibration of the reference at its seed
+        lend = lender(k, study)
+        try:
+            metrics[k] = setting_metrics(rs, settings[lend] if lend in settings else None)
+        except ValueError as exc:
+            unusable.append(f"{k} ({exc})")
+    if reference not in metrics:
+        print(f"error: the reference setting is unusable: {'; '.join(unusable)}", file=sys.stderr)
+        return 2
+    try:
+        compare(metrics, study=study)
+        chosen, verdicts = choose(metrics, study=study)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    spread = seed_spread(metrics, study=study)
+    rate = rate_convergence(metrics, study=study)
+    frontier_plot(metrics, spread, os.path.join(args.folder, "frontier.png"), study=study)
+    table = markdown(metrics, spread, rate, chosen, verdicts, study=study)
+    if pending:
+        table += "\n\nNo complete case yet (not run, running or failed): " + ", ".join(pending) + "."
+    if unusable:
+        table += "\n\nLeft out, their outputs cannot be read: " + "; ".join(unusable) + "."
+    lb = link_backend(args.folder)
+    if lb:
+        table += "\n\n" + link_markdown(lb)
+    with open(os.path.join(args.folder, "accuracy.md"), "w") as fh:
+        fh.write(table + "\n")
+    with open(os.path.join(args.folder, "accuracy.json"), "w") as fh:
+        json.dump(_jsonable(dict(settings=metrics, seed_spread=spread, rate_convergence=rate, chosen=chosen,
+                                 paired=paired(metrics, study=study),
+                                 verdicts={k: dict(passes=v[0], reasons=v[1], cost_ratio=v[2], n_seeds=v[3])
+                                           for k, v in verdicts.items()},
+                                 link_backend=link_backend(args.folder),
+                                 tolerances=dict(c_fraction_of_ref_c0=TOL_C_FRACTION, lambda30=TOL_LAMBDA,
+                                                 rate_strength_pct=TOL_RATE_STRENGTH_PCT,
+                                                 inertial_number_max=INERTIAL_MAX))),
+                  fh, indent=2)
+    print(table)
+    print(f"frontier: {os.path.join(args.folder, 'frontier.png')}")
+    if args.doc and os.path.exists(args.doc):
+        text = open(args.doc).read()
+        a, b = "<!-- accuracy-table -->", "<!-- /accuracy-table -->"
+        if a in text and b in text:
+            text = text[: text.index(a) + len(a)] + "\n" + table + "\n" + text[text.index(b):]
+            with open(args.doc, "w") as fh:
+                fh.write(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

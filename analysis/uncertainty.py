@@ -35,58 +35,22 @@ lambda_ci(per_seed_lambda, confidence=0.95, n_resamples=1999, random_state=None)
     the same choice for lambda(delta) = T(delta)/T(0) from per-seed values.
 seeds_for_precision(per_seed_c_kPa, target_half_width_kPa, confidence=0.95)
     the smallest n with t_{n-1} s/sqrt(n) <= target.
-synthetic_points(n_seeds, rng, ...), coverage_study(...)
-    the synthetic studies that measured the coverage table below
-    (``/usr/bin/python3 -m analysis.uncertainty`` reprints it).
+seed_bootstrap_parts(...), fill_bootstrap_interval(out, res, theta), BOOTSTRAP_METHODS
+    the pieces of seed_bootstrap_ci that ``analysis.coverage`` reuses to read
+    every bootstrap method off the same resamples.
 
-Measured coverage (what the choice rests on)
---------------------------------------------
-Synthetic studies: true c = 80 kPa, phi = 24 deg, sigma3 = 100, 200, 300 kPa;
-each seed shifts its c by a normal deviate of sd 12 kPa (common to its three
-sigma3), each point gets a normal noise of sd 3 % of its sigma1f.  200 studies
-per seed count, ``numpy.random.default_rng(20240611)``, n_resamples = 1999.
-Fraction of the 200 intervals (nominal 95 %) that contain c = 80 kPa
-(binomial standard error of a fraction near 0.95 with 200 studies: 0.015):
-
-    phi fixed at 24 deg (the paper's way)
-    n_seeds |   t   | boot-percentile | boot-basic | boot-BCa | c_interval
-        3   | 0.945 |      0.785      |   0.770    |  0.755   | 0.945 (t)
-        5   | 0.920 |      0.790      |   0.790    |  0.815   | 0.920 (t)
-       10   | 0.935 |      0.850      |   0.870    |  0.850   | 0.935 (t)
-       20   | 0.945 |      0.925      |   0.920    |  0.920   | 0.945 (t)
-       30   | 0.980 |      0.965      |   0.965    |  0.965   | 0.965 (BCa)
-       40   | 0.950 |      0.940      |   0.945    |  0.935   | 0.935 (BCa)
-
-    phi free (c and phi fitted together, per seed and pooled)
-    n_seeds |   t   | boot-percentile | boot-basic | boot-BCa | c_interval
-        3   | 0.950 |      0.780      |   0.735    |  0.775   | 0.950 (t)
-        5   | 0.935 |      0.835      |   0.845    |  0.850   | 0.935 (t)
-       10   | 0.945 |      0.900      |   0.895    |  0.915   | 0.945 (t)
-       20   | 0.945 |      0.920      |   0.915    |  0.920   | 0.945 (t)
-       30   | 0.960 |      0.955      |   0.950    |  0.955   | 0.955 (BCa)
-       40   | 0.980 |      0.965      |   0.960    |  0.945   | 0.945 (BCa)
-
-(rows drawn from ``default_rng((20240611, n))``; an earlier pass with one
-stream for all rows gave BCa 0.705 / 0.875 / 0.895 / 0.920 (phi fixed) and
-0.740 / 0.845 / 0.890 / 0.900 (phi free) at n = 3 / 5 / 10 / 20, and 0.945
-at n = 30 and 40 (phi fixed) -- the same picture.)
-
-Reading: the bootstrap over seeds (percentile, basic and BCa alike)
-UNDERCOVERS at small seed counts -- at n = 3 there are only 10 distinct
-resamples, the bootstrap distribution is too narrow (it uses z instead of
-t_{n-1} and the plug-in spread sqrt((n-1)/n) s), and a nominal "95 %"
-interval contains the true c far less often than 95 %.  Do not report a
-bootstrap interval of c from a handful of seeds.  The t-interval of the
-per-seed estimates is at its nominal rate at every n measured.
-Threshold: the bootstrap first reaches the band 95 % +- 3 % (>= 0.92) at
-20 seeds, and only at its lower edge (0.900-0.920 over the passes), so
-:func:`c_interval` and :func:`lambda_ci` return the t-interval for
-n_seeds < 30 (``T_INTERVAL_BELOW_N_SEEDS``) and the BCa bootstrap from 30
-seeds on (0.935-0.965 measured at 30 and 40).  Even there the bootstrap is
-only borderline-nominal: with 199 resamples instead of 1999 a pass at 30
-seeds gave 0.915.  Its advantage over t is not coverage but robustness
-(no normality of the per-seed estimates, unbalanced designs); both intervals
-are always returned side by side.
+Why t below 30 seeds
+--------------------
+The choice in :func:`c_interval` and :func:`lambda_ci` rests on measured
+coverage (``analysis/coverage.py``, whose docstring holds the table;
+``/usr/bin/python3 -m analysis.coverage`` reprints it): in synthetic studies
+the bootstrap over seeds (percentile, basic and BCa alike) UNDERCOVERS at
+small seed counts -- 0.70-0.79 of nominal-95 % intervals contain the true
+c at 3 seeds, and only 0.90-0.925 at 20 -- while the t-interval of the
+per-seed estimates is at its nominal rate at every n measured (3 to 40).  So
+the t-interval is returned for n_seeds < 30 (``T_INTERVAL_BELOW_N_SEEDS``)
+and the BCa bootstrap from 30 seeds on; both are always returned side by
+side.
 """
 
 from __future__ import annotations
@@ -102,18 +66,20 @@ from bagmodel.cases import seed_sort_key
 from .mohr import fit_envelope
 
 __all__ = ["envelope_by_seed", "seed_bootstrap_ci", "seed_t_ci", "c_interval", "lambda_ci",
-           "seeds_for_precision", "synthetic_points", "coverage_study",
-           "T_INTERVAL_BELOW_N_SEEDS", "DEFAULT_BOOTSTRAP_METHOD", "DEFAULT_N_RESAMPLES"]
+           "seeds_for_precision", "seed_bootstrap_parts", "fill_bootstrap_interval",
+           "T_INTERVAL_BELOW_N_SEEDS", "DEFAULT_BOOTSTRAP_METHOD", "DEFAULT_N_RESAMPLES",
+           "BOOTSTRAP_METHODS"]
 
 _KPA = 1e3
 
-#: c_interval / lambda_ci use the t-interval when n_seeds < this (measured, see module docstring)
+#: c_interval / lambda_ci use the t-interval when n_seeds < this (measured: analysis/coverage.py)
 T_INTERVAL_BELOW_N_SEEDS = 30
 #: scipy.stats.bootstrap method used by default (see seed_bootstrap_ci)
 DEFAULT_BOOTSTRAP_METHOD = "BCa"
 DEFAULT_N_RESAMPLES = 1999
 
-_METHODS = {"percentile": "percentile", "basic": "basic", "bca": "BCa"}
+#: the scipy.stats.bootstrap methods accepted, by lower-case name
+BOOTSTRAP_METHODS = {"percentile": "percentile", "basic": "basic", "bca": "BCa"}
 
 
 # ------------------------------------------------------------------ input checks
@@ -141,7 +107,7 @@ def _check_n_resamples(n_resamples):
 
 
 def _check_method(method):
-    m = _METHODS.get(str(method).lower())
+    m = BOOTSTRAP_METHODS.get(str(method).lower())
     if m is None:
         raise ValueError(f"method={method!r} is not accepted; accepted: 'percentile', 'basic', 'BCa'")
     return m
@@ -314,8 +280,15 @@ def _resample_fitter(groups, phi, cal_groups):
     return statistic
 
 
-def _bootstrap_raw(points, phi_deg, calib_points, confidence, n_resamples, random_state, method):
-    """Shared core of seed_bootstrap_ci: (result dict, scipy BootstrapResult or None, data, statistic)."""
+def seed_bootstrap_parts(points, phi_deg, calib_points, confidence, n_resamples, random_state, method):
+    """The core of :func:`seed_bootstrap_ci`, with its pieces: (result, res, data, statistic).
+
+    result    : the dict :func:`seed_bootstrap_ci` returns (same arguments, same checks);
+    res       : the ``scipy.stats.BootstrapResult`` (None when no bootstrap was made);
+    data, statistic : what was passed to ``scipy.stats.bootstrap`` (None when it was not
+                reached), so another interval method can be read off the same resamples
+                (``bootstrap_result=res``, then :func:`fill_bootstrap_interval`).
+    """
     conf = _check_confidence(confidence)
     n_res = _check_n_resamples(n_resamples)
     meth = _check_method(method)
@@ -362,11 +335,19 @@ def _bootstrap_raw(points, phi_deg, calib_points, confidence, n_resamples, rando
         warnings.simplefilter("ignore")        # DegenerateDataWarning / invalid-value: handled below
         res = stats.bootstrap(data, statistic, n_resamples=n_res, vectorized=False, paired=False,
                               confidence_level=conf, method=meth, random_state=random_state)
-    _fill_interval(out, res, theta)
+    fill_bootstrap_interval(out, res, theta)
     return out, res, data, statistic
 
 
-def _fill_interval(out, res, theta):
+def fill_bootstrap_interval(out, res, theta):
+    """Write the interval of a ``scipy.stats.BootstrapResult`` into a seed_bootstrap_ci dict.
+
+    out   : the result dict (updated in place: c_ci95_kPa, phi_ci95_deg unless phi is fixed,
+            n_failed_resamples, notes);
+    res   : the BootstrapResult; theta : the statistic on all seeds (c_kPa[, phi_deg]).
+    Any unfittable resample gives no interval; a distribution without spread gives the point
+    interval [min, max]; a non-finite scipy interval gives None with a note.
+    """
     dist = np.atleast_2d(np.asarray(res.bootstrap_distribution, dtype=float))
     lo = np.atleast_1d(np.asarray(res.confidence_interval.low, dtype=float))
     hi = np.atleast_1d(np.asarray(res.confidence_interval.high, dtype=float))
@@ -428,9 +409,9 @@ def seed_bootstrap_ci(points, phi_deg=None, calib_points=None, confidence=0.95,
     and with a calibrated phi c also depends non-linearly on the resampled
     calibration, so the bootstrap distribution can be biased and skewed; BCa
     corrects both (second-order accurate), whereas the percentile interval
-    corrects neither and the basic interval mirrors the skew.  Measured (module
-    docstring): from 5 seeds on the three methods agree within the Monte Carlo
-    error of 200 studies (+-0.015 to 0.02), and ALL of them undercover below
+    corrects neither and the basic interval mirrors the skew.  Measured
+    (analysis/coverage.py): from 5 seeds on the three methods agree within the
+    Monte Carlo error of 200 studies (+-0.015 to 0.02), and ALL of them undercover below
     about 30 seeds (about 0.70-0.77 at n = 3, where BCa is not better: its
     jackknife acceleration from 3 leave-one-out fits is itself noise).  No
     choice of bootstrap method fixes small n -- use :func:`c_interval`, which
@@ -450,7 +431,7 @@ def seed_bootstrap_ci(points, phi_deg=None, calib_points=None, confidence=0.95,
     Raises ValueError for confidence outside (0, 1), bad n_resamples, method,
     phi_deg, or malformed points.
     """
-    return _bootstrap_raw(points, phi_deg, calib_points, confidence, n_resamples,
+    return seed_bootstrap_parts(points, phi_deg, calib_points, confidence, n_resamples,
                           random_state, method)[0]
 
 
@@ -529,7 +510,7 @@ def c_interval(points, phi_deg=None, calib_points=None, confidence=0.95,
     * bootstrap : :func:`seed_bootstrap_ci` (BCa over seeds).
 
     Choice: the t-interval when n_seeds < ``T_INTERVAL_BELOW_N_SEEDS`` (the
-    bootstrap undercovers there, see the module docstring), the bootstrap
+    bootstrap undercovers there, see analysis/coverage.py), the bootstrap
     otherwise.  If the chosen one cannot be computed the other is used and the
     method says so; with fewer than 2 usable seeds both are None.
 
@@ -628,79 +609,3 @@ def seeds_for_precision(per_seed_c_kPa, target_half_width_kPa, confidence=0.95):
     while stats.t.ppf(q, n - 1) * s / math.sqrt(n) > target:
         n += 1
     return n
-
-
-# ------------------------------------------------------------------ synthetic studies
-
-def synthetic_points(n_seeds, rng, c_kPa=80.0, phi_deg=24.0, sigma3_kPa=(100.0, 200.0, 300.0),
-                     seed_sd_kPa=12.0, noise_frac=0.03):
-    """Points of one synthetic study: list of (seed, sigma3_kPa, sigma1f_kPa).
-
-        sigma1f = [K_p sigma3 + 2 (c + dc_seed) sqrt(K_p)] (1 + noise_frac e),
-        dc_seed ~ N(0, seed_sd_kPa) common to a seed's sigma3, e ~ N(0, 1) per point.
-    """
-    s = math.sin(math.radians(phi_deg))
-    kp = (1.0 + s) / (1.0 - s)
-    pts = []
-    for k in range(int(n_seeds)):
-        cs = c_kPa + seed_sd_kPa * rng.standard_normal()
-        for s3 in sigma3_kPa:
-            s1 = (kp * s3 + 2.0 * cs * math.sqrt(kp)) * (1.0 + noise_frac * rng.standard_normal())
-            pts.append((k, float(s3), float(s1)))
-    return pts
-
-
-def coverage_study(n_seeds_list=(3, 5, 10, 20, 30, 40), n_studies=200, rng_seed=20240611, phi_deg=24.0,
-                   n_resamples=DEFAULT_N_RESAMPLES, c_kPa=80.0, true_phi_deg=24.0,
-                   methods=("percentile", "basic", "BCa"), confidence=0.95):
-    """Measured coverage of the intervals of c: {n_seeds: {name: fraction covering c_kPa}}.
-
-    Synthetic studies from :func:`synthetic_points` (``numpy.random.default_rng((rng_seed, n))``
-    for the row of n seeds; the same generator draws the bootstrap resamples);
-    ``phi_deg`` the fixed phi of the fits (None: phi free).  Names: 't' and
-    'bootstrap-<method>' (all methods from the same resamples), and 'c_interval'.
-    """
-    table = {}
-    for n in n_seeds_list:
-        rng = np.random.default_rng((rng_seed, n))      # one stream per seed count: rows reproducible alone
-        hits = {}
-        for _ in range(n_studies):
-            pts = synthetic_points(n, rng, c_kPa=c_kPa, phi_deg=true_phi_deg)
-            tci = seed_t_ci(envelope_by_seed(pts, phi_deg)["per_seed_c_kPa"], confidence)
-            got = {"t": tci["ci95"]}
-            out, res, data, statistic = _bootstrap_raw(pts, phi_deg, None, confidence, n_resamples,
-                                                       rng, "BCa")
-            for m in methods:
-                if res is None:
-                    got[f"bootstrap-{m}"] = None
-                    continue
-                if _METHODS[m.lower()] == "BCa":
-                    got[f"bootstrap-{m}"] = out["c_ci95_kPa"]
-                    continue
-                o2 = dict(out, notes=())
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore")
-                    r2 = stats.bootstrap(data, statistic, n_resamples=0, vectorized=False,
-                                         confidence_level=confidence, method=m, bootstrap_result=res)
-                _fill_interval(o2, r2, np.atleast_1d(np.asarray(statistic(*data), float)))
-                got[f"bootstrap-{m}"] = o2["c_ci95_kPa"]
-            use_t = n < T_INTERVAL_BELOW_N_SEEDS
-            got["c_interval"] = got["t"] if use_t else got[f"bootstrap-{DEFAULT_BOOTSTRAP_METHOD}"]
-            for k, ci in got.items():
-                hits[k] = hits.get(k, 0) + int(ci is not None and ci[0] <= c_kPa <= ci[1])
-        table[n] = {k: v / n_studies for k, v in hits.items()}
-    return table
-
-
-if __name__ == "__main__":      # reprint the coverage table of the module docstring
-    import sys
-    modes = (("phi fixed at 24 deg", 24.0), ("phi free", None))
-    if len(sys.argv) > 1:                       # 'fixed' or 'free': one half only
-        modes = [m for m in modes if sys.argv[1] in m[0]]
-    for label, phi in modes:
-        tab = coverage_study(phi_deg=phi)
-        names = list(next(iter(tab.values())))
-        print(f"{label}:  n_seeds | " + " | ".join(names))
-        for n, row in tab.items():
-            print(f"  {n:>3} | " + " | ".join(f"{row[k]:.3f}" for k in names))
-        sys.stdout.flush()

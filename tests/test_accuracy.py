@@ -1,4 +1,5 @@
-"""The accuracy map (analysis/accuracy.py) on constructed setting folders, no YADE."""
+"""The accuracy map (analysis/accuracy.py, written out by analysis/accuracy_report.py) on constructed
+setting folders, no YADE."""
 import json
 import math
 import os
@@ -7,6 +8,7 @@ import numpy as np
 import pytest
 
 from analysis import accuracy as A
+from analysis import accuracy_report as R
 from bagmodel.records import write_csv, write_json
 
 PHI = 24.0
@@ -109,14 +111,14 @@ def test_rate_convergence_against_tolerance(study):
 
 
 def test_main_writes_outputs_and_refuses_without_reference(study, tmp_path, capsys):
-    assert A.main([study]) == 0
+    assert R.main([study]) == 0
     data = json.load(open(os.path.join(study, "accuracy.json")))
     assert data["chosen"] == "ref" and data["rate_convergence"]["converged"] is True      # one seed: unresolved
     assert data["verdicts"]["rate_x2"]["passes"] is False
     assert os.path.exists(os.path.join(study, "frontier.png"))
     empty = tmp_path / "none"
     empty.mkdir()
-    assert A.main([str(empty)]) == 2
+    assert R.main([str(empty)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "no reference setting (folder 'ref')" in err[0]
 
@@ -147,7 +149,7 @@ def test_a_nan_is_never_a_measurement():
 
 def test_reference_without_a_complete_case_is_one_line_exit_2(tmp_path, capsys):
     (tmp_path / "ref" / "d0_s100").mkdir(parents=True)          # running: no summary yet
-    assert A.main([str(tmp_path)]) == 2
+    assert R.main([str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "has no complete case yet" in err[0]
 
@@ -158,7 +160,7 @@ def test_only_fill_neutral_knobs_borrow_the_reference_calibration(study, capsys)
     shutil.rmtree(os.path.join(study, "dt_0.8", "calib_s100"))        # changes the fill: no c
     write_setting(study, "bag_density_1", {0: 41.0}, T, steps=1100)
     shutil.rmtree(os.path.join(study, "bag_density_1", "calib_s100"))   # borrows ref's
-    assert A.main([study]) == 0
+    assert R.main([study]) == 0
     data = json.load(open(os.path.join(study, "accuracy.json")))
     s = data["settings"]
     assert s["dt_0.8"]["c_kPa"] == {} and s["dt_0.8"]["calib_from"] is None
@@ -176,7 +178,7 @@ def test_fill_neutral_seed_repeat_borrows_the_same_seed_calibration(study):
     write_case(os.path.join(study, "seed_2"), "calib_s100", 100.0, s1f - 100.0, 0.0)
     write_setting(study, "bag_density_1_seed_2", {0: 46.0}, T, steps=1300)
     shutil.rmtree(os.path.join(study, "bag_density_1_seed_2", "calib_s100"))
-    assert A.main([study]) == 0
+    assert R.main([study]) == 0
     s = json.load(open(os.path.join(study, "accuracy.json")))["settings"]
     assert s["bag_density_1_seed_2"]["calib_from"] == "seed_2"
     assert s["bag_density_1_seed_2"]["c_kPa"]["0"] == pytest.approx(s["seed_2"]["c_kPa"]["0"], rel=1e-9)
@@ -268,14 +270,14 @@ def test_pairing_spread_and_borrowing_come_from_the_study(custom):
 
 
 def test_main_reads_the_study_file_and_keeps_undeclared_folders(custom, capsys):
-    assert A.main([custom["root"], "--studies", custom["path"]]) == 0
+    assert R.main([custom["root"], "--studies", custom["path"]]) == 0
     data = json.load(open(os.path.join(custom["root"], "accuracy.json")))
     assert data["settings"]["heavy_bags"]["calib_from"] == "other_packing"
     assert data["paired"]["quick"]["n"] == 2
     assert "stray_seed_2" in data["verdicts"] and "quick_again" not in data["verdicts"]
     # with the repository's study the reference 'ref' is absent: one line, exit 2
     capsys.readouterr()
-    assert A.main([custom["root"]]) == 2
+    assert R.main([custom["root"]]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "no reference setting (folder 'ref')" in err[0]
 
@@ -286,7 +288,7 @@ def test_a_map_with_only_its_reference_reports_without_a_traceback(tmp_path, cap
     on its log axis."""
     root = str(tmp_path / "accuracy")
     write_setting(root, "ref", {0: 40.0, 30: 15.0, 45: 1.0}, {0: 10000.0, 30: 5000.0, 45: 2000.0})
-    assert A.main([root]) == 0
+    assert R.main([root]) == 0
     assert os.path.getsize(os.path.join(root, "frontier.png")) > 0
     assert "Choice of `fast`: **ref**" in capsys.readouterr().out
 

@@ -1,4 +1,5 @@
-"""Tests of analysis.uncertainty (intervals over seeds).  kPa and degrees, as the module."""
+"""Tests of analysis.uncertainty (intervals over seeds), on analysis.coverage's synthetic studies.
+kPa and degrees, as the modules."""
 
 import math
 
@@ -6,6 +7,7 @@ import numpy as np
 import pytest
 
 from analysis import uncertainty as U
+from analysis.coverage import synthetic_points
 from analysis.mohr import fit_envelope
 
 C_TRUE, PHI_TRUE = 80.0, 24.0
@@ -84,7 +86,7 @@ def test_calibration_phi_uncertainty_propagates_into_c():
 
 @pytest.mark.parametrize("phi", [None, 24.0, 30.0])
 def test_pooled_fit_equals_mohr_fit(phi):
-    pts = U.synthetic_points(5, np.random.default_rng(11))
+    pts = synthetic_points(5, np.random.default_rng(11))
     fit = fit_envelope([p[1] * 1e3 for p in pts], [p[2] * 1e3 for p in pts], phi_deg=phi)
     e = U.envelope_by_seed(pts, phi_deg=phi)
     assert e["c_kPa"] == pytest.approx(fit.c_Pa / 1e3, rel=1e-12)
@@ -106,7 +108,7 @@ def _coverage(n_seeds, phi, n_studies=200, rng_seed=20240611, n_resamples=99, ke
     rng = np.random.default_rng(rng_seed)
     hit = 0
     for _ in range(n_studies):
-        r = U.c_interval(U.synthetic_points(n_seeds, rng), phi_deg=phi,
+        r = U.c_interval(synthetic_points(n_seeds, rng), phi_deg=phi,
                          n_resamples=n_resamples, random_state=rng)
         ci = r[key]
         hit += ci is not None and ci[0] <= C_TRUE <= ci[1]
@@ -172,7 +174,7 @@ def test_seeds_for_precision_by_hand():
 # ---------------------------------------------------------------- degenerate and bad input
 
 def test_one_seed_gives_none_intervals():
-    pts = U.synthetic_points(1, np.random.default_rng(3))
+    pts = synthetic_points(1, np.random.default_rng(3))
     for phi in (None, 24.0):
         r = U.c_interval(pts, phi_deg=phi, n_resamples=99, random_state=0)
         assert r["c_ci95_kPa"] is None and r["c_ci95_method"] is None
@@ -188,7 +190,7 @@ def test_one_seed_gives_none_intervals():
 
 
 def test_seed_with_missing_sigma3_gives_none_intervals():
-    pts = U.synthetic_points(2, np.random.default_rng(4))
+    pts = synthetic_points(2, np.random.default_rng(4))
     pts = [p for p in pts if not (p[0] == 1 and p[1] != 100.0)]   # seed 1 keeps only sigma3 = 100
     e = U.envelope_by_seed(pts)                                     # phi free needs 2 points a seed
     assert e["per_seed"][1]["n_points"] == 1 and e["per_seed"][1]["c_kPa"] is None
@@ -204,7 +206,7 @@ def test_seed_with_missing_sigma3_gives_none_intervals():
 
 @pytest.mark.parametrize("bad", [0.0, 1.0, 1.5, -0.1, 95, float("nan")])
 def test_confidence_outside_range_raises(bad):
-    pts = U.synthetic_points(3, np.random.default_rng(5))
+    pts = synthetic_points(3, np.random.default_rng(5))
     calls = [lambda: U.seed_bootstrap_ci(pts, confidence=bad),
              lambda: U.seed_t_ci([1.0, 2.0], confidence=bad),
              lambda: U.c_interval(pts, confidence=bad),
@@ -223,9 +225,9 @@ def test_other_bad_input_raises():
     with pytest.raises(ValueError, match=r"points\[0\]"):
         U.envelope_by_seed([(0, 100.0)])
     with pytest.raises(ValueError, match="n_resamples=0"):
-        U.seed_bootstrap_ci(U.synthetic_points(3, np.random.default_rng(0)), n_resamples=0)
+        U.seed_bootstrap_ci(synthetic_points(3, np.random.default_rng(0)), n_resamples=0)
     with pytest.raises(ValueError, match="method='studentized'"):
-        U.seed_bootstrap_ci(U.synthetic_points(3, np.random.default_rng(0)), method="studentized")
+        U.seed_bootstrap_ci(synthetic_points(3, np.random.default_rng(0)), method="studentized")
 
 
 

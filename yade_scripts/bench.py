@@ -3,40 +3,28 @@
     yade -n -x yade_scripts/bench.py [--preset fast|paper-counts] [--chunk N] [--rounds R]
                                      [--out results/bench]
 
-Builds the full three-bag scene of one case (BiaxialTest: build, grow, consolidate,
-start_shear), saves that state once (O.save to a temporary file), and loads the SAME
-state into one YADE scene per variant (O.addScene / O.switchToScene):
-
-    nolinks           bag particles present, links off (BagLinks.active = False; its
-                      PyRunner still runs and returns at once).  The bags then open
-                      under the discs' pressure and the scene loses contacts, so this
-                      scene is also cheaper for that reason; the engine's own cost is
-                      its execTime (engine_share in the output)
-    python_reference  the Python link engine as it was before optimisation: the
-                      BagLinks of git revision 8dd0d29, its bagmodel package
-                      extracted with `git archive` and imported under another name
-                      (reference_links; needs a git checkout)
-    python            the Python link engine as it is (BagLinks.step)
-    native            YADE's WirePM between the same pairs (yade_scripts/native_links.py;
-                      the Python engine's PyRunner is dead)
+This file measures the steps; the scenes it times are built by
+yade_scripts/bench_scenes.py: the full three-bag scene of one case, prepared once,
+saved, and loaded into one YADE scene per variant (nolinks, python_reference, python,
+native; the variants are described there).
 
 After a warm-up, the variants take turns: R rounds, each running N shear steps of
 every variant (order rotated each round) with O.timingEnabled, so that all variants
 see the same slowly varying load of a shared machine.  The step time of a turn is the
 sum of the engines' execTime per step; medians over the turns are reported (wall and
-CPU times of the turns are kept too).  Writes <out>/step_cost.json (this run at top
+CPU times of the turns are kept too), with the link engine's share of the step, the
+Python engine's pieces timed alone, the cost of O.run against O.step loops and the
+ratios between the variants.  Writes <out>/step_cost.json (this run at top
 level, the latest run of every preset under "by_preset") and regenerates
 docs/benchmarks.md from the measured numbers.
 """
 import argparse
-import copy
 import datetime
 import json
 import os
 import platform
 import statistics
 import sys
-import tempfile
 import time
 import timeit
 
@@ -49,60 +37,23 @@ if ROOT not in sys.path:
 
 import numpy as np  # noqa: E402
 
-VARIANTS = ("nolinks", "python_reference", "python", "native")
-# Preparation caps per preset: the step cost needs a consolidated-looking state, not
-# the paper's full preparation (40 000 growth steps, up to 2e6 consolidation steps at
-# dt = 5e-7 s would take hours).  Recorded in the output.
-PREP_OVERRIDES = {"paper": {"growth_steps": 8000, "consolidation_max_steps": 6000}}
+from yade_scripts.bench_scenes import PREP_OVERRIDES, VARIANTS, Scenes, prepare  # noqa: E402
+
 DEFAULTS = {"paper": dict(chunk=100, rounds=12, warmup=50),
             "paper-counts": dict(chunk=100, rounds=16, warmup=50)}
 CHUNK, ROUNDS, WARMUP = 250, 16, 100
 
 
 def finish(code):
+    """Flush the output and leave the process with ``code`` at once (YADE's exit can hang)."""
     sys.stdout.flush()
     sys.stderr.flush()
     os._exit(code)
 
 
-REFERENCE_REV = "8dd0d29"      # the link engine before optimisation (docs/benchmarks.md)
-
-
-def reference_links(links, rev=REFERENCE_REV):
-    """A BagLinks of git revision ``rev`` carrying the state of ``links`` (a BagLinks).
-
-    The revision's bagmodel package is extracted with ``git archive`` into a temporary
-    folder as the package ``bagmodel_<rev>`` and imported from there, so the benchmark's
-    "before" engine is the code of that revision itself, not a copy kept here."""
-    import importlib
-    import io
-    import subprocess
-    import tarfile
-    pkg = f"bagmodel_{rev}"
-    if pkg not in sys.modules:
-        try:
-            data = subprocess.run(["git", "-C", ROOT, "archive", rev, "bagmodel"], capture_output=True,
-                                  check=True, timeout=60).stdout
-        except (OSError, subprocess.SubprocessError) as exc:
-            raise RuntimeError(f"variant python_reference needs git revision {rev} of the repository "
-                               f"({exc}); leave it out with --variants") from None
-        tmp = tempfile.mkdtemp(prefix="soilbag-bench-")
-        with tarfile.open(fileobj=io.BytesIO(data)) as tf:
-            tf.extractall(tmp)
-        os.rename(os.path.join(tmp, "bagmodel"), os.path.join(tmp, pkg))
-        sys.path.insert(0, tmp)
-    old = importlib.import_module(f"{pkg}.yade_adapter")
-    bag_ids, rests, off = [], [], 0
-    for n in links.n_per_bag:
-        bag_ids.append(links.ids[off:off + n].tolist())
-        rests.append(links.rest[off:off + n])
-        off += n
-    ref = old.BagLinks(bag_ids, rests, links.k, links.eta, links.strength)
-    ref.restore(links.state())
-    return ref
-
-
 def machine_info():
+    """The machine the steps ran on: CPU model, cores (all and available), platform, Python,
+    numpy, OMP_NUM_THREADS and the load average (1, 5, 15 min) now."""
     model = "unknown"
     try:
         with open("/proc/cpuinfo") as fh:
@@ -123,28 +74,6 @@ def machine_info():
                 loadavg_1_5_15=load)
 
 
-def prepare(preset_name, delta, sigma3, overrides, log):
-    """Build, grow, consolidate and start the shear of one case; save it.
-
-    Returns (test, path of the saved scene, deep copy of the Python-side state, seconds)."""
-    from bagmodel.parameters import load_preset
-    from yade_scripts.scene import BiaxialTest
-    from yade import O
-    preset = load_preset(preset_name, overrides=overrides)
-    test = BiaxialTest(preset, delta, sigma3, log=log)
-    t0 = time.time()
-    test.build()
-    test.grow()
-    test.consolidate()
-    test.start_shear()
-    prep_s = time.time() - t0
-    folder = tempfile.mkdtemp(prefix="soilbag-bench-")
-    path = os.path.join(folder, "state.yade.gz")
-    O.save(path)
-    state = copy.deepcopy(test.checkpoint_state())
-    return test, path, state, prep_s
-
-
 def engine_times(O):
     """{name: (execTime ns, execCount)} of the scene's engines (label, else class name)."""
     out = {}
@@ -152,52 +81,6 @@ def engine_times(O):
         name = e.label or type(e).__name__
         out[name] = (e.execTime, e.execCount)
     return out
-
-
-def load_variant(test, path, state, variant):
-    """Load the saved state into the current scene and set it up as ``variant``."""
-    from yade import O
-    from yade_scripts import native_links
-    O.load(path)
-    test.restore_state(copy.deepcopy(state))
-    links = test.links
-    if variant == "nolinks":
-        links.active = False
-    elif variant == "python_reference":
-        from bagmodel import yade_adapter as ya
-        links = test.links = reference_links(links)
-        ya.register("bag_links", links)
-    elif variant == "native":
-        native_links.install(links)
-    return links
-
-
-class Scenes:
-    """One YADE scene per variant, all loaded from the same saved state.
-
-    The scenes' PyRunners find their Python objects in __main__._soilbag_objects, one
-    dict for all scenes: activate() switches scene and puts that scene's objects back.
-    """
-
-    def __init__(self, preset, delta, sigma3, path, state, variants, log):
-        import __main__
-        from yade_scripts.scene import BiaxialTest
-        from yade import O
-        self.index, self.tests, self.objects = {}, {}, {}
-        for k, v in enumerate(variants):
-            idx = O.thisScene if k == 0 else O.addScene()
-            O.switchToScene(idx)
-            t = BiaxialTest(preset, delta, sigma3, log=log)
-            load_variant(t, path, state, v)
-            self.index[v], self.tests[v] = idx, t
-            self.objects[v] = dict(__main__._soilbag_objects)
-
-    def activate(self, v):
-        import __main__
-        from yade import O
-        O.switchToScene(self.index[v])
-        __main__._soilbag_objects.update(self.objects[v])
-        return self.tests[v]
 
 
 def time_chunk(steps):
@@ -289,15 +172,19 @@ def run_call_overhead(repeats=20):
 
 
 def ratio(med, a, b):
+    """med[a] / med[b], or None when either variant was not timed."""
     return med[a] / med[b] if a in med and b in med else None
 
 
 def median_dict(dicts):
+    """Key by key median of dicts with the same keys (the engine breakdowns of the turns)."""
     keys = dicts[0].keys()
     return {k: statistics.median(d[k] for d in dicts) for k in keys}
 
 
 def run(args):
+    """Prepare the scenes, time the variants turn by turn, write step_cost.json (and
+    docs/benchmarks.md unless --no-docs); returns the exit status."""
     from bagmodel.records import git_revision, write_json
     from bagmodel.yade_adapter import yade_version
     from yade import O
@@ -439,6 +326,7 @@ def run(args):
 
 
 def main(argv):
+    """The command line (module docstring): parse ``argv``, then :func:`run`."""
     ap = argparse.ArgumentParser(prog="yade -n -x yade_scripts/bench.py",
                                  description=__doc__.split("\n")[0])
     ap.add_argument("--preset", default="fast",
