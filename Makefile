@@ -16,15 +16,19 @@ JOBS    ?= 2
 DELTAS  ?=
 SIGMA3S ?=
 # extra flags for the study runner: RUNFLAGS=--no-reuse (run a case even if an identical
-# run is finished elsewhere), or, with make matrix or calibration only (the targets that
-# do not analyse afterwards), RUNFLAGS=--dry-run (what would run, be copied, be skipped)
+# run is finished elsewhere), RUNFLAGS=--rerun-stale (a folder whose summary.json records
+# another case or other parameters, e.g. of a preset edited since, is moved to stale/ and
+# its case run; without it such a run is listed, kept and run nothing), or, with make
+# matrix or calibration only (the targets that do not analyse afterwards),
+# RUNFLAGS=--dry-run (what would run, be copied, be skipped, is stale)
 RUNFLAGS ?=
 DEB_PKGS := yade python3-numpy python3-scipy python3-matplotlib python3-pytest \
             python3-nbclient python3-ipykernel python3-nbformat python3-pytest-xdist
 
 RUN := OMP_NUM_THREADS=1 $(YADE) -n -x yade_scripts/biaxial.py
 # The studies are declared in bagmodel/studies.toml; the runner skips finished cases
-# (summary.json present), runs the others JOBS at a time, each into its folder's
+# (summary.json recording the case asked for: bagmodel/case_identity.py), lists stale ones,
+# runs the others JOBS at a time, each into its folder's
 # stdout.log and run.log, prints one line per case, and exits non-zero if one failed.
 STUDY := $(PY) -m yade_scripts.study
 GRID   = $(if $(strip $(DELTAS)),--deltas "$(DELTAS)") $(if $(strip $(SIGMA3S)),--sigma3s "$(SIGMA3S)")
@@ -52,6 +56,8 @@ help:
 	@echo "Studies are declared in bagmodel/studies.toml; JOBS=N cases run at a time (default 2)."
 	@echo "A case another study finished with the same parameters is copied; RUNFLAGS=--no-reuse runs it,"
 	@echo "RUNFLAGS=--dry-run with make matrix or calibration lists what would run, copy, skip."
+	@echo "A run whose recorded parameters differ from the request (e.g. a preset edited since) is stale:"
+	@echo "listed and kept; RUNFLAGS=--rerun-stale moves it to stale/ and runs the case."
 
 # Installs only what is missing; silent no-op when everything is present.
 setup:
@@ -134,7 +140,7 @@ ACC_PRESET ?= fast
 .PHONY: accuracy
 accuracy: setup
 	@$(call study,accuracy,$(ACC_PRESET)); status=$$?; \
-	$(PY) -m analysis.accuracy $$($(STUDY) root accuracy --preset $(ACC_PRESET) --results $(RESULTS)) \
+	$(PY) -m analysis.accuracy_report $$($(STUDY) root accuracy --preset $(ACC_PRESET) --results $(RESULTS)) \
 	  --doc docs/accuracy-speed.md || status=$$?; exit $$status
 
 # ---------------------------------------------------------------- benchmarks

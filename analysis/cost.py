@@ -19,7 +19,8 @@ the measured cases of its kind (same δ, bags and parameters, any σ3 and seed),
 the nearest δ measured with them when its own δ was not, and the sums over ``cores``
 say how long the study takes as measured and at the floor.  Cases another study
 finished with the same parameters are counted apart: the runner copies them
-(yade_scripts/reuse.py).
+(yade_scripts/reuse.py).  Which runs are finished, stale, copied or still to run is
+bagmodel.case_identity.classify, the runner's own sorting.
 
 Index: case_costs, shear_floor, study_floor, markdown, project, project_markdown.
 """
@@ -30,6 +31,8 @@ import json
 import math
 import os
 import sys
+
+from bagmodel.case_identity import case_key, classify, recorded_parameters, run_key
 
 PHASES = ("growth", "consolidation", "shear")
 
@@ -64,8 +67,7 @@ def case_costs(root):
 
 
 def _recorded_parameters(summary):
-    """The summary's parameters as today's presets give them (yade_scripts.reuse), or None."""
-    from yade_scripts.reuse import recorded_parameters
+    """The summary's parameters as today's presets give them (bagmodel.case_identity), or None."""
     try:
         return recorded_parameters(summary)
     except (KeyError, TypeError, AttributeError):
@@ -121,7 +123,6 @@ def markdown(cases, inertial_max=1e-3, cores=2):
 
 
 def _kind_key(delta, bags, parameters):
-    from yade_scripts.reuse import case_key
     k = case_key(delta, 0.0, bags, 0, parameters)
     return (k[0], k[2], k[4])                      # δ, bags, parameters
 
@@ -138,24 +139,24 @@ def project(cases, runs, inertial_max=1e-3, cores=2, reuse_from=None):
     the measured cases with its δ, bags and parameters; failing that, those of the nearest
     measured δ with its bags and parameters (``from_delta`` names it).  A run already
     finished is ``finished``; with ``reuse_from`` (a results folder), a run the runner
-    would copy is ``copied``; the rest are still to run.  Returns dict(rows, n_runs,
+    would copy is ``copied``; the rest are still to run, a stale run among them (``stale``:
+    the runner keeps it until ``--rerun-stale``, which runs it).  Returns dict(rows, n_runs,
     n_priced, n_finished, n_copied, n_to_run, to_run_s, to_run_floor_s, all_s, all_floor_s
-    (the latter four on ``cores``), cores, unpriced {name: reason}, inertial_max)."""
-    from yade_scripts import reuse as R
+    (the latter four on ``cores``), cores, unpriced {name: reason}, inertial_max), and
+    n_stale where a run is stale."""
     kinds = {}
     for c in cases:
         try:
             kinds.setdefault(_kind_key(c["delta_deg"], c["n_bags"], c["parameters"]), []).append(c)
         except (TypeError, ValueError, AttributeError, KeyError):
             continue                           # a summary without its case or parameters
-    from yade_scripts.study import classify
     planned = classify(runs, reuse_from or None)          # as `study run` sorts them
     rows, unpriced = [], {}
     for r, plan in zip(runs, planned):
         if not r.is_case:
             unpriced[r.name] = "not a biaxial case"
             continue
-        key = R.run_key(r.args)
+        key = run_key(r.args)
         if key is None:
             unpriced[r.name] = "its arguments are not a plain case (extra flags, or bad input)"
             continue
@@ -169,11 +170,12 @@ def project(cases, runs, inertial_max=1e-3, cores=2, reuse_from=None):
         finished, copied = plan.kind == "finished", plan.kind == "copy"
         rows.append(dict(name=r.name, delta_deg=delta, bags=bags, overrides=_overrides(r.args),
                          from_delta=None if near[0] == delta else near[0], n_measured=len(cs),
-                         finished=finished, copied=copied,
+                         finished=finished, copied=copied, **({"stale": True} if plan.kind == "stale" else {}),
                          wall_s=sum(c["wall_s"] for c in cs) / len(cs),
                          floor_s=sum(shear_floor(c, inertial_max)[1] for c in cs) / len(cs)))
     todo = [x for x in rows if not (x["finished"] or x["copied"])]
-    return dict(rows=rows, n_runs=len(runs), n_priced=len(rows), n_finished=sum(x["finished"] for x in rows),
+    n_stale = sum(bool(x.get("stale")) for x in rows)
+    return dict(**({"n_stale": n_stale} if n_stale else {}), rows=rows, n_runs=len(runs), n_priced=len(rows), n_finished=sum(x["finished"] for x in rows),
                 n_copied=sum(x["copied"] for x in rows), n_to_run=len(todo),
                 to_run_s=sum(x["wall_s"] for x in todo) / cores, to_run_floor_s=sum(x["floor_s"] for x in todo) / cores,
                 all_s=sum(x["wall_s"] for x in rows) / cores, all_floor_s=sum(x["floor_s"] for x in rows) / cores,
@@ -204,7 +206,9 @@ def project_markdown(p, label):
           f"{p['all_s'] / 3600:.1f} h as measured, {p['all_floor_s'] / 3600:.1f} h at the floor "
           f"(I = {p['inertial_max']:g}). Of them {p['n_finished']} are finished and {p['n_copied']} would be "
           f"copied; the {p['n_to_run']} still to run take {p['to_run_s'] / 3600:.1f} h as measured, "
-          f"{p['to_run_floor_s'] / 3600:.1f} h at the floor."]
+          f"{p['to_run_floor_s'] / 3600:.1f} h at the floor."
+          + (f" {p['n_stale']} of those are stale (their folders hold runs of another case or other parameters; "
+             "the runner keeps them until RUNFLAGS=--rerun-stale)." if p.get("n_stale") else "")]
     if p["unpriced"]:
         L.append(f"Not priced ({len(p['unpriced'])}): " + "; ".join(f"{k} ({v})" for k, v in p["unpriced"].items())
                  + ". The totals leave them out.")

@@ -22,6 +22,11 @@ with a ``status``:
                 still running);
 ``failed``      summary.json unreadable, status not 'complete', or a complete
                 summary without a finite strength;
+``stale``       complete, but its recorded identity is not what its own request gives
+                today: the preset it names has been edited since (or a key of its
+                overrides means something else now), bagmodel.case_identity.
+                stale_against_its_preset.  It is listed, not pooled with the current runs;
+                the study runner's RUNFLAGS=--rerun-stale moves it aside and runs it again;
 ``missing``     no folder at all.
 
 Only ``complete`` cases enter the analysis; :meth:`ResultSet.problems` lists the
@@ -38,6 +43,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from bagmodel.case_identity import stale_against_its_preset
 from bagmodel.cases import DELTAS, SIGMA3S, case_name, parse_case, parse_case_name, seed_sort_key
 from bagmodel.records import read_csv
 from bagmodel.strength import STRAIN_WINDOW, failure_summary
@@ -228,6 +234,12 @@ def _read_case(root, name, kind, delta, sigma3, seed=None):
                 msg = f"summary delta_deg={sd} differs from the folder name"
             if msg:
                 status = "failed"
+            else:
+                why = stale_against_its_preset(summary)
+                if why is not None:
+                    status = "stale"
+                    msg = (f"its parameters are not those of preset {summary.get('preset')!r} as written today "
+                           f"({why}); RUNFLAGS=--rerun-stale runs it again")
     elif not msg:
         msg = f"summary status {status!r}"
     case = Case(status=status, message=msg, summary=summary, **base)

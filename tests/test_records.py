@@ -200,19 +200,21 @@ def test_mechanics_hash_ignores_descriptions_comments_and_layout_of_the_presets(
 
 
 def test_a_finished_run_is_the_same_case_whatever_its_description_or_budget_record():
-    """run_case._same_case: a summary written before the budgets were physical time (no
+    """case_identity.stale_reason: a summary written before the budgets were physical time (no
     budget_dt_s) stands for the case when the file's steps at its own time step are the
     budget asked for, and so does one with another description of its preset; a value that
     changes the run does not, nor an older run of a knob that changes the time step (it
     counted the file's steps at its smaller step, a shorter preparation than asked now)."""
-    import argparse
     import dataclasses
+    from bagmodel.case_identity import case_key, stale_reason
     from bagmodel.contacts import time_step
     from bagmodel.parameters import load_preset
-    from yade_scripts.run_case import _same_case
     p = load_preset("fast")
-    args = argparse.Namespace(delta=0.0, sigma3=100.0, bags=3, seed=1)
     base = dict(delta_deg=0.0, sigma3_kPa=100.0, n_bags=3, seed=1)
+
+    def _same_case(summary, _args, preset):      # what biaxial.py asks of a finished --out
+        return stale_reason(summary, case_key(0.0, 100.0, 3, 1, preset.as_dict())) is None
+    args = None
 
     def before_budgets(preset):            # a summary of the code before budget_dt_s
         d = preset.as_dict()               # and before the soft preparation's keys

@@ -39,11 +39,16 @@ def task(n, *args, env=None):
 
 @pytest.fixture()
 def stub(tmp_path):
-    """A fake yade that writes summary.json into --out and exits with $STUB_CODE."""
+    """A fake yade that writes into --out a summary.json recording the case it was asked for
+    (as biaxial.py does) and exits with $STUB_CODE."""
     path = tmp_path / "fake-yade"
-    path.write_text('#!/bin/bash\nwhile [ $# -gt 0 ]; do [ "$1" = --out ] && out=$2; shift; done\n'
-                    '[ "${STUB_CODE:-0}" = 0 ] && echo "{}" > "$out/summary.json"\n'
-                    'exit ${STUB_CODE:-0}\n')
+    record = ("import json, sys; sys.path.insert(0, %r); from bagmodel.case_identity import CaseRequest; "
+              "r = CaseRequest.from_args(sys.argv[3:])[0]; print(json.dumps(dict(status='complete', "
+              "delta_deg=r.delta_deg, sigma3_kPa=r.sigma3_kPa, n_bags=r.n_bags, seed=r.seed, preset=r.preset, "
+              "parameters=r.load_preset().as_dict())))" % ROOT)
+    path.write_text('#!/bin/bash\nall=("$@")\nwhile [ $# -gt 0 ]; do [ "$1" = --out ] && out=$2; shift; done\n'
+                    '[ "${STUB_CODE:-0}" = 0 ] && /usr/bin/python3 -c "%s" "${all[@]}" > "$out/summary.json"\n'
+                    'exit ${STUB_CODE:-0}\n' % record)
     path.chmod(0o755)
     table = tmp_path / "two.table"
     table.write_text(TWO_LINES)
@@ -69,6 +74,24 @@ def test_task_runs_its_line_into_the_case_folder_then_skips_it(stub):
     p = task(1, stub["table"], stub["res"], env=dict(env, SOILBAG_PRESET="smoke"))
     assert p.returncode == 0
     assert os.path.exists(os.path.join(stub["res"], "smoke", "d0_s100_seed1", "summary.json"))
+
+
+def test_task_keeps_a_stale_run_and_says_so(stub):
+    """A folder whose summary.json records another preset's run is stale, as the study runner
+    sorts it: the task runs nothing there, keeps it, and exits 2 naming the difference."""
+    env = dict(YADE=stub["yade"])
+    assert task(2, stub["table"], stub["res"], env=env).returncode == 0
+    case = os.path.join(stub["res"], "tiny", "calib_s100_seed1")
+    with open(os.path.join(case, "summary.json")) as fh:
+        s = json.load(fh)
+    s["parameters"]["numerics"]["axial_strain_rate_per_s"] /= 2          # as if the preset was edited since
+    with open(os.path.join(case, "summary.json"), "w") as fh:
+        json.dump(s, fh)
+    before = open(os.path.join(case, "summary.json")).read()
+    p = task(2, stub["table"], stub["res"], env=env)
+    assert p.returncode == 2, p.stdout + p.stderr
+    assert "slurm_matrix.sh: error:" in p.stderr and "stale (numerics.axial_strain_rate_per_s" in p.stderr, p.stderr
+    assert open(os.path.join(case, "summary.json")).read() == before
 
 
 def test_task_exits_with_the_case_status_and_rejects_bad_ids(stub):

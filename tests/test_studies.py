@@ -232,8 +232,10 @@ def test_matrix_table_is_the_generated_one():
 
 # ------------------------------------------------------------------ the runner, with a stub yade
 
-STUB = """#!/usr/bin/env python3
+STUB = """#!/usr/bin/python3
 import json, os, sys, time
+sys.path.insert(0, os.getcwd())        # the repository the runner runs in
+from bagmodel.case_identity import CaseRequest
 a = sys.argv[1:]
 out = a[a.index("--out") + 1]
 delta = float(a[a.index("--delta") + 1])
@@ -244,8 +246,11 @@ time.sleep(float(os.environ.get("STUB_SLEEP", "0")))
 if delta == 45:
     sys.exit(3)
 with open(os.path.join(out, "summary.json"), "w") as fh:
+    req = CaseRequest.from_args(a)[0]     # the identity biaxial.py records
     json.dump(dict(status="complete", strength_kPa=200.0 + delta + float(a[a.index("--sigma3") + 1]) / 100,
-                   failure="peak"), fh)
+                   failure="peak", delta_deg=req.delta_deg, sigma3_kPa=req.sigma3_kPa, n_bags=req.n_bags,
+                   seed=req.seed, preset=req.preset, overrides=req.override_dict,
+                   parameters=req.load_preset().as_dict()), fh)
 """
 
 
@@ -263,10 +268,19 @@ def runner(stub, *args, timeout=60, extra_env=None):
                           cwd=ROOT, capture_output=True, text=True, env=env, timeout=timeout)
 
 
-def write_summary(folder, status="complete"):
+def write_summary(folder, status="complete", preset=None, overrides=None):
+    """A finished run's summary.json recording the identity its folder names (δ, σ3, bags,
+    seed from the name; the preset from the parent folder's name unless given)."""
+    from bagmodel.cases import parse_case
+    from bagmodel.parameters import load_preset
+    kind, delta, sigma3, seed = parse_case(os.path.basename(folder))
+    preset = preset or os.path.basename(os.path.dirname(folder))
+    params = json.loads(json.dumps(load_preset(preset, overrides=overrides).as_dict(), default=str))
     os.makedirs(folder, exist_ok=True)
     with open(os.path.join(folder, "summary.json"), "w") as fh:
-        fh.write('{"status": "%s", "strength_kPa": 1.0}' % status)
+        json.dump(dict(status=status, strength_kPa=1.0, delta_deg=delta or 0.0, sigma3_kPa=sigma3,
+                       n_bags=3 if kind == "bagged" else 0, seed=seed if seed is not None else 1, preset=preset,
+                       overrides=overrides or {}, parameters=params), fh)
 
 
 def test_runner_skips_reports_each_case_and_fails_on_a_failed_case(stub):
@@ -464,34 +478,34 @@ def test_an_older_run_counts_only_from_a_clean_revision_with_the_same_mechanics(
     """A summary without code_sha256 (written before it was recorded) stands for a new run
     only if its revision was clean and its mechanics sources there hash as today's."""
     from bagmodel.records import code_hash
-    from yade_scripts import reuse
+    from bagmodel import case_identity as reuse
     head = subprocess.run(["git", "-C", ROOT, "rev-parse", "HEAD"], capture_output=True, text=True).stdout.strip()
     code = reuse.CodeCheck()
     base = dict(status="complete", delta_deg=0.0, sigma3_kPa=100.0, n_bags=0, seed=1,
                 parameters=json.loads(json.dumps(__import__("bagmodel.parameters", fromlist=["x"])
                                                  .load_preset("tiny").as_dict(), default=str)))
     same_tree = code_hash(head) == code.current          # false only while the mechanics are being edited
-    assert (reuse.summary_key(dict(base, git_rev=head, git_dirty=False), code) is not None) == same_tree
-    assert reuse.summary_key(dict(base, git_rev=head, git_dirty=True), code) is None
-    assert reuse.summary_key(dict(base, git_rev=head), code) is None                 # dirty unknown
-    assert reuse.summary_key(dict(base, git_rev="0" * 40, git_dirty=False), code) is None   # no such revision
-    assert reuse.summary_key(dict(base, code_sha256=code.current), code) is not None
+    assert (reuse.donor_key(dict(base, git_rev=head, git_dirty=False), code) is not None) == same_tree
+    assert reuse.donor_key(dict(base, git_rev=head, git_dirty=True), code) is None
+    assert reuse.donor_key(dict(base, git_rev=head), code) is None                 # dirty unknown
+    assert reuse.donor_key(dict(base, git_rev="0" * 40, git_dirty=False), code) is None   # no such revision
+    assert reuse.donor_key(dict(base, code_sha256=code.current), code) is not None
 
 
 def test_a_donor_still_locked_is_not_copied_and_a_failed_copy_leaves_nothing(tmp_path, monkeypatch):
     import fcntl
-    from bagmodel import studies as St
+    from bagmodel import case_identity as ci, studies as St
     from yade_scripts import reuse
     res = str(tmp_path / "res")
     donor = os.path.join(res, "accuracy", "ref", "calib_s100")
     write_donor(donor)
     run = [r for r in St.expand(St.get("calibration"), "tiny", res, None, None, 1) if r.name == "calib_s100_seed1"][0]
-    index = reuse.donors(res)
-    assert reuse.find_donor(run, index) == donor
+    index = ci.donors(res)
+    assert ci.find_donor(run, index) == donor
     with open(os.path.join(donor, ".lock"), "a+") as fh:                 # a run still writing its outputs
         fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        assert reuse.find_donor(run, index) is None
-    assert reuse.find_donor(run, index) == donor
+        assert ci.find_donor(run, index) is None
+    assert ci.find_donor(run, index) == donor
     calls = []
 
     def failing_copy(src, dst):
@@ -505,7 +519,7 @@ def test_a_donor_still_locked_is_not_copied_and_a_failed_copy_leaves_nothing(tmp
 
 
 def test_reuse_refuses_runs_with_other_flags():
-    from yade_scripts import reuse
+    from bagmodel import case_identity as reuse
     base = ["--delta", "0", "--sigma3", "100", "--preset", "tiny", "--bags", "0", "--seed", "1", "--out", "x"]
     assert reuse.run_key(base) is not None
     assert reuse.run_key(base + ["--vtk"]) is None                      # writes what a donor may lack
@@ -552,7 +566,7 @@ def test_runner_runs_a_case_whose_copy_failed(stub, monkeypatch):
 
 
 def test_the_dry_run_predicts_what_the_run_does(stub):
-    """Both call study.classify: the runs the dry run says it would copy are the ones
+    """Both call bagmodel.case_identity.classify: the runs the dry run says it would copy are the ones
     copied, those it would run are run, the finished are left alone."""
     res = stub["res"]
     write_donor(os.path.join(res, "accuracy", "ref", "calib_s100"))
@@ -568,3 +582,70 @@ def test_the_dry_run_predicts_what_the_run_does(stub):
         {"calib_s100_seed1", "calib_s300_seed2"}
     assert ran == {n for n, what in plan.items() if what == "run"} and len(ran) == 3
     assert plan["calib_s200_seed1"] == "finished" and "calib_s200_seed1" not in copied | ran
+
+
+# ------------------------------------------------------------------ stale runs
+
+def _repo_copy(tmp_path):
+    """The packages of this repository in a folder of their own, so a test can edit its presets."""
+    repo = tmp_path / "repo"
+    for pkg in ("bagmodel", "yade_scripts", "analysis"):
+        shutil.copytree(os.path.join(ROOT, pkg), repo / pkg, ignore=shutil.ignore_patterns("__pycache__", "notebooks"))
+    return str(repo)
+
+
+def test_a_preset_edited_after_its_study_finished_makes_its_runs_stale(stub, tmp_path):
+    """A study finishes; then its preset is edited.  The runner lists every run of the study as
+    stale with the key that changed, runs nothing and exits 1; the analysis lists them stale
+    and pools none; --rerun-stale moves each aside (kept under stale/) and runs its case."""
+    repo, res = _repo_copy(tmp_path), stub["res"]
+
+    def study(*args):
+        return subprocess.run([PY, "-m", "yade_scripts.study", "run", "calibration", "--preset", "tiny",
+                               "--seeds", "1", "--results", res, *args],
+                              cwd=repo, capture_output=True, text=True, env=stub["env"], timeout=60)
+    p = study()
+    assert p.returncode == 0 and "3 cases: 3 complete, 0 failed" in p.stdout, p.stdout + p.stderr
+    folders = [os.path.join(res, "tiny", f"calib_s{s}_seed1") for s in (100, 200, 300)]
+    assert p.stdout.splitlines()[0] != "3 of 3 finished already, skipped"
+    assert study().stdout.splitlines()[0] == "3 of 3 finished already, skipped"      # as it was
+    pids = {f: open(os.path.join(f, "stub.pid")).read() for f in folders}
+    presets = os.path.join(repo, "bagmodel", "presets.toml")
+    text = open(presets).read()
+    tiny = text.index("[presets.tiny]")
+    line = text.index("axial_strain_rate_per_s = 2.0", tiny)
+    with open(presets, "w") as fh:                                  # the edit: tiny sheared at half the rate
+        fh.write(text[:line] + "axial_strain_rate_per_s = 1.0" + text[line + len("axial_strain_rate_per_s = 2.0"):])
+    p = study()
+    assert p.returncode == 1, p.stdout + p.stderr
+    lines = p.stdout.splitlines()
+    assert lines[0].startswith("3 of 3 stale, kept and not run"), lines
+    assert lines[0].count("numerics.axial_strain_rate_per_s 2.0 on record, 1.0 asked for") == 3, lines[0]
+    assert re.fullmatch(r"3 cases: 0 complete, 0 failed, 3 stale \(kept, not run\), wall \d+ s", lines[-1]), lines
+    assert {f: open(os.path.join(f, "stub.pid")).read() for f in folders} == pids     # nothing ran
+    dry = study("--dry-run").stdout.splitlines()
+    assert dry[0].startswith("calib_s100_seed1 stale, kept (numerics.axial_strain_rate_per_s 2.0 on record")
+    assert dry[-1] == "3 cases: 0 finished, 3 stale (kept), 0 to copy, 0 to run"
+    # the analysis, with the edited presets: listed as stale, none pooled (a record series to read)
+    for f in folders:
+        with open(os.path.join(f, "series.csv"), "w") as fh:
+            fh.write("eps1,sigma1_kPa,sigma3_kPa,deviator_kPa,T_mid_N_per_m,broken_links\n"
+                     + "".join(f"{e / 100},{100 + e},100,{e},0,0\n" for e in range(16)))
+    a = subprocess.run([PY, "-c", "import sys; from analysis.load import load_results; "
+                        "r = load_results(sys.argv[1], deltas=(), sigma3s=(100, 200, 300)); "
+                        "print(len(r.complete())); [print(n, s, m) for n, s, m, _ in r.problems()]",
+                        os.path.join(res, "tiny")], cwd=repo, capture_output=True, text=True, timeout=60)
+    out = a.stdout.splitlines()
+    assert a.returncode == 0 and out[0] == "0", a.stdout + a.stderr
+    assert sum(" stale its parameters are not those of preset 'tiny' as written today" in x for x in out) == 3, out
+    # --rerun-stale: moved aside, kept, and run afresh
+    p = study("--rerun-stale")
+    assert p.returncode == 0 and "3 cases: 3 complete, 0 failed" in p.stdout, p.stdout + p.stderr
+    assert "calib_s100_seed1 stale (numerics.axial_strain_rate_per_s 2.0 on record, 1.0 asked for): moved to " \
+           "stale/calib_s100_seed1" in p.stdout
+    for f in folders:
+        kept = os.path.join(os.path.dirname(f), "stale", os.path.basename(f))
+        assert open(os.path.join(kept, "stub.pid")).read() == pids[f]            # the old run, kept whole
+        s = json.load(open(os.path.join(f, "summary.json")))
+        assert s["parameters"]["numerics"]["axial_strain_rate_per_s"] == 1.0       # the new run
+    assert study().stdout.splitlines()[0] == "3 of 3 finished already, skipped"

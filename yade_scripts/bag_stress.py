@@ -73,7 +73,7 @@ def live(args):
     from bagmodel.records import write_csv
     from yade_scripts.scene import BiaxialTest
     from yade import O
-    from yade_scripts.biaxial import parse_overrides
+    from bagmodel.case_identity import parse_overrides
     p = load_preset(args.preset, overrides=parse_overrides(args.set))
     os.makedirs(args.out, exist_ok=True)
     test = BiaxialTest(p, args.delta, args.sigma3, n_bags=3, seed=args.seed, log=print)

@@ -9,11 +9,9 @@ Writes series.csv, summary.json, profiles.csv and contacts_final.npz into --out
 step, or --out holding another finished case), 3 when the run blew up (the message
 says how; partial outputs are kept, status "blowup"), 4 when another run holds --out.
 """
-import argparse
-import math
+import dataclasses
 import os
 import sys
-import time
 import traceback
 
 # `yade -n -x <this file>` puts /usr/bin, not this folder, first on sys.path (and sets
@@ -23,7 +21,9 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(_here)))
 if ROOT not in sys.path:
     sys.path.insert(0, ROOT)
 
-from bagmodel.parameters import ParameterError, load_preset, preset_names  # noqa: E402
+from bagmodel import case_identity as ci  # noqa: E402
+from bagmodel.cli import OneLineParser, argument_type  # noqa: E402
+from bagmodel.parameters import ParameterError  # noqa: E402
 
 
 def finish(code):
@@ -33,63 +33,29 @@ def finish(code):
     os._exit(code)
 
 
-class ArgError(Exception):
-    pass
-
-
-class Parser(argparse.ArgumentParser):
-    def error(self, message):
-        raise ArgError(message)
-
-
-def number(name, lo, hi, lo_open=False):
-    def conv(text):
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name}={text!r} is not a number") from None
-        if not math.isfinite(v) or v < lo or v > hi or (lo_open and v == lo):
-            raise argparse.ArgumentTypeError(
-                f"{name}={text} is outside the accepted range {'(' if lo_open else '['}{lo:g}, {hi:g}]")
-        return v
-    return conv
-
-
-def integer(name, allowed=None, lo=None):
-    def conv(text):
-        try:
-            v = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name}={text!r} is not an integer") from None
-        if allowed is not None and v not in allowed:
-            raise argparse.ArgumentTypeError(
-                f"{name}={v} is not accepted (accepted: {', '.join(map(str, allowed))})")
-        if lo is not None and v < lo:
-            raise argparse.ArgumentTypeError(f"{name}={v} must be >= {lo}")
-        return v
-    return conv
-
-
 def make_parser():
-    ap = Parser(prog="yade -n yade_scripts/biaxial.py",
-                description="DEM biaxial test on stacked soilbags inclined at delta (paper §4.3).",
-                epilog="exit status: 0 success or nothing to do; 1 unexpected error (traceback); "
-                       "2 bad input (one line naming the parameter), a refused unsafe time step, or --out "
-                       "holding another finished case; 3 blow-up (partial outputs kept); 4 another run "
-                       "holds --out")
-    ap.add_argument("--delta", type=number("--delta", 0, 90), required=True,
-                    help="bag inclination δ to σ1, degrees in [0, 90]")
-    ap.add_argument("--sigma3", type=number("--sigma3", 0, 10000), required=True,
-                    help="confining stress σ3, kPa in [0, 10000]; 0 = unconfined (no side walls, no fill)")
-    ap.add_argument("--preset", default="fast",
-                    help="numerical preset in bagmodel/presets.toml (default fast; smoke, fast, paper)")
+    ap = OneLineParser(prog="yade -n yade_scripts/biaxial.py", error_prefix="biaxial.py: error: ",
+                       description="DEM biaxial test on stacked soilbags inclined at delta (paper §4.3).",
+                       epilog="exit status: 0 success or nothing to do; 1 unexpected error (traceback); "
+                              "2 bad input (one line naming the parameter), a refused unsafe time step, or --out "
+                              "holding another finished case; 3 blow-up (partial outputs kept); 4 another run "
+                              "holds --out")
+    (d_lo, d_hi), (s_lo, s_hi) = ci.DELTA_RANGE_DEG, ci.SIGMA3_RANGE_KPA
+    ap.add_argument("--delta", type=argument_type(ci.number, "--delta", lo=d_lo, hi=d_hi), required=True,
+                    help=f"bag inclination δ to σ1, degrees in [{d_lo:g}, {d_hi:g}]")
+    ap.add_argument("--sigma3", type=argument_type(ci.number, "--sigma3", lo=s_lo, hi=s_hi), required=True,
+                    help=f"confining stress σ3, kPa in [{s_lo:g}, {s_hi:g}]; 0 = unconfined (no side walls, no fill)")
+    ap.add_argument("--preset", default=ci.DEFAULT_PRESET,
+                    help=f"numerical preset in bagmodel/presets.toml (default {ci.DEFAULT_PRESET}; smoke, fast, paper)")
     ap.add_argument("--out", default=None,
                     help="output folder (default results/<preset>/d<delta>_s<sigma3>[_bagsN])")
-    ap.add_argument("--bags", type=integer("--bags", allowed=(0, 1, 3)), default=3,
-                    help="number of bags: 3 (default), 1, or 0 (unbagged calibration of the fill)")
-    ap.add_argument("--seed", type=integer("--seed", lo=0), default=1, help="packing seed (default 1)")
+    ap.add_argument("--bags", type=argument_type(ci.integer, "--bags", allowed=ci.BAG_COUNTS),
+                    default=ci.DEFAULT_BAGS,
+                    help=f"number of bags: 3 (default {ci.DEFAULT_BAGS}), 1, or 0 (unbagged calibration of the fill)")
+    ap.add_argument("--seed", type=argument_type(ci.integer, "--seed", lo=ci.MIN_SEED), default=ci.DEFAULT_SEED,
+                    help=f"packing seed (default {ci.DEFAULT_SEED})")
     ap.add_argument("--checkpoint-records", dest="checkpoint_records",
-                    type=integer("--checkpoint-records", lo=0), default=None,
+                    type=argument_type(ci.integer, "--checkpoint-records", lo=0), default=None,
                     help="records between checkpoints during shear (default: the preset's "
                          "checkpoint_every_records; 0 = none); rerunning the same command resumes "
                          "from the last checkpoint")
@@ -111,19 +77,6 @@ def make_parser():
     return ap
 
 
-def parse_overrides(items):
-    out = {}
-    for item in items:
-        if "=" not in item:
-            raise ArgError(f"--set {item!r} must have the form KEY=VALUE")
-        k, v = item.split("=", 1)
-        try:
-            out[k] = int(v) if v.strip().lstrip("-").isdigit() else float(v)
-        except ValueError:
-            out[k] = v
-    return out
-
-
 def default_out(preset, delta, sigma3, bags, seed):
     """results/<preset>/<case name with its seed> (bagmodel.cases.case_name)."""
     from bagmodel.cases import case_dir
@@ -131,19 +84,19 @@ def default_out(preset, delta, sigma3, bags, seed):
 
 
 def parse(argv):
+    """(args, preset) of a command line; bad input exits 2 with one line (bagmodel.cli)."""
     ap = make_parser()
     if any(a in ("-h", "--help") for a in argv):
         ap.print_help()
         finish(0)
     args = ap.parse_args(argv)
-    names = preset_names()
-    if args.preset not in names:
-        raise ArgError(f"--preset={args.preset!r} is not defined (accepted: {', '.join(names)})")
-    if args.sigma3 == 0 and args.bags == 0:
-        raise ArgError("--sigma3=0 with --bags=0 is an unconfined test of loose fill, which has no "
-                       "strength; use --bags 1 or 3, or sigma3 > 0")
-    args.overrides = parse_overrides(args.set)
-    preset = load_preset(args.preset, overrides=args.overrides)
+    try:
+        request = ci.CaseRequest(args.delta, args.sigma3, args.bags, args.seed, args.preset).check()
+        args.overrides = ci.parse_overrides(args.set)
+        args.request = dataclasses.replace(request, overrides=tuple(args.overrides.items()))
+        preset = args.request.load_preset()
+    except (ci.CaseInputError, ParameterError) as exc:
+        ap.error(str(exc))
     if args.out is None:
         args.out = default_out(args.preset, args.delta, args.sigma3, args.bags, args.seed)
     if args.estimate:
@@ -155,7 +108,7 @@ def parse(argv):
             fh.write("ok")
         os.unlink(probe)
     except OSError as exc:
-        raise ArgError(f"--out={args.out!r} cannot be written ({exc.strerror})") from None
+        ap.error(f"--out={args.out!r} cannot be written ({exc.strerror})")
     return args, preset
 
 
@@ -171,11 +124,7 @@ def argv_from_batch_table():
 def main(argv):
     if not argv and (os.environ.get("YADE_BATCH") or os.environ.get("PARAM_TABLE")):
         argv = argv_from_batch_table()
-    try:
-        args, preset = parse(argv)
-    except (ArgError, ParameterError) as exc:
-        print(f"biaxial.py: error: {exc}", file=sys.stderr)
-        finish(2)
+    args, preset = parse(argv)         # bad input: one line on stderr, SystemExit(2)
     from yade_scripts.run_case import run_case
     code = run_case(args, preset)
     finish(code)

@@ -101,13 +101,14 @@ def main(argv):
     bad = [v for v in args.variants if v not in VARIANTS]
     if bad:
         ap.error(f"unknown variants {bad}")
-    from yade_scripts.bench import prepare, machine_info
-    from yade_scripts.biaxial import ArgError, parse_overrides
+    from yade_scripts.bench import machine_info
+    from yade_scripts.bench_scenes import prepare
+    from bagmodel.case_identity import CaseInputError, parse_overrides
     from bagmodel.parameters import ParameterError, load_preset
     try:
         overrides = parse_overrides(args.set)
         load_preset(args.preset, overrides=overrides)      # bad keys or values: one line, exit 2
-    except (ArgError, ParameterError) as exc:
+    except (CaseInputError, ParameterError) as exc:
         print(f"native_compare.py: error: {exc}", file=sys.stderr)
         return 2
     from bagmodel.records import git_revision, write_json

@@ -15,6 +15,7 @@ import time
 import numpy as np
 
 from bagmodel import contacts as ct
+from bagmodel.case_identity import case_key, stale_reason
 from bagmodel.records import MECHANICS_SOURCES, code_hash, git_revision, write_csv, write_json
 from bagmodel.strength import failure_summary
 
@@ -181,20 +182,6 @@ def lock_case(out):
     return fh
 
 
-def _same_case(summary, args, preset):
-    """Does a finished summary.json describe the case (δ, σ3, bags, seed, parameters) asked for?
-    The one identity the donor search uses too (reuse.case_key): a preset's description does
-    not count (reuse.NOT_PHYSICS), and a summary written before a key existed is read as what
-    its code did (reuse.recorded_parameters)."""
-    from .reuse import case_key, recorded_parameters
-    try:
-        return (case_key(summary["delta_deg"], summary["sigma3_kPa"], summary["n_bags"], summary["seed"],
-                         recorded_parameters(summary))
-                == case_key(args.delta, args.sigma3, args.bags, args.seed, preset.as_dict()))
-    except (KeyError, TypeError, ValueError):
-        return False
-
-
 def finished_summary(out):
     """The parsed summary.json of a finished (complete) run in <out>, else None."""
     path = os.path.join(out, "summary.json")
@@ -245,13 +232,15 @@ def run_case(args, preset):
         return EXIT_BAD_INPUT
     done = finished_summary(args.out)
     if done is not None and not getattr(args, "rerun", False):
-        if _same_case(done, args, preset):
+        # the one identity the study runner and the donor search use (bagmodel.case_identity)
+        why = stale_reason(done, case_key(args.delta, args.sigma3, args.bags, args.seed, preset.as_dict()))
+        if why is None:
             print(f"biaxial.py: --out={args.out!r} already holds this case, complete "
                   f"(strength {done.get('strength_kPa')} kPa); nothing to do (--rerun runs it again)",
                   flush=True)
             return EXIT_OK
         print(f"biaxial.py: error: --out={args.out!r} holds a finished run of another case or other "
-              f"settings; choose another --out, or pass --rerun to replace it", file=sys.stderr)
+              f"settings ({why}); choose another --out, or pass --rerun to replace it", file=sys.stderr)
         return EXIT_BAD_INPUT
     lock = lock_case(args.out)
     if lock is None:

@@ -11,7 +11,8 @@
 # command `make matrix` uses (yade_scripts/study.py), into
 # <results_dir>/<preset>/<case_name>/ (default results/; the name from bagmodel.cases),
 # with the case's output in stdout.log and its log in run.log.  A case whose
-# summary.json exists is skipped (exit 0), so resubmitting the same array after a
+# summary.json records this case is skipped (exit 0); one that records another case or
+# other parameters (stale: a preset edited since) is kept and the task exits 2.  So resubmitting the same array after a
 # killed or timed-out job reruns only the unfinished cases, which resume from
 # their checkpoint/.  The task exits with the case's exit status: 0 ok, 1 other
 # error, 2 bad input, 3 blow-up (partial outputs kept), 4 case folder locked by
@@ -100,8 +101,15 @@ OUT=$RESULTS/$PRESET/$NAME
 
 echo "task $TASK of ${SLURM_ARRAY_JOB_ID:-?} on $(hostname): $NAME preset=$PRESET delta=$DELTA sigma3=$SIGMA3 bags=$BAGS seed=$SEED -> $OUT"
 if [ -f "$OUT/summary.json" ]; then
-  echo "case $OUT finished already (summary.json present): skipped"
-  exit 0
+  # sorted as the study runner sorts it (bagmodel.case_identity.classify): a run of this case
+  # is finished; one of another case or other parameters (a preset edited since) is stale
+  state=$(cd "$ROOT" && /usr/bin/python3 -m yade_scripts.study state -- --delta "$DELTA" --sigma3 "$SIGMA3" \
+    --preset "$PRESET" --bags "$BAGS" --seed "$SEED" --out "$OUT") || exit 1
+  case $state in
+    finished*) echo "case $OUT finished already ($state): skipped"; exit 0 ;;
+    stale*) echo "slurm_matrix.sh: error: $OUT holds a $state run, kept; move it aside (make matrix" \
+                 "RUNFLAGS=--rerun-stale does) and resubmit this task" >&2; exit 2 ;;
+  esac
 fi
 mkdir -p "$OUT" || exit 1
 OUT=$(cd "$OUT" && pwd)         # absolute: the case runs from the repository root

@@ -6,31 +6,35 @@
     /usr/bin/python3 -m yade_scripts.study table matrix --preset fast  # a yade-batch table
     /usr/bin/python3 -m yade_scripts.study folder --delta 30 --sigma3 100 --preset fast
 
-`run` skips every run whose summary.json (or, for a comparison, its output file)
-exists, copies a case whose identical run (same case and parameters) is complete
-elsewhere under --results (yade_scripts/reuse.py; --no-reuse runs it), and runs the
+`run` sorts every run as bagmodel.case_identity.classify does: it skips a finished
+one (its summary.json records this run, or, for a comparison, its output file exists),
+lists a stale one (its summary.json records another case or other parameters, e.g. a
+preset edited since) and keeps it, counted nowhere (--rerun-stale moves it to
+<folder's parent>/stale/ and runs the case), copies a case whose identical run (same case,
+parameters and mechanics) is complete elsewhere under --results (yade_scripts/reuse.py;
+--no-reuse runs it), and runs the
 others as `OMP_NUM_THREADS=1 $YADE -n -x <script> ...` (YADE from the environment,
 default yade), --jobs at a time, each with its stdout
 and stderr in <folder>/stdout.log.  It prints one line per finished run and a
-summary; the exit status is 1 if any run failed or an earlier one ended without
-completing, 2 on bad input, 130/143 when interrupted.  Ctrl-C or SIGTERM stops the
+summary; the exit status is 1 if any run failed, an earlier one ended without
+completing, or a stale run was kept, 2 on bad input, 130/143 when interrupted.  Ctrl-C or SIGTERM stops the
 running cases; rerunning the same command resumes them from their checkpoints.
 
 Plain Python: it never imports yade.
 """
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import signal
 import subprocess
 import sys
 import time
-from dataclasses import dataclass
 
 from bagmodel import studies as S
+from bagmodel.case_identity import BAG_COUNTS, classify, integer
 from bagmodel.cases import case_dir
+from bagmodel.cli import OneLineParser
 from yade_scripts import reuse
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -93,38 +97,13 @@ def _stop(running, out):
             p.wait()
 
 
-@dataclass(frozen=True)
-class Planned:
-    """What `run` does with one run: ``kind`` is "finished" (its done file exists;
-    ``status`` is its summary's status, "complete" for a comparison), "copy" (an identical
-    finished run, ``donor``, can stand for it) or "run"."""
-    run: S.Run
-    kind: str
-    status: str | None = None
-    donor: str | None = None
-
-
-def classify(runs, reuse_from=None):
-    """[Planned] for ``runs``, in their order: the one sorting that both `run` and
-    `run --dry-run` use.  ``reuse_from``: the results folder searched for donors, or None
-    (copy nothing)."""
-    index = reuse.donors(reuse_from) if reuse_from is not None else {}
-    planned = []
-    for r in runs:
-        if os.path.exists(r.done_path):
-            status = (_summary(r) or {}).get("status", "unreadable") if r.is_case else "complete"
-            planned.append(Planned(r, "finished", status=status))
-            continue
-        donor = reuse.find_donor(r, index) if reuse_from is not None else None
-        planned.append(Planned(r, "copy", donor=donor) if donor else Planned(r, "run"))
-    return planned
-
-
-def run_all(runs, jobs=2, yade=None, out=None, poll_s=0.1, reuse_from=None):
+def run_all(runs, jobs=2, yade=None, out=None, poll_s=0.1, reuse_from=None, rerun_stale=False):
     """Run ``runs`` (bagmodel.studies.Run), ``jobs`` at a time; returns the exit status.
 
     ``reuse_from``: a results folder; a case whose identical run (same case, same
-    parameters) is complete anywhere under it is copied, not run (yade_scripts/reuse.py)."""
+    parameters) is complete anywhere under it is copied, not run (yade_scripts/reuse.py).
+    A folder holding a stale run (bagmodel.case_identity) is listed and kept, and the exit
+    status is then 1; with ``rerun_stale`` it is moved to <parent>/stale/ and its case run."""
     out = out or sys.stdout
     yade = yade or os.environ.get("YADE", "yade")
     jobs = max(1, int(jobs))
@@ -134,9 +113,10 @@ def run_all(runs, jobs=2, yade=None, out=None, poll_s=0.1, reuse_from=None):
 
     t_start = time.time()
     n = len(runs)
-    sorted_runs = classify(runs, reuse_from)
+    sorted_runs = classify(runs, reuse_from, rerun_stale=rerun_stale)
     done = [c.run for c in sorted_runs if c.kind == "finished"]
-    todo = [c.run for c in sorted_runs if c.kind != "finished"]
+    stale = [c for c in sorted_runs if c.kind == "stale"]
+    todo = [c.run for c in sorted_runs if c.kind in ("copy", "run")]
     earlier_bad = [c for c in sorted_runs if c.kind == "finished" and c.status != "complete"]
     if done:
         extra = ""
@@ -144,6 +124,13 @@ def run_all(runs, jobs=2, yade=None, out=None, poll_s=0.1, reuse_from=None):
             extra = "; not complete: " + ", ".join(f"{c.run.name} ({c.status})" for c in earlier_bad) + \
                 " (delete a summary.json to run that case again)"
         say(f"{len(done)} of {n} finished already, skipped{extra}")
+    if stale:
+        say(f"{len(stale)} of {n} stale, kept and not run (their summary.json records another case or other "
+            "parameters; RUNFLAGS=--rerun-stale moves them to stale/ and runs them): "
+            + "; ".join(f"{c.run.name} ({c.why})" for c in stale))
+    for c in (c for c in sorted_runs if c.replaces_stale):
+        dest = reuse.move_aside(c.run.folder)
+        say(f"{c.run.name} stale ({c.replaces_stale}): moved to {os.path.relpath(dest, os.path.dirname(c.run.folder))}")
     env = dict(os.environ, OMP_NUM_THREADS="1")
     running = {}                   # Popen -> (run, t0, log file)
     finished = len(done)
@@ -201,18 +188,21 @@ def run_all(runs, jobs=2, yade=None, out=None, poll_s=0.1, reuse_from=None):
     finally:
         for s, h in old.items():
             signal.signal(s, h)
-    say(f"{n} cases: {complete} complete{f' ({copied} copied)' if copied else ''}, {failed} failed, "
+    kept = f", {len(stale)} stale (kept, not run)" if stale else ""
+    say(f"{n} cases: {complete} complete{f' ({copied} copied)' if copied else ''}, {failed} failed{kept}, "
         f"wall {_duration(time.time() - t_start)}")
-    return 0 if failed == 0 else 1
+    return 0 if failed == 0 and not stale else 1
 
 
-def plan(runs, reuse_from=None, out=None):
-    """Print, one line per run, what `run` would do with it: finished, copy from <folder>,
-    or run; then the counts.  Runs nothing; returns 0."""
+def plan(runs, reuse_from=None, out=None, rerun_stale=False):
+    """Print, one line per run, what `run` would do with it: finished, stale (kept), copy
+    from <folder>, or run; then the counts.  Runs nothing; returns 0."""
     out = out or sys.stdout
-    counts = dict(finished=0, copy=0, run=0)
-    for c in classify(runs, reuse_from):
-        if c.kind == "finished":
+    counts = dict(finished=0, stale=0, copy=0, run=0)
+    for c in classify(runs, reuse_from, rerun_stale=rerun_stale):
+        if c.kind == "stale":
+            what = f"stale, kept ({c.why})"
+        elif c.kind == "finished":
             what = "finished" if c.status == "complete" else f"finished, {c.status} (not run again)"
         elif c.kind == "copy":
             with open(os.path.join(c.donor, "summary.json")) as fh:
@@ -220,10 +210,27 @@ def plan(runs, reuse_from=None, out=None):
             what = f"copy from {os.path.relpath(c.donor, reuse_from)} (git {rev})"
         else:
             what = "run"
+        if c.replaces_stale:
+            what += f" (replaces a stale run, moved to stale/: {c.replaces_stale})"
         counts[c.kind] += 1
         print(f"{c.run.name} {what}", file=out)
-    print(f"{len(runs)} cases: {counts['finished']} finished, {counts['copy']} to copy, {counts['run']} to run",
-          file=out)
+    kept = f", {counts['stale']} stale (kept)" if counts["stale"] else ""
+    print(f"{len(runs)} cases: {counts['finished']} finished{kept}, {counts['copy']} to copy, "
+          f"{counts['run']} to run", file=out)
+    return 0
+
+
+def state(case_args, out=None):
+    """Print what a study does with the folder of one case (its biaxial.py arguments, --out
+    included): "finished <status>", "stale (<why>)" or "run"; returns 0.  The SLURM script
+    asks this before it runs a task, so a cluster study sorts its folders as `run` does."""
+    a = list(case_args)
+    if "--out" not in a[:-1]:
+        raise ValueError("state needs the case's --out DIR")
+    folder = a[a.index("--out") + 1]
+    c = classify([S.Run(name=os.path.basename(folder), folder=folder, args=tuple(a))])[0]
+    what = {"finished": f"finished {c.status}", "stale": f"stale ({c.why})"}.get(c.kind, "run")
+    print(what, file=out or sys.stdout)
     return 0
 
 
@@ -232,8 +239,12 @@ def _floats(text):
 
 
 def make_parser():
-    ap = argparse.ArgumentParser(prog="python3 -m yade_scripts.study", description=__doc__.split("\n\n")[0])
-    sub = ap.add_subparsers(dest="command", required=True)
+    ap = OneLineParser(prog="python3 -m yade_scripts.study", description=__doc__.split("\n\n")[0],
+                       error_prefix="study.py: error: ")
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
+
+    def subcommand(name, **kw):
+        return sub.add_parser(name, error_prefix=ap.error_prefix, **kw)
 
     def common(p, grid=False):
         p.add_argument("study", help="a study of bagmodel/studies.toml")
@@ -247,7 +258,7 @@ def make_parser():
             p.add_argument("--seeds", type=int, default=None,
                            help="packings per case, seeds 1..N (default: the study's number for the "
                                 "preset, bagmodel/studies.toml seeds_per_preset)")
-    p = sub.add_parser("run", help="run the study's unfinished cases")
+    p = subcommand("run", help="run the study's unfinished cases")
     common(p, grid=True)
     p.add_argument("--jobs", type=int, default=2, help="cases at a time (default 2)")
     p.add_argument("--dry-run", dest="dry_run", action="store_true",
@@ -256,13 +267,21 @@ def make_parser():
     p.add_argument("--no-reuse", dest="reuse", action="store_false",
                    help="run every unfinished case, even one whose identical run is complete elsewhere "
                         "under --results (default: copy it; yade_scripts/reuse.py)")
-    common(sub.add_parser("list", help="the study's folders, one a line"), grid=True)
-    common(sub.add_parser("root", help="the study's folder"))
-    p = sub.add_parser("table", help="the study's yade-batch table")
+    p.add_argument("--rerun-stale", dest="rerun_stale", action="store_true",
+                   help="move a folder whose summary.json records another case or other parameters (a "
+                        "stale run, e.g. of a preset edited since) to <its parent>/stale/ and run the case "
+                        "(default: list it, keep it, run nothing there, exit 1)")
+    common(subcommand("list", help="the study's folders, one a line"), grid=True)
+    common(subcommand("root", help="the study's folder"))
+    p = subcommand("table", help="the study's yade-batch table")
     p.add_argument("study")
     p.add_argument("--preset", default=None)
     p.add_argument("--seeds", type=int, default=None)
-    p = sub.add_parser("folder", help="the folder of one case (make case)")
+    p = subcommand("state", help="what a study would do with one case folder: finished, stale or run "
+                                 "(bagmodel.case_identity.classify), one line")
+    p.add_argument("case_args", nargs="+", metavar="BIAXIAL_ARGS",
+                   help="the case's biaxial.py arguments after --, --out included: -- --delta 0 --sigma3 100 ... --out DIR")
+    p = subcommand("folder", help="the folder of one case (make case)")
     p.add_argument("--delta", type=float, required=True)
     p.add_argument("--sigma3", type=float, required=True)
     p.add_argument("--bags", type=int, default=3)
@@ -276,10 +295,11 @@ def main(argv=None):
     args = make_parser().parse_args(argv)
     try:
         if args.command == "folder":
-            if args.bags not in (0, 1, 3):
-                raise ValueError(f"--bags={args.bags} is not accepted (accepted: 0, 1, 3)")
+            integer("--bags", args.bags, allowed=BAG_COUNTS)
             print(case_dir(args.preset, args.delta, args.sigma3, args.bags, results=args.results, seed=args.seed))
             return 0
+        if args.command == "state":
+            return state(args.case_args)
         if args.command == "table":
             sys.stdout.write(S.table(args.study, args.preset, args.seeds))
             return 0
@@ -301,9 +321,10 @@ def main(argv=None):
     except ValueError as exc:
         print(f"study.py: error: {exc}", file=sys.stderr)
         return 2
+    reuse_from = args.results if args.reuse else None
     if args.dry_run:
-        return plan(runs, reuse_from=args.results if args.reuse else None)
-    return run_all(runs, jobs=args.jobs, reuse_from=args.results if args.reuse else None)
+        return plan(runs, reuse_from=reuse_from, rerun_stale=args.rerun_stale)
+    return run_all(runs, jobs=args.jobs, reuse_from=reuse_from, rerun_stale=args.rerun_stale)
 
 
 if __name__ == "__main__":
