@@ -363,6 +363,44 @@ def uncertainty_section(study):
     return L
 
 
+# per figure of analysis.figures.FIGURES: the paper's figure it answers, and what to look for
+FIGURE_NOTES = {
+    "fig08_stress_strain.png": (
+        "the paper's Fig. 8",
+        "Look for where each curve peaks or drops: a sharp fall is a bag breaking (marked as the failure "
+        "point), a plateau a peak failure, and the peak should rise with σ3 and fall with δ"),
+    "fig09_mohr_envelopes.png": (
+        "the paper's Fig. 9",
+        "Look at how far each δ's envelope sits above the unbagged fill's: that offset at σ = 0 is c, "
+        "and the circles should touch their envelope"),
+    "fig10_contact_network.png": (
+        "the paper's Fig. 10",
+        "Look for thicker force chains inside the bags than in the fill around them at δ = 0°, and for "
+        "that contrast fading as δ grows"),
+    "fig11_mid_bag_profile.png": (
+        "the paper's Fig. 11",
+        "Look for a nearly uniform tension around the middle bag, larger at small δ; local dips are slack "
+        "links, zeros after a break an open bag"),
+    "fig12_T_mid.png": (
+        "the paper's Fig. 12",
+        "Look for the middle bag's tension rising about linearly with ε1, and lower at larger δ"),
+    "fig12b_T_each_bag.png": (
+        "no figure of the paper; our check of its Fig. 12",
+        "Look for the three bags carrying similar tension: a bag far from the others means the stack "
+        "does not deform as one"),
+    "fig13_lambda_vs_strain.png": (
+        "the paper's Fig. 13",
+        "Look for λ falling early in the shear and then levelling off, at about the same value for every σ3"),
+    "fig14_lambda_vs_delta.png": (
+        "the paper's Fig. 14",
+        "Look at how close the stabilised λ lies to cos 2δ (Eq. 18) and to the paper's 0.47 and 0.13"),
+    "fig15_cohesion_vs_delta.png": (
+        "the paper's Fig. 15",
+        "Look at the simulated c against the closed forms: Eq. (14) at the runs' own tension, Eq. (19) "
+        "with T_v, Eq. (4), and the paper's simulated 88, 25 and 5 kPa"),
+}
+
+
 def report_markdown(study, figures=None, figure_errors=None):
     """The text of report.md.  ``figures``: dict file name -> path (links relative to the report)."""
     r = study.results
@@ -460,14 +498,15 @@ def report_markdown(study, figures=None, figure_errors=None):
         L.append("None: every expected case is complete.")
     if r.ignored:
         L += ["", "Folders that are not matrix cases (ignored): " + ", ".join(f"`{x}`" for x in r.ignored)]
-    # figures
+    # figures, shown where the report is read (a forge, an editor's preview, a notebook)
     L += ["", "## Figures", ""]
     for name, caption in FIGURES:
+        paper_fig, look_for = FIGURE_NOTES[name]
         if figures and name in figures:
-            L.append(f"- [{caption}]({figures[name]})")
+            L += [f"### {caption}", "", f"{look_for} ({paper_fig}.)", "", f"![{caption}]({figures[name]})", ""]
         elif figure_errors and name in figure_errors:
-            L.append(f"- {caption}: **not drawn** ({figure_errors[name]})")
-    L += ["", "Machine-readable: [envelopes.json](envelopes.json).", ""]
+            L += [f"### {caption}", "", f"**Not drawn** ({figure_errors[name]}).", ""]
+    L += ["Machine-readable: [envelopes.json](envelopes.json).", ""]
     return "\n".join(L)
 
 

@@ -306,7 +306,16 @@ def test_figures_written(smoke_run):
         p = os.path.join(out, name)
         assert os.path.exists(p) and os.path.getsize(p) > 10_000, name
     text = open(os.path.join(out, "report.md")).read()
-    assert "not drawn" not in text
+    assert "not drawn" not in text.lower()
+    # each figure inline under its own heading, after one sentence naming what to look for
+    figs = text.split("## Figures", 1)[1]
+    for name, caption in figures.FIGURES:
+        block = figs.split(f"### {caption}\n", 1)[1].split("\n### ", 1)[0]
+        paper_fig, _ = report.FIGURE_NOTES[name]
+        assert block.lstrip().startswith("Look ") and f"({paper_fig}.)" in block, block
+        assert f"![{caption}]({name})" in block, block
+        assert os.path.exists(os.path.join(out, name))
+    assert "[envelopes.json](envelopes.json)" in figs           # the data files stay links
 
 
 def test_figures_without_any_data(tmp_path):
