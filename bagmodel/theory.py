@@ -64,6 +64,7 @@ __all__ = [
     "apparent_cohesion_vertical_eq17",
     "apparent_cohesion_inclined",
     "failure_sigma1",
+    "wrapped_soil_stress",
 ]
 
 _INF = math.inf
@@ -81,6 +82,7 @@ _RANGES = {
     "sigma1": (-_INF, _INF, True, True, "Pa"),
     "sigma3": (-_INF, _INF, True, True, "Pa"),
     "p": (-_INF, _INF, True, True, "Pa"),
+    "axis_deg": (-180.0, 180.0, False, False, "degrees"),
 }
 
 
@@ -362,6 +364,31 @@ def apparent_cohesion_inclined(delta_deg, T_v, B, H, phi_deg):
     T_v = _check("T_v", T_v)
     lam = reduction_factor(delta_deg)
     return apparent_cohesion(delta_deg, np.asarray(lam) * np.asarray(T_v), B, H, phi_deg)
+
+
+def wrapped_soil_stress(sigma1, sigma3, axis_deg, T, B, H):
+    """Stress of the soil wrapped in the bag, Eq. (9): sigma_s = sigma + sigma_T (Eqs. 5–8).
+
+    The external stress is sigma = diag(sigma3, sigma1) in (x, y), sigma1 along y; the bag's
+    stress diag(2T/H, 2T/B) acts along its long axis xi and short axis eta (Eq. 7), and xi
+    lies at ``axis_deg`` from x, counter-clockwise (the paper's delta for a bag turned that
+    way; a bag that has rotated during the test has its current axis here).  So, with
+    a = 2T/H and b = 2T/B (Eq. 8):
+
+        sigma_s,xx = sigma3 + a cos^2 d + b sin^2 d
+        sigma_s,yy = sigma1 + a sin^2 d + b cos^2 d
+        sigma_s,xy = (a - b) sin d cos d
+
+    sigma1, sigma3 : external principal stresses, Pa (compression positive);
+    axis_deg : the long axis from x, degrees in [-180, 180];  T : N/m;  B, H : m.
+    Returns (sigma_xx, sigma_yy, sigma_xy) in Pa.
+    """
+    s1, s3 = _check("sigma1", sigma1), _check("sigma3", sigma3)
+    d = np.radians(_check("axis_deg", axis_deg))
+    T, B, H = _check("T", T), _check("B", B), _check("H", H)
+    a, b = 2.0 * T / H, 2.0 * T / B
+    c, s = np.cos(d), np.sin(d)
+    return (_out(s3 + a * c * c + b * s * s), _out(s1 + a * s * s + b * c * c), _out((a - b) * s * c))
 
 
 def failure_sigma1(sigma3, delta_deg, T, B, H, phi_deg, c_s=0.0):

@@ -428,3 +428,32 @@ def test_cli_bad_arguments_exit_2_one_line(args):
     assert len(lines) == 1, r.stderr
     assert lines[0].startswith("error: ")
     assert "Traceback" not in r.stderr
+
+
+# ---------------------------------------------------------------- Eq. (9), the wrapped soil's stress
+
+def test_wrapped_soil_stress_eq9_against_eq1_and_a_rotation():
+    """At δ = 0 Eq. (9) is Eq. (1) added to the applied stress; at any δ it is diag(2T/H, 2T/B)
+    rotated by δ (its trace and determinant are those of the bag's stress plus the applied one),
+    and its failure condition is Eq. (11)."""
+    from bagmodel.theory import failure_sigma1, wrapped_soil_stress
+    T, B, H, s1, s3 = 6400.0, 0.4, 0.1, 400e3, 100e3
+    xx, yy, xy = wrapped_soil_stress(s1, s3, 0.0, T, B, H)
+    assert (xx, yy, xy) == pytest.approx((s3 + 2 * T / H, s1 + 2 * T / B, 0.0), rel=1e-15, abs=1e-9)
+    for d in (15.0, 30.0, 45.0, -30.0, 90.0):
+        xx, yy, xy = wrapped_soil_stress(0.0, 0.0, d, T, B, H)
+        r = np.radians(d)
+        R = np.array([[np.cos(r), -np.sin(r)], [np.sin(r), np.cos(r)]])
+        np.testing.assert_allclose([[xx, xy], [xy, yy]], R @ np.diag([2 * T / H, 2 * T / B]) @ R.T,
+                                   rtol=1e-12, atol=1e-6)
+    xx, yy, xy = wrapped_soil_stress(0.0, 0.0, 90.0, T, B, H)           # turned upright: axes swap
+    assert (xx, yy) == pytest.approx((2 * T / B, 2 * T / H), rel=1e-12)
+    # at Eq. (11)'s failure sigma1 the principal stresses of Eq. (9) mobilise exactly phi
+    phi = 24.0
+    for d in (0.0, 15.0, 30.0):
+        f = failure_sigma1(s3, d, T, B, H, phi)
+        xx, yy, xy = wrapped_soil_stress(f, s3, d, T, B, H)
+        c, rad = 0.5 * (xx + yy), math.hypot(0.5 * (xx - yy), xy)
+        assert math.degrees(math.asin(rad / c)) == pytest.approx(phi, rel=1e-9)
+    with pytest.raises(ValueError, match="axis_deg"):
+        wrapped_soil_stress(s1, s3, 200.0, T, B, H)
