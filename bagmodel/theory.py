@@ -65,6 +65,9 @@ __all__ = [
     "apparent_cohesion_inclined",
     "failure_sigma1",
     "wrapped_soil_stress",
+    "slip_deviator",
+    "stack_failure_sigma1",
+    "governing_mechanism_closed_form",
 ]
 
 _INF = math.inf
@@ -438,6 +441,93 @@ def failure_sigma1(sigma3, delta_deg, T, B, H, phi_deg, c_s=0.0):
         ok = np.isfinite(q) & (strength >= -1e-12 * scale)
         s1 = np.where(ok, s3 + 2.0 * q, np.nan)
     return _out(s1)
+
+
+# --------------------------------------------------------------------------
+# Beyond the paper: the bag interfaces as a plane of weakness
+# --------------------------------------------------------------------------
+#
+# The paper's assumption (ii) ignores slip between bags.  The interfaces of a
+# stack inclined at delta form a plane whose normal lies at delta from sigma1
+# (at delta = 0 the bags lie flat and the interfaces are normal to sigma1).
+# phi_i and c_i are the friction angle and cohesion of that plane.
+
+_RANGES.update({
+    "phi_i_deg": (0.0, 90.0, False, True, "degrees"),
+    "c_i": (0.0, _INF, False, True, "Pa"),
+})
+
+
+def slip_deviator(sigma3, delta_deg, phi_i_deg, c_i=0.0):
+    """Deviator sigma1 - sigma3 at which the bag interfaces slip (Jaeger's single plane of weakness).
+
+    On the plane whose normal lies at delta from sigma1, with p = (sigma1 + sigma3)/2
+    and q = (sigma1 - sigma3)/2, sigma_n = p + q cos 2delta and tau = q sin 2delta.
+    Slip needs tau = c_i + sigma_n tan phi_i; with p = sigma3 + q and
+    1 + cos 2delta = sin 2delta cot delta this is linear in q:
+
+        sigma1 - sigma3 = 2 (c_i + sigma3 tan phi_i) / ((1 - tan phi_i cot delta) sin 2delta)
+
+    for phi_i < delta < 90 deg.  Returns +inf where slip is impossible: delta <= phi_i
+    (the denominator is <= 0) and delta = 90 deg (the plane carries no shear).  For
+    c_i = 0 the least sigma1/sigma3 is (1 + sin phi_i)/(1 - sin phi_i), at
+    delta = 45 + phi_i/2 deg.  A negative result means the isotropic state already
+    lies beyond the slip line (sigma3 < -c_i cot phi_i).
+
+    sigma3 : external minor principal stress, Pa;  delta_deg : degrees in [0, 90];
+    phi_i_deg : interface friction angle, degrees in [0, 90);  c_i : interface
+    cohesion, Pa (>= 0).  Returns sigma1 - sigma3 in Pa.
+    """
+    s3 = _check("sigma3", sigma3)
+    delta = np.asarray(_check("delta_deg", delta_deg))
+    phi_i = np.asarray(_check("phi_i_deg", phi_i_deg))
+    c_i = _check("c_i", c_i)
+    d, f = np.radians(delta), np.radians(phi_i)
+    tf = np.tan(f)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        denom = (1.0 - tf / np.tan(d)) * np.sin(2.0 * d)
+        dev = 2.0 * (c_i + s3 * tf) / denom
+    possible = (delta > phi_i) & (delta < 90.0) & (denom > 0.0)
+    return _out(np.where(possible, dev, _INF))
+
+
+def stack_failure_sigma1(sigma3, delta_deg, T, B, H, phi_deg, phi_i_deg, c_s=0.0, c_i=0.0):
+    """Closed-form strength of the stack: sigma1 at failure = min(Eq. 11, interface slip).
+
+    sigma1_f = min( failure_sigma1(sigma3, delta, T, B, H, phi, c_s),
+                    sigma3 + slip_deviator(sigma3, delta, phi_i, c_i) ),
+
+    the lesser of the wrapped soil's failure (:func:`failure_sigma1`, Eq. 11) and
+    slip on the bag interfaces (:func:`slip_deviator`).  NaN where Eq. (11) has no
+    safe state (the wrapped soil fails whatever the interfaces do).
+
+    sigma3 : Pa;  delta_deg : degrees in [0, 90];  T : N/m;  B, H : m;
+    phi_deg : wrapped soil, degrees in (0, 90);  phi_i_deg : interfaces, degrees
+    in [0, 90);  c_s, c_i : Pa (>= 0).  Returns sigma1 in Pa.
+    """
+    soil = np.asarray(failure_sigma1(sigma3, delta_deg, T, B, H, phi_deg, c_s))
+    slip = np.asarray(sigma3) + np.asarray(slip_deviator(sigma3, delta_deg, phi_i_deg, c_i))
+    return _out(np.minimum(soil, slip))
+
+
+def governing_mechanism_closed_form(sigma3, delta_deg, T, B, H, phi_deg, phi_i_deg,
+                                    c_s=0.0, c_i=0.0):
+    """Which mechanism gives :func:`stack_failure_sigma1`: "wrapped_soil" or "interface_slip".
+
+    "interface_slip" where sigma3 + slip_deviator < failure_sigma1 (Eq. 11);
+    "wrapped_soil" otherwise, ties and a NaN Eq. (11) (no safe state) included.
+
+    Scalar inputs only (units as in :func:`stack_failure_sigma1`).  Returns a str.
+    """
+    args = dict(sigma3=sigma3, delta_deg=delta_deg, T=T, B=B, H=H, phi_deg=phi_deg,
+                phi_i_deg=phi_i_deg, c_s=c_s, c_i=c_i)
+    for name, value in args.items():
+        if np.ndim(value) != 0:
+            raise ValueError(f"{name} has shape {np.shape(value)}: "
+                             "governing_mechanism_closed_form takes scalars only")
+    soil = failure_sigma1(sigma3, delta_deg, T, B, H, phi_deg, c_s)
+    slip = _check("sigma3", sigma3) + slip_deviator(sigma3, delta_deg, phi_i_deg, c_i)
+    return "interface_slip" if slip < soil else "wrapped_soil"
 
 
 # --------------------------------------------------------------------------

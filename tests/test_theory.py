@@ -457,3 +457,193 @@ def test_wrapped_soil_stress_eq9_against_eq1_and_a_rotation():
         assert math.degrees(math.asin(rad / c)) == pytest.approx(phi, rel=1e-9)
     with pytest.raises(ValueError, match="axis_deg"):
         wrapped_soil_stress(s1, s3, 200.0, T, B, H)
+
+
+# ---------------------------------------------------------------- beyond the paper: interface slip
+#
+# Reference for slip_deviator: the plane-of-weakness condition solved numerically on the
+# stress tensor diag(sigma3, sigma1) in (x, y), resolved onto the plane whose unit normal
+# n = (sin delta, cos delta) lies at delta from sigma1 (y).
+
+def plane_excess(sigma1, sigma3, delta_deg, phi_i_deg, c_i):
+    """tau - (c_i + sigma_n tan phi_i) on the plane with normal n at delta from y, Pa (> 0 = slip)."""
+    d = math.radians(delta_deg)
+    n = np.array([math.sin(d), math.cos(d)])
+    t = np.diag([sigma3, sigma1]) @ n                    # traction on the plane
+    sn = float(n @ t)
+    tau = float(np.linalg.norm(t - sn * n))
+    return tau - (c_i + sn * math.tan(math.radians(phi_i_deg)))
+
+
+def test_slip_impossible_for_delta_up_to_phi_i_and_at_90():
+    for phi_i in (0.0, 10.0, 30.0, 44.0, 60.0, 89.0):
+        for d in np.linspace(0.0, phi_i, 7):
+            assert th.slip_deviator(1e5, d, phi_i, 5e3) == math.inf
+        assert th.slip_deviator(1e5, 90.0, phi_i, 5e3) == math.inf
+        assert th.slip_deviator(1e5, 90.0, phi_i) == math.inf
+    arr = th.slip_deviator(1e5, np.array([0.0, 20.0, 30.0, 50.0, 90.0]), 30.0)
+    assert np.isinf(arr[:3]).all() and np.isfinite(arr[3]) and arr[3] > 0 and np.isinf(arr[4])
+
+
+def test_frictionless_cohesionless_plane_carries_no_deviator():
+    # phi_i = 0, c_i = 0: zero slip strength for every 0 < delta < 90 (abs 1e-9 Pa)
+    for d in np.linspace(0.01, 89.99, 500):
+        assert th.slip_deviator(1e5, d, 0.0, 0.0) == pytest.approx(0.0, abs=1e-9)
+    # with cohesion alone: tau = c_i, so sigma1 - sigma3 = 2 c_i / sin 2delta (rtol 1e-12)
+    for d in (10.0, 45.0, 80.0):
+        assert th.slip_deviator(1e5, d, 0.0, 2e3) == pytest.approx(
+            4e3 / math.sin(math.radians(2 * d)), rel=1e-12)
+
+
+def test_slip_at_45_degrees_ratio():
+    # delta = 45, c_i = 0: sigma1/sigma3 = (1 + tan phi_i)/(1 - tan phi_i)  (rtol 1e-12)
+    for phi_i in (1.0, 10.0, 20.0, 30.0, 40.0, 44.0):
+        s3 = 1.3e5
+        t = math.tan(math.radians(phi_i))
+        ratio = (s3 + th.slip_deviator(s3, 45.0, phi_i)) / s3
+        assert ratio == pytest.approx((1 + t) / (1 - t), rel=1e-12)
+
+
+def test_slip_q_over_p_is_sin_phi_over_sin_2delta_minus_phi():
+    # c_i = 0: q/p = sin phi_i / sin(2 delta - phi_i)  (rtol 1e-12)
+    rng = np.random.default_rng(51)
+    for _ in range(500):
+        phi_i = rng.uniform(0.0, 60.0)
+        d = rng.uniform(phi_i + 0.1, 89.9)
+        s3 = rng.uniform(1e3, 1e6)
+        dev = th.slip_deviator(s3, d, phi_i)
+        q, p = 0.5 * dev, s3 + 0.5 * dev
+        f, dd = math.radians(phi_i), math.radians(d)
+        assert q / p == pytest.approx(math.sin(f) / math.sin(2 * dd - f), rel=1e-12, abs=1e-15)
+
+
+@pytest.mark.parametrize("phi_i", [5.0, 15.0, 25.0, 35.0, 50.0, 70.0])
+def test_slip_easiest_at_45_plus_half_phi_i(phi_i):
+    # Scan delta in steps of 1e-3 deg: the least sigma1/sigma3 lies within one step of
+    # 45 + phi_i/2 and equals (1 + sin phi_i)/(1 - sin phi_i) to rtol 1e-8 (the minimum is
+    # quadratic, so one grid step in delta changes the ratio by < 1e-8 relative).
+    s3 = 1e5
+    deltas = np.arange(phi_i + 1e-3, 90.0, 1e-3)
+    ratio = (s3 + th.slip_deviator(s3, deltas, phi_i)) / s3
+    i = int(np.argmin(ratio))
+    s = math.sin(math.radians(phi_i))
+    assert abs(deltas[i] - (45.0 + phi_i / 2)) <= 1e-3
+    assert ratio[i] == pytest.approx((1 + s) / (1 - s), rel=1e-8)
+    assert (s3 + th.slip_deviator(s3, 45.0 + phi_i / 2, phi_i)) / s3 == pytest.approx(
+        (1 + s) / (1 - s), rel=1e-12)
+
+
+def test_slip_deviator_matches_numerically_solved_plane_of_weakness():
+    from scipy.optimize import brentq
+    rng = np.random.default_rng(52)
+    for _ in range(300):
+        phi_i = rng.uniform(0.0, 60.0)
+        d = rng.uniform(phi_i + 0.5, 89.5)
+        c_i = rng.uniform(0.0, 5e4) if rng.random() < 0.7 else 0.0
+        s3 = rng.uniform(1e3, 5e5)
+        # bracket independently of the code: no slip at sigma1 = sigma3, slip for large sigma1
+        lo, hi = s3, 2.0 * s3 + c_i
+        assert plane_excess(lo, s3, d, phi_i, c_i) <= 0.0
+        while plane_excess(hi, s3, d, phi_i, c_i) <= 0.0:
+            hi *= 2.0
+        s1 = brentq(plane_excess, lo, hi, args=(s3, d, phi_i, c_i), xtol=1e-12, rtol=1e-15,
+                    maxiter=500)
+        assert th.slip_deviator(s3, d, phi_i, c_i) == pytest.approx(s1 - s3, rel=1e-9)
+
+
+def test_stack_failure_is_the_lesser_mechanism():
+    rng = np.random.default_rng(53)
+    seen = set()
+    for _ in range(400):
+        st = random_state(rng)
+        st["phi_i_deg"] = rng.uniform(0.0, 40.0)
+        st["c_i"] = rng.uniform(0.0, 2e4) if rng.random() < 0.5 else 0.0
+        s3 = rng.uniform(20e3, 400e3)
+        soil = th.failure_sigma1(s3, **{k: st[k] for k in
+                                        ("delta_deg", "T", "B", "H", "phi_deg", "c_s")})
+        slip = s3 + th.slip_deviator(s3, st["delta_deg"], st["phi_i_deg"], st["c_i"])
+        s1 = th.stack_failure_sigma1(s3, **st)
+        mech = th.governing_mechanism_closed_form(s3, **st)
+        if math.isnan(soil):
+            assert math.isnan(s1) and mech == "wrapped_soil"
+            continue
+        assert s1 == min(soil, slip)
+        assert mech == ("interface_slip" if slip < soil else "wrapped_soil")
+        seen.add(mech)
+    assert seen == {"wrapped_soil", "interface_slip"}
+
+
+def test_stack_without_slip_is_the_wrapped_soil():
+    # delta <= phi_i: the interfaces cannot slip, the stack is Eq. (11) exactly
+    rng = np.random.default_rng(54)
+    for _ in range(200):
+        st = random_state(rng)
+        phi_i = rng.uniform(0.0, 89.0)
+        st["delta_deg"] = rng.uniform(0.0, phi_i)
+        s3 = rng.uniform(20e3, 400e3)
+        soil = th.failure_sigma1(s3, **st)
+        for c_i in (0.0, 1e3):
+            s1 = th.stack_failure_sigma1(s3, phi_i_deg=phi_i, c_i=c_i, **st)
+            assert s1 == soil or (math.isnan(soil) and math.isnan(s1))
+            assert th.governing_mechanism_closed_form(s3, phi_i_deg=phi_i, c_i=c_i, **st) == \
+                "wrapped_soil"
+    # phi_i >= 45 deg: no slip anywhere in the paper's range 0 <= delta <= 45
+    for phi_i in (45.0, 50.0, 70.0):
+        for d in np.linspace(0.0, 45.0, 10):
+            assert th.stack_failure_sigma1(1e5, d, 3000.0, 0.4, 0.1, 24.0, phi_i) == \
+                th.failure_sigma1(1e5, d, 3000.0, 0.4, 0.1, 24.0)
+    # the other limit: a frictionless, cohesionless interface (mu = 0) carries no deviator
+    for d in (10.0, 45.0, 80.0):
+        assert th.stack_failure_sigma1(1e5, d, 6400.0, 0.4, 0.1, 24.0, 0.0) == pytest.approx(
+            1e5, rel=1e-12)
+        assert th.governing_mechanism_closed_form(1e5, d, 6400.0, 0.4, 0.1, 24.0, 0.0) == \
+            "interface_slip"
+    # delta = 0 and 90: no slip whatever phi_i
+    for d in (0.0, 90.0):
+        assert th.governing_mechanism_closed_form(1e5, d, 6400.0, 0.4, 0.1, 24.0, 0.0) == \
+            "wrapped_soil"
+
+
+def test_stack_array_input_matches_scalar():
+    d = np.array([0.0, 20.0, 45.0, 60.0, 90.0])
+    arr = th.stack_failure_sigma1(1e5, d, 3000.0, 0.4, 0.1, 24.0, 15.0, 0.0, 1e3)
+    for x, y in zip(d, arr):
+        assert y == th.stack_failure_sigma1(1e5, float(x), 3000.0, 0.4, 0.1, 24.0, 15.0, 0.0, 1e3)
+
+
+@pytest.mark.parametrize("func,kw,name,value", [
+    ("slip_deviator", {}, "phi_i_deg", 95.0),
+    ("slip_deviator", {}, "phi_i_deg", 90.0),
+    ("slip_deviator", {}, "phi_i_deg", -1.0),
+    ("slip_deviator", {}, "c_i", -1.0),
+    ("slip_deviator", {}, "delta_deg", 95.0),
+    ("slip_deviator", {}, "sigma3", math.nan),
+    ("stack_failure_sigma1", dict(T=300.0, B=0.4, H=0.1, phi_deg=24.0), "phi_i_deg", 95.0),
+    ("stack_failure_sigma1", dict(T=300.0, B=0.4, H=0.1, phi_deg=24.0), "c_i", math.inf),
+    ("governing_mechanism_closed_form", dict(T=300.0, B=0.4, H=0.1, phi_deg=24.0),
+     "phi_i_deg", 95.0),
+])
+def test_slip_bad_input_one_line_error(func, kw, name, value):
+    args = dict(sigma3=1e5, delta_deg=30.0, phi_i_deg=20.0, c_i=0.0, **kw)
+    args[name] = value
+    with pytest.raises(ValueError) as exc:
+        getattr(th, func)(**args)
+    msg = str(exc.value)
+    assert msg.startswith(f"{name}={float(value)!r} ")
+    assert "accepted range" in msg and "\n" not in msg
+
+
+def test_slip_phi_i_message_format():
+    with pytest.raises(ValueError, match=r"^phi_i_deg=95\.0 is outside the accepted range "
+                                         r"\[0, 90\) degrees$"):
+        th.slip_deviator(1e5, 45.0, 95.0)
+
+
+def test_governing_mechanism_rejects_arrays():
+    with pytest.raises(ValueError, match=r"^delta_deg has shape \(2,\): .*scalars only$"):
+        th.governing_mechanism_closed_form(1e5, np.array([10.0, 20.0]), 300.0, 0.4, 0.1, 24.0, 10.0)
+
+
+def test_new_names_exported():
+    for name in ("slip_deviator", "stack_failure_sigma1", "governing_mechanism_closed_form"):
+        assert name in th.__all__ and callable(getattr(th, name))
