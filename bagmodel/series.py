@@ -5,8 +5,9 @@ analysis and the tests read the same names.  series.csv begins with its header r
 (provenance is in summary.json), so ``csv.DictReader`` and
 ``numpy.genfromtxt(names=True, delimiter=",")`` read it as it is written.
 
-Index: COLUMNS, columns(n_bags), bag_tension_column(k), empty_records(n_bags),
-shear_strains(...), check_row(row, n_bags).
+Index: COLUMNS, BAG_COLUMNS, INTERFACE_COLUMNS, columns(n_bags), bag_tension_column(k),
+bag_columns(k), interface_columns(j), unit(name), empty_records(n_bags), shear_strains(...),
+check_row(row, n_bags).
 """
 from __future__ import annotations
 
@@ -46,9 +47,51 @@ def bag_tension_column(k):
     return f"T_bag{k}_N_per_m"
 
 
+# per bag k (0 at the bottom): the wrapped soil's Love–Weber stress at the end of the
+# interval (bagmodel/bag_stress.py) over its bag-particle polygon, and the bag's long axis
+BAG_COLUMNS = (
+    Column("soil_sxx_bag{k}_kPa", "kPa", "σ_xx of the soil inside bag k (compression positive)"),
+    Column("soil_syy_bag{k}_kPa", "kPa", "σ_yy of the soil inside bag k"),
+    Column("soil_sxy_bag{k}_kPa", "kPa", "σ_xy of the soil inside bag k"),
+    Column("bag_axis_bag{k}_deg", "deg", "bag k's current long axis from x, counter-clockwise (its δ)"),
+)
+# per interface j between bags j and j+1 (bagmodel/interfaces.py), at the end of the interval
+INTERFACE_COLUMNS = (
+    Column("interface_normal_kN_per_m_{j}", "kN/m", "normal force across interface j, compression positive"),
+    Column("interface_shear_kN_per_m_{j}", "kN/m", "shear force along interface j (on the upper bag, along +t)"),
+    Column("interface_slip_m_{j}", "m", "slip of bag j+1 relative to bag j along the interface since the start of shear"),
+    Column("interface_normal_fabric_kN_per_m_{j}", "kN/m",
+           "the part of the normal force carried by bag particle on bag particle (the rest: discs on the other bag's particles)"),
+)
+
+
+def bag_columns(k):
+    """The wrapped-soil column names of bag k, in file order."""
+    return [c.name.format(k=k) for c in BAG_COLUMNS]
+
+
+def interface_columns(j):
+    """The column names of interface j (between bags j and j+1), in file order."""
+    return [c.name.format(j=j) for c in INTERFACE_COLUMNS]
+
+
+def unit(name):
+    """The unit of a series.csv column (per-bag and per-interface columns included)."""
+    if name in UNITS:
+        return UNITS[name]
+    for c in BAG_COLUMNS + INTERFACE_COLUMNS:
+        head, tail = c.name.split("{")[0], c.name.split("}")[1]
+        if name.startswith(head) and name.endswith(tail):
+            return c.unit
+    return "N/m" if name.startswith("T_bag") else None
+
+
 def columns(n_bags):
     """Column names of series.csv for a scene with n_bags bags, in file order."""
-    return [c.name for c in COLUMNS] + [bag_tension_column(k) for k in range(int(n_bags))]
+    n = int(n_bags)
+    return ([c.name for c in COLUMNS] + [bag_tension_column(k) for k in range(n)]
+            + [name for k in range(n) for name in bag_columns(k)]
+            + [name for j in range(max(n - 1, 0)) for name in interface_columns(j)])
 
 
 def empty_records(n_bags):

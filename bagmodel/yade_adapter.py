@@ -358,3 +358,65 @@ def save_scene(path):
 def load_scene(path):
     """Replace the current YADE scene by the one saved at ``path``."""
     O.load(path)
+
+
+# ---------------------------------------------------------------- measurements of the scene
+
+def positions_xy(ids):
+    """(n, 2) array of the bodies' centres (m)."""
+    bodies = O.bodies
+    return np.array([(bodies[i].state.pos[0], bodies[i].state.pos[1]) for i in ids], float).reshape(-1, 2)
+
+
+def branch_force_sums(groups):
+    """Per group of body ids, Σ over the bodies and their contacts of force ⊗ branch (3x3, N m;
+    the transpose of branch ⊗ force), from YADE's per-body stress (``utils.bodyStressTensors``:
+    each body's Σ over its contacts divided by its sphere volume 4/3 π r³, which is multiplied
+    back here).  Its symmetric part gives the group's Love–Weber stress,
+    bagmodel.bag_stress.stress_from_branch_force_sum; tests compare it with a sum over the
+    interactions done in Python."""
+    from yade import utils
+    bst = utils.bodyStressTensors()
+    bodies = O.bodies
+    out = []
+    for ids in groups:
+        m = np.zeros((3, 3))
+        for i in ids:
+            r = bodies[i].shape.radius
+            m += np.array(bst[i]) * (4.0 / 3.0 * math.pi * r ** 3)
+        out.append(m)
+    return out
+
+
+def forces_between_bags(owner, particle_ids, n_bags):
+    """Per interface j (bags j, j+1): the resultant force (N, x–y) that bag j exerts on bag j+1
+    through every contact between one of its bodies and one of bag j+1's, and the part of it
+    carried by bag particle on bag particle.  ``owner``: array body id -> bag (−1 for none),
+    covering bag particles and the discs each bag wraps; ``particle_ids``: every bag particle.
+    Contacts between two discs of different bags (possible only through an opened bag) are not
+    counted: every contact seen has a bag particle on one side."""
+    total = np.zeros((max(n_bags - 1, 0), 2))
+    fabric = np.zeros_like(total)
+    is_particle = np.zeros(len(owner), bool)
+    is_particle[np.asarray(particle_ids, int)] = True
+    bodies = O.bodies
+    for b in particle_ids:
+        ob = owner[b]
+        for it in bodies[b].intrs():
+            if not it.isReal:
+                continue
+            other = it.id2 if it.id1 == b else it.id1
+            oo = owner[other] if 0 <= other < len(owner) else -1
+            if oo < 0 or abs(oo - ob) != 1:
+                continue
+            both = is_particle[other]
+            if both and other < b:
+                continue                                     # counted from the other particle
+            f = it.phys.normalForce + it.phys.shearForce     # YADE's force on id2 (id1 gets −f)
+            upper = b if ob > oo else other
+            sign = 1.0 if upper == it.id2 else -1.0
+            j = min(ob, oo)
+            total[j] += (sign * f[0], sign * f[1])
+            if both:
+                fabric[j] += (sign * f[0], sign * f[1])
+    return total, fabric

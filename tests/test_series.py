@@ -7,9 +7,22 @@ from bagmodel import series
 def test_columns_in_file_order_with_bag_columns():
     cols = series.columns(3)
     assert cols[:3] == ["step", "time_s", "eps1"]
-    assert cols[-3:] == ["T_bag0_N_per_m", "T_bag1_N_per_m", "T_bag2_N_per_m"]
-    assert len(cols) == len(set(cols)) == len(series.COLUMNS) + 3
+    n = len(series.COLUMNS)
+    assert cols[n:n + 3] == ["T_bag0_N_per_m", "T_bag1_N_per_m", "T_bag2_N_per_m"]
+    # the wrapped soil of each bag, then each of the two interfaces (the output contract's names)
+    assert cols[n + 3:n + 7] == ["soil_sxx_bag0_kPa", "soil_syy_bag0_kPa", "soil_sxy_bag0_kPa", "bag_axis_bag0_deg"]
+    assert cols[-4:] == ["interface_normal_kN_per_m_1", "interface_shear_kN_per_m_1", "interface_slip_m_1",
+                         "interface_normal_fabric_kN_per_m_1"]
+    assert len(cols) == len(set(cols)) == n + 3 + 3 * 4 + 2 * 4
+    assert series.columns(1) == [c.name for c in series.COLUMNS] + ["T_bag0_N_per_m"] + series.bag_columns(0)
     assert series.columns(0) == [c.name for c in series.COLUMNS]
+
+
+def test_every_column_has_a_unit_named_in_it():
+    suffix = {"kPa": "_kPa", "N/m": "_N_per_m", "kN/m": "_kN_per_m", "m": "_m", "deg": "_deg"}
+    for name in series.columns(3)[len(series.COLUMNS):]:
+        u = series.unit(name)
+        assert u in suffix and (suffix[u] in name), (name, u)
 
 
 def test_units_are_named_in_the_columns():

@@ -17,6 +17,8 @@ import numpy as np
 from bagmodel import contacts as ct
 from bagmodel.case_identity import case_key, stale_reason
 from bagmodel.records import MECHANICS_SOURCES, code_hash, git_revision, write_csv, write_json
+from bagmodel import interfaces, series
+from bagmodel.bag_stress import wrapped_soil_at
 from bagmodel.strength import failure_summary
 
 # exit status of biaxial.py: 0 ok (or nothing to do), 1 unexpected error, 2 bad input,
@@ -341,6 +343,7 @@ def summarise(test, preset, args, status, message, wall):
         s["area_fraction_bag"] = L.area_fraction_bag
         s["area_fraction_fill"] = L.area_fraction_fill
         s["specimen_width_m"], s["specimen_height_m"] = L.width, L.height
+        s["specimen_height_at_shear_m"] = st.h0
         ps = st.prepared_state
         # the bags' share of the specimen: as prepared (start of shear), else as laid out
         s["bag_area_fraction_of_specimen"] = (
@@ -365,9 +368,10 @@ def summarise(test, preset, args, status, message, wall):
         s["contact_pairs_used"] = ct.pair_table(preset.contacts, preset.geometry.thickness_m)
     if R["eps1"].size:
         f = failure_summary(R)                # the one failure rule, bagmodel/strength.py
-        f.pop("failure_index")
+        i_f = f.pop("failure_index")
         s.update(f)
         s["failure"] = f["failure"] if status == "complete" else "blowup"
+        s.update(theory_inputs_at_failure(R, i_f, s["failure"], args.bags, preset, st.h0))
         s["broken_links_final"] = int(R["broken_links"][-1])
         if "T_link_max_N_per_m" in R and R["T_link_max_N_per_m"].size:
             s["T_link_max_N_per_m"] = float(R["T_link_max_N_per_m"].max())
@@ -399,6 +403,41 @@ def summarise(test, preset, args, status, message, wall):
         s.update(strength_kPa=None, eps1_at_failure=None, failure="blowup" if status != "complete" else None,
                  T_mid_at_failure_N_per_m=None, inertial_number=None, sigma3_error_max_pct=None)
     return s
+
+
+def theory_inputs_at_failure(R, index, failure, n_bags, preset, h0):
+    """The summary's measured theory inputs at the failure record ``index`` (docs/design.md,
+    "summary.json"): each bag's wrapped soil (principal stresses, direction, mobilised φ),
+    the middle bag against Eq. (9), each interface's forces and slip, the governing mechanism,
+    and the interface and soil–fabric friction the run used."""
+    out = {}
+    g = preset.geometry
+    ws = wrapped_soil_at(R, index, n_bags, g.bag_width_m, g.bag_height_m)
+    if ws is not None:
+        out["wrapped_soil_at_failure"] = ws["bags"]
+        out["phi_mobilised_at_failure_deg"] = [b["phi_mobilised_deg"] for b in ws["bags"]]
+        out["eq9_residual_at_failure"] = ws["eq9"]["relative_residual"]
+        out["eq9_principal_angle_at_failure_deg"] = ws["eq9"]["principal_angle_deg"]
+        out["eq9_at_failure"] = {k: (list(v) if isinstance(v, tuple) else v) for k, v in ws["eq9"].items()}
+    if n_bags > 1 and series.interface_columns(0)[0] in R:
+        per = []
+        for j in range(n_bags - 1):
+            normal, shear, slip, fabric = (float(R[c][index]) for c in series.interface_columns(j))
+            per.append(dict(normal_kN_per_m=normal, shear_kN_per_m=shear, slip_m=slip,
+                            mobilised_tau_over_sigma_n=shear / normal if normal > 0 else None,
+                            fabric_share_of_normal=fabric / normal if normal > 0 else None,
+                            slip_rate_per_m_shortening=interfaces.slip_rate(
+                                R["eps1"], R[series.interface_columns(j)[2]], index, h0)))
+        out["interfaces_at_failure"] = per
+        out["governing_mechanism"] = interfaces.governing_mechanism(
+            failure, R["eps1"], [R[series.interface_columns(j)[2]] for j in range(n_bags - 1)], index, h0)
+    elif failure == "bag_break":
+        out["governing_mechanism"] = "bag_break"
+    c = preset.contacts
+    out["soil_fabric_mu"] = c.particle_bag.mu
+    interface = getattr(c, "bag_interface", None)
+    out["interface_mu"] = interface.mu if interface is not None else c.bag_bag.mu
+    return out
 
 
 def write_outputs(test, out, summary):

@@ -61,6 +61,8 @@ class CaseState:
     fill_ids: list = field(default_factory=list)
     bag_particle_ids: list = field(default_factory=list)  # per bag, its bag particles in ring order
     d50_m: float | None = None
+    bag_owner: object = None                     # body id -> bag (bag particles and wrapped discs), −1 else
+    bag_centroids0: list | None = None           # per bag, its bag particles' centroid at the start of shear (m)
     # preparation
     interior_paths: bool | None = None           # True once the bags are released (escape check on)
     growth_scale: dict | None = None             # group -> final radius scale

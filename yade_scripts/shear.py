@@ -15,8 +15,9 @@ import time
 
 import numpy as np
 
-from bagmodel import control, series
-from bagmodel.bag_stress import polygon_area
+from bagmodel import control, interfaces, series
+from bagmodel import yade_adapter as ya
+from bagmodel.bag_stress import bag_axis_deg, polygon_area, stress_from_branch_force_sum
 
 from yade import O, Vector3, utils
 
@@ -66,6 +67,8 @@ class ShearPhase:
         self.meter.take_mean_forces()
         if self.links:
             self.links.take_mean_tension()
+        self.state.bag_centroids0 = [ya.positions_xy(ids).mean(axis=0).tolist()
+                                     for ids in self.state.bag_particle_ids]
         self.record()
 
     def shear(self, checkpoint=None):
@@ -127,6 +130,8 @@ class ShearPhase:
             slack_links=self.links.slack() if self.links else 0)
         for k in range(self.n_bags):
             row[series.bag_tension_column(k)] = float(T[k])
+        if self.n_bags:
+            row.update(self.wrapped_soil_row())
         R = st.records
         if not R["step"]:
             series.check_row(row, self.n_bags)
@@ -134,6 +139,46 @@ class ShearPhase:
             R[name].append(value)
         if self.vtk_dir and (len(R["step"]) - 1) % VTK_EVERY_RECORDS == 0:
             self.write_vtk()
+
+    def wrapped_soil_row(self):
+        """The per-bag and per-interface columns of a record (bagmodel.series.BAG_COLUMNS,
+        INTERFACE_COLUMNS) at the current state: each bag's wrapped soil (Love–Weber stress of
+        its discs over its bag-particle polygon) and long axis; each interface's normal and
+        shear force, its fabric-on-fabric part and the slip of its bags.  It only reads the
+        scene.  Its wall time is counted as the pseudo-engine ``record_wrapped_soil``."""
+        t0 = time.perf_counter()
+        st = self.state
+        t = self.p.geometry.thickness_m
+        xy = [ya.positions_xy(ids) for ids in st.bag_particle_ids]
+        axes = [bag_axis_deg(p) for p in xy]
+        sums = ya.branch_force_sums(st.bag_disc_ids)
+        row = {}
+        for k in range(self.n_bags):
+            sxx, syy, sxy = stress_from_branch_force_sum(sums[k], polygon_area(xy[k]), t)
+            for name, v in zip(series.bag_columns(k), (sxx / 1e3, syy / 1e3, sxy / 1e3, axes[k])):
+                row[name] = v
+        if self.n_bags > 1:
+            if st.bag_owner is None:
+                owner = np.full(len(O.bodies), -1, int)
+                for k in range(self.n_bags):
+                    owner[np.asarray(st.bag_particle_ids[k], int)] = k
+                    owner[np.asarray(st.bag_disc_ids[k], int)] = k
+                st.bag_owner = owner
+            particles = [i for ids in st.bag_particle_ids for i in ids]
+            total, fabric = ya.forces_between_bags(st.bag_owner, particles, self.n_bags)
+            c = [p.mean(axis=0) for p in xy]
+            c0 = st.bag_centroids0 or c
+            for j in range(self.n_bags - 1):
+                a = interfaces.mean_axis_deg(axes[j], axes[j + 1])
+                normal, shear = interfaces.resolve(total[j], a, t)
+                normal_fabric, _ = interfaces.resolve(fabric[j], a, t)
+                values = (normal / 1e3, shear / 1e3, interfaces.slip(c[j], c[j + 1], c0[j], c0[j + 1], a),
+                          normal_fabric / 1e3)
+                for name, v in zip(series.interface_columns(j), values):
+                    row[name] = v
+        per = st.phase_engine_s.setdefault("shear", {})
+        per["record_wrapped_soil"] = per.get("record_wrapped_soil", 0.0) + time.perf_counter() - t0
+        return row
 
     def preparation_state(self):
         """The specimen as prepared, at the start of shear: per bag its area fraction

@@ -1,0 +1,93 @@
+"""The interfaces between stacked bags: the forces across them and the slip along them.
+
+Interface j lies between bag j and bag j+1 (0 at the bottom).  Its plane runs along the
+mean current long axis of the two bags, at ``axis_deg`` from x (counter-clockwise); its
+unit tangent is t = (cos a, sin a) and its unit normal n = (−sin a, cos a), pointing from
+bag j towards bag j+1 (upwards for a flat stack).
+
+The contacts across interface j are those between a body of bag j and a body of bag j+1,
+where "a body of a bag" is one of its bag particles or one of the discs it wraps.  Where
+the bag-particle gap is wider than a bag particle (the paper's geometry and ``fast``), two
+touching outlines interleave and one bag's discs press directly on the other bag's
+particles; the normal force is therefore split into fabric on fabric (bag particle on bag
+particle) and soil on fabric (a disc of one bag on a particle of the other).
+
+With F the resultant force that bag j exerts on bag j+1 through those contacts (N), the
+interface carries per metre of thickness t_z (m)
+
+    N = F·n / t_z   (compression positive),   S = F·t / t_z   (N/m),
+
+and mobilises τ/σn = S/N (the two are forces over the same contact length).  The slip is
+the motion of bag j+1's centroid relative to bag j's along t since the start of shear (m).
+
+Plain numpy.  Index: frame, resolve, slip, mean_axis_deg, slip_rate, governing_mechanism.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def frame(axis_deg):
+    """(t, n): the interface's unit tangent and unit normal (n from the lower bag to the
+    upper) for a plane at ``axis_deg`` from x."""
+    a = math.radians(axis_deg)
+    return np.array([math.cos(a), math.sin(a)]), np.array([-math.sin(a), math.cos(a)])
+
+
+def resolve(force, axis_deg, thickness=1.0):
+    """(normal, shear) in N per metre of thickness of a force (N, 2-vector) that the lower bag
+    exerts on the upper one, resolved on the plane at ``axis_deg``: normal positive in
+    compression, shear positive along the tangent t."""
+    t, n = frame(axis_deg)
+    f = np.asarray(force, float)[:2]
+    return float(f @ n) / thickness, float(f @ t) / thickness
+
+
+def slip(centroid_lower, centroid_upper, centroid_lower0, centroid_upper0, axis_deg):
+    """Slip along the interface (m): the displacement of the upper bag's centroid relative to
+    the lower's since the reference state (the 0 suffix), projected on the tangent t."""
+    t, _ = frame(axis_deg)
+    rel = (np.asarray(centroid_upper, float) - np.asarray(centroid_lower, float)) - \
+        (np.asarray(centroid_upper0, float) - np.asarray(centroid_lower0, float))
+    return float(rel[:2] @ t)
+
+
+def mean_axis_deg(a_deg, b_deg):
+    """The mean of two axis directions (degrees, defined modulo 180), in (−90, 90]."""
+    a, b = math.radians(2 * a_deg), math.radians(2 * b_deg)
+    m = 0.5 * math.degrees(math.atan2(math.sin(a) + math.sin(b), math.cos(a) + math.cos(b)))
+    return 90.0 if m <= -90.0 else m
+
+
+# the slip rate along an interface, per unit of axial shortening, above which the failure is
+# taken to be interface slip: pure sliding of the upper block along a plane at δ gives
+# |d slip / d shortening| = 1 / cos δ >= 1; a stack failing through its wrapped soil slips little
+SLIP_GOVERNS_RATE = 0.5
+SLIP_WINDOW_EPS1 = 0.01     # the strain window before failure over which the rate is taken
+
+
+def slip_rate(eps1, slip_m, index, height_m, window=SLIP_WINDOW_EPS1):
+    """|Δ slip| / (Δε1 h0) over the ``window`` of ε1 that ends at record ``index`` (the slip
+    per metre of the top wall's travel); NaN where the window holds no strain."""
+    e = np.asarray(eps1, float)
+    s = np.asarray(slip_m, float)
+    i0 = int(np.searchsorted(e, e[index] - window))
+    i0 = min(i0, index)
+    de = e[index] - e[i0]
+    return abs(s[index] - s[i0]) / (de * height_m) if de > 0 else math.nan
+
+
+def governing_mechanism(failure, eps1, slips, index, height_m):
+    """What failed at record ``index``: "bag_break" when the failure rule found a break
+    (bagmodel.strength), "interface_slip" when some interface slipped faster than
+    SLIP_GOVERNS_RATE per metre of axial shortening over the SLIP_WINDOW_EPS1 before failure,
+    else "wrapped_soil" (the paper's assumption (ii)).  ``slips``: per interface, its
+    interface_slip_m series."""
+    if failure == "bag_break":
+        return "bag_break"
+    rates = [slip_rate(eps1, s, index, height_m) for s in slips]
+    if any(r > SLIP_GOVERNS_RATE for r in rates if math.isfinite(r)):
+        return "interface_slip"
+    return "wrapped_soil"

@@ -1,0 +1,253 @@
+"""The wrapped soil's stress and the bag interfaces, measured in every record.
+
+Pure parts (bagmodel.bag_stress, bagmodel.interfaces) against closed forms; the YADE parts
+(bagmodel.yade_adapter.branch_force_sums, forces_between_bags) against independent sums
+over the interactions, a box in equilibrium against its boundary tractions, and a
+hand-built two-bag contact against its spring law.  Scenes run inside the pytest process
+with the `tiny` preset (as tests/test_preparation.py does).
+"""
+import math
+import os
+import tempfile
+
+import numpy as np
+import pytest
+
+from bagmodel import interfaces
+from bagmodel.bag_stress import (bag_axis_deg, eq9_comparison, love_weber_stress, state_of_bag,
+                                 stress_from_branch_force_sum)
+from bagmodel.geometry import rotation
+from bagmodel.theory import wrapped_soil_stress
+
+
+# ---------------------------------------------------------------- without YADE
+
+@pytest.mark.parametrize("delta", [0.0, 15.0, 30.0, 45.0, -20.0, 89.0])
+def test_the_long_axis_of_a_rotated_outline_is_its_inclination(delta):
+    B, H, n = 0.4, 0.1, 200
+    s = np.linspace(0, 2 * (B + H), n, endpoint=False)       # points along the rectangle's outline
+    x = np.where(s < B, s, np.where(s < B + H, B, np.where(s < 2 * B + H, 2 * B + H - s, 0.0))) - B / 2
+    y = np.where(s < B, 0.0, np.where(s < B + H, s - B, np.where(s < 2 * B + H, H, 2 * (B + H) - s))) - H / 2
+    xy = np.column_stack([x, y]) @ rotation(delta).T + (0.3, -0.1)
+    assert bag_axis_deg(xy) == pytest.approx(delta, abs=1e-9)
+
+
+def test_stress_from_a_branch_force_sum_is_love_weber():
+    rng = np.random.default_rng(3)
+    b, f = rng.normal(size=(40, 2)) * 1e-3, rng.normal(size=(40, 2)) * 10.0
+    m = np.einsum("ni,nj->ij", b, f)
+    sxx, syy, sxy = stress_from_branch_force_sum(m, 0.02, 0.5)
+    np.testing.assert_allclose([[sxx, sxy], [sxy, syy]], love_weber_stress(b, f, 0.02, 0.5), rtol=1e-12)
+
+
+def test_eq9_comparison_is_zero_on_the_theory_and_sees_a_turned_tensor():
+    T, B, H, s1, s3, axis = 5000.0, 0.4, 0.1, 300e3, 100e3, 30.0
+    pred = wrapped_soil_stress(s1, s3, axis, T, B, H)
+    c = eq9_comparison(pred, s1, s3, axis, T, B, H)
+    assert c["relative_residual"] == pytest.approx(0.0, abs=1e-14)
+    assert c["principal_angle_deg"] == pytest.approx(0.0, abs=1e-9)
+    # the same tensor turned by 10 degrees: the principal directions differ by 10 degrees
+    S = np.array([[pred[0], pred[2]], [pred[2], pred[1]]])
+    R = rotation(10.0)
+    St = R @ S @ R.T
+    c = eq9_comparison((St[0, 0], St[1, 1], St[0, 1]), s1, s3, axis, T, B, H)
+    assert c["principal_angle_deg"] == pytest.approx(10.0, abs=1e-9)
+    assert c["relative_residual"] > 0.01
+    s1s, s3s, ang, phi = state_of_bag(*pred)
+    assert math.sin(math.radians(phi)) == pytest.approx((s1s - s3s) / (s1s + s3s), rel=1e-12)
+
+
+def test_interface_resolution_and_slip():
+    # a force along the normal of a plane at 30 degrees is all normal; along its tangent all shear
+    t, n = interfaces.frame(30.0)
+    assert interfaces.resolve(5.0 * n, 30.0, thickness=0.5) == pytest.approx((10.0, 0.0), abs=1e-12)
+    assert interfaces.resolve(-3.0 * t, 30.0) == pytest.approx((0.0, -3.0), abs=1e-12)
+    # the upper bag moved 2 mm along the plane and 1 mm across it, the lower 0.5 mm along it
+    s = interfaces.slip((0, 0) + 0.0005 * t, (0, 0.1) + 0.002 * t + 0.001 * n, (0, 0), (0, 0.1), 30.0)
+    assert s == pytest.approx(0.0015, rel=1e-12)
+    assert interfaces.mean_axis_deg(89.0, -89.0) == pytest.approx(90.0, abs=1e-9)
+    assert interfaces.mean_axis_deg(10.0, 20.0) == pytest.approx(15.0, abs=1e-12)
+
+
+# ---------------------------------------------------------------- YADE scenes
+
+ya = pytest.importorskip(
+    "bagmodel.yade_adapter",
+    reason="YADE cannot be imported (needs the Debian yade package and /usr/bin/python3)")
+
+from bagmodel.parameters import load_preset  # noqa: E402
+from yade_scripts.scene import BiaxialTest  # noqa: E402
+
+TINY = load_preset("tiny", overrides={"consolidation_max_steps": 1500, "growth_steps": 900})
+
+
+def sheared_scene(delta=30.0, steps=2000):
+    t = BiaxialTest(TINY, delta, 100, n_bags=3, seed=1, log=lambda m: None)
+    t.build()
+    t.grow()
+    t.consolidate()
+    t.stiffen()
+    t.start_shear()
+    t.run(steps, "shear")
+    return t
+
+
+def python_branch_force_sum(ids):
+    """Σ branch ⊗ force over the bodies ``ids`` and their contacts, summed in Python."""
+    from yade import O
+    ids = set(int(i) for i in ids)
+    m = np.zeros((2, 2))
+    for it in O.interactions:
+        if not it.isReal or (it.id1 not in ids and it.id2 not in ids):
+            continue
+        F = it.phys.normalForce + it.phys.shearForce          # on id2; id1 gets −F
+        cp = it.geom.contactPoint
+        for b, sign in ((it.id1, -1.0), (it.id2, 1.0)):
+            if b in ids:
+                x = O.bodies[b].state.pos
+                m += np.outer((cp[0] - x[0], cp[1] - x[1]), (sign * F[0], sign * F[1]))
+    return m
+
+
+@pytest.fixture()
+def scene():
+    return sheared_scene()
+
+
+def test_yade_branch_force_sums_equal_a_sum_over_the_interactions(scene):
+    sums = ya.branch_force_sums(scene.state.bag_disc_ids)
+    for k, ids in enumerate(scene.state.bag_disc_ids):
+        ref = python_branch_force_sum(ids)
+        assert np.abs(ref).max() > 0
+        np.testing.assert_allclose(sums[k][:2, :2].T, ref, rtol=1e-9, atol=1e-12 * np.abs(ref).max())
+
+
+def test_forces_between_bags_equal_a_sum_over_the_interactions(scene):
+    from yade import O
+    st = scene.state
+    owner = np.full(len(O.bodies), -1, int)
+    particle = set()
+    for k in range(3):
+        owner[st.bag_particle_ids[k]] = k
+        owner[st.bag_disc_ids[k]] = k
+        particle |= set(st.bag_particle_ids[k])
+    ref, ref_fab = np.zeros((2, 2)), np.zeros((2, 2))
+    for it in O.interactions:
+        if not it.isReal:
+            continue
+        o1, o2 = owner[it.id1], owner[it.id2]
+        if o1 < 0 or o2 < 0 or abs(o1 - o2) != 1 or not (it.id1 in particle or it.id2 in particle):
+            continue
+        F = np.array(it.phys.normalForce + it.phys.shearForce)[:2]      # on id2
+        on_upper = F if o2 > o1 else -F
+        ref[min(o1, o2)] += on_upper
+        if it.id1 in particle and it.id2 in particle:
+            ref_fab[min(o1, o2)] += on_upper
+    total, fabric = ya.forces_between_bags(owner, [i for ids in st.bag_particle_ids for i in ids], 3)
+    assert np.abs(ref).max() > 0
+    np.testing.assert_allclose(total, ref, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(fabric, ref_fab, rtol=1e-12, atol=1e-9)
+    # compressed stack: every interface is in compression along its normal
+    for j in range(2):
+        a = interfaces.mean_axis_deg(bag_axis_deg(ya.positions_xy(st.bag_particle_ids[j])),
+                                     bag_axis_deg(ya.positions_xy(st.bag_particle_ids[j + 1])))
+        assert interfaces.resolve(total[j], a)[0] > 0
+
+
+def boundary_traction_moment(walls):
+    """Σ over every contact of a wall of x_c ⊗ f (N m, 2x2), f the force on the wall."""
+    from yade import O
+    wid = set(walls.values())
+    m = np.zeros((2, 2))
+    for it in O.interactions:
+        if not it.isReal:
+            continue
+        F = np.array(it.phys.normalForce + it.phys.shearForce)[:2]      # on id2; id1 gets −F
+        cp = np.array(it.geom.contactPoint)[:2]
+        for b, sign in ((it.id1, -1.0), (it.id2, 1.0)):
+            if b in wid:
+                m += np.outer(cp, sign * F)
+    return m
+
+
+@pytest.mark.parametrize("wall_mu", [None, 0.0])
+def test_a_box_in_equilibrium_has_the_love_weber_stress_of_its_boundary_tractions(wall_mu):
+    """The unbagged box after consolidation to σ3 = 100 kPa: the Love–Weber stress of every
+    disc over the box's area equals the mean boundary traction (1/A) Σ_walls x_c ⊗ f within
+    0.5 % of σ3 (the rest is the discs' out-of-balance).  With smooth walls that is the side
+    walls' σ3 itself; with Table 1's wall friction (μ = 0.29) the top and bottom walls' shear
+    lowers the specimen's mean σ_xx below the side walls' σ3 (by 3.5 % here)."""
+    from yade import O
+    p = load_preset("tiny", overrides={} if wall_mu is None else {"contacts.particle_wall.mu": wall_mu})
+    t = BiaxialTest(p, 0.0, 100, n_bags=0, seed=1, log=lambda m: None)
+    t.build()
+    t.grow()
+    t.consolidate()
+    w, h = t.box()
+    th = p.geometry.thickness_m
+    sxx, syy, sxy = stress_from_branch_force_sum(ya.branch_force_sums([t.state.disc_ids])[0], w * h, th)
+    walls = t.state.walls
+    bnd = boundary_traction_moment(walls) / (w * h * th)
+    np.testing.assert_allclose([[sxx, sxy], [sxy, syy]], 0.5 * (bnd + bnd.T), atol=0.005 * 100e3)
+    side = 0.5 * (abs(O.forces.f(walls["left"])[0]) + abs(O.forces.f(walls["right"])[0])) / (h * th)
+    if wall_mu == 0.0:
+        assert sxx == pytest.approx(side, rel=0.005)
+    else:
+        assert 0.90 < sxx / side < 0.995          # wall friction carries part of the lateral load
+
+
+def test_two_bag_particles_and_a_disc_hand_built():
+    """Bag 0: a bag particle A and a disc D it wraps; bag 1: a bag particle P.  P rests on A
+    (vertical overlap) and D touches P at 45 degrees.  After one step at rest the force bag 0
+    exerts on bag 1 is k_n × overlap along each line of centres, and only A–P is fabric."""
+    from yade import O
+    from yade.wrapper import (ForceResetter, InsertionSortCollider, Bo1_Sphere_Aabb, InteractionLoop,
+                              Ig2_Sphere_Sphere_ScGeom, Ip2_ViscElMat_ViscElMat_ViscElPhys,
+                              Law2_ScGeom_ViscElPhys_Basic, NewtonIntegrator)
+    O.reset()
+    p = load_preset("tiny")
+    mats = ya.make_materials(p)
+    th, rho = p.geometry.thickness_m, p.contacts.density_kg_per_m3
+    r, d, ov = 0.001, 0.004, 1e-5
+    A = ya.add_disc(0.0, 0.0, r, mats["bag"], rho, th)
+    P = ya.add_disc(0.0, 2 * r - ov, r, mats["bag"], rho, th)
+    u = np.array([1.0, -1.0]) / math.sqrt(2)              # from P towards D
+    D = ya.add_disc(*(np.array([0.0, 2 * r - ov]) + (r + d - ov) * u), d, mats["particle"], rho, th)
+    O.engines = [ForceResetter(), InsertionSortCollider([Bo1_Sphere_Aabb()]),
+                 InteractionLoop([Ig2_Sphere_Sphere_ScGeom()], [Ip2_ViscElMat_ViscElMat_ViscElPhys()],
+                                 [Law2_ScGeom_ViscElPhys_Basic()]),
+                 NewtonIntegrator(damping=0.0, gravity=(0, 0, 0))]
+    O.dt = 1e-12
+    O.step()
+    owner = np.array([0, 1, 0])
+    total, fabric = ya.forces_between_bags(owner, [A, P], 2)
+    kAP, kDP = O.interactions[A, P].phys.kn, O.interactions[D, P].phys.kn
+    push_AP = kAP * ov * np.array([0.0, 1.0])             # A pushes P up
+    push_DP = kDP * ov * (-u)                              # D pushes P away from itself
+    np.testing.assert_allclose(fabric[0], push_AP, rtol=1e-6)
+    np.testing.assert_allclose(total[0], push_AP + push_DP, rtol=1e-6)
+    normal, shear = interfaces.resolve(total[0], 0.0, th)
+    assert normal == pytest.approx((kAP + kDP / math.sqrt(2)) * ov / th, rel=1e-6)
+    assert shear == pytest.approx(-kDP * ov / math.sqrt(2) / th, rel=1e-6)
+    O.reset()
+
+
+def test_recording_does_not_change_the_run(scene, tmp_path):
+    """From one saved state: n steps, a record row of the wrapped soil and interfaces, n steps
+    gives the positions, to the bit, of n + n steps without it."""
+    from yade import O
+    path = str(tmp_path / "s.yade.gz")
+    ya.save_scene(path)
+    state = scene.checkpoint_state()
+
+    def branch(with_row):
+        ya.load_scene(path)
+        scene.restore_state(state)
+        scene.run(100, "shear")
+        if with_row:
+            row = scene.wrapped_soil_row()
+            assert len(row) == 3 * 4 + 2 * 4 and all(math.isfinite(v) for v in row.values())
+        scene.run(100, "shear")
+        return np.array([tuple(b.state.pos) + tuple(b.state.vel) for b in O.bodies])
+    a, b = branch(True), branch(False)
+    assert np.array_equal(a, b)
