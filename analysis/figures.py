@@ -14,7 +14,9 @@ Fig. 11     tension around the middle bag vs arc length, eps1 ~ 8 % and 15 %
 Fig. 12     T_mid vs eps1, one panel per sigma3 (and ``fig12b``: every bag)
 Fig. 13     lambda vs eps1 for delta > 0, one panel per sigma3
 Fig. 14     stabilised lambda vs delta beside cos 2delta (Eq. 18)
-Fig. 15     apparent cohesion vs delta: simulation, Eqs. (4), (14), (19)
+Fig. 15     apparent cohesion vs delta: simulation, Eqs. (4), (14), (19); Eq. (14) at
+            the measured T and each phi (periodic, smooth box, frictional box, wrapped soil)
+(16)        the middle bag's wrapped soil against Eq. (9) at every record (no paper figure)
 ==========  ===========================================================
 """
 
@@ -39,7 +41,7 @@ from .tension import tension_series  # noqa: E402
 
 __all__ = ["fig08_stress_strain", "fig09_mohr", "fig10_contact_network", "fig11_bag_profile",
            "fig12_tension", "fig12b_tension_each_bag", "fig13_lambda", "fig14_lambda_vs_delta",
-           "fig15_cohesion_vs_delta", "write_figures", "FIGURES", "SIGMA3_COLOURS", "BAG_COLOURS"]
+           "fig15_cohesion_vs_delta", "fig16_eq9_check", "write_figures", "FIGURES", "SIGMA3_COLOURS", "BAG_COLOURS"]
 
 DPI = 130
 EPS_MAX_PCT = 15.0        # strain axis range (%), the paper's end of shearing
@@ -434,7 +436,43 @@ def fig14_lambda_vs_delta(summaries, cos_fit, path, table=None, intervals=None):
 
 # ----------------------------------------------------------------- Fig. 15
 
-def fig15_cohesion_vs_delta(envelopes, comparison, path, intervals=None):
+def fig16_eq9_check(results, path):
+    """The middle bag's wrapped soil against Eq. (9) at every record: the relative residual
+    |σ_meas − σ_Eq9| / |σ_Eq9| (left) and the angle between the measured and predicted major
+    principal directions (right) against ε1, one colour per δ, one line per run
+    (analysis.theory_inputs.eq9_series).  A panel says so where no run records the stress."""
+    from .compare import bag_geometry
+    from .theory_inputs import eq9_series
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(9.0, 3.6))
+    B, H = bag_geometry(results)
+    drawn = set()
+    for d in results.deltas:
+        for c in results.bagged(d):
+            ser = eq9_series(c, B, H) if math.isfinite(B) else None
+            if ser is None or not ser[0].size:
+                continue
+            col = _delta_colour(d, results.deltas)
+            lab = f"δ = {d:g}°" if d not in drawn else None
+            drawn.add(d)
+            a1.plot(100 * ser[0], ser[1], color=col, lw=0.8, alpha=0.8, label=lab)
+            a2.plot(100 * ser[0], ser[2], color=col, lw=0.8, alpha=0.8)
+    if not drawn:
+        for ax in (a1, a2):
+            _no_data(ax, "no run records the wrapped soil's stress")
+    a1.set_xlabel("ε1 (%)")
+    a1.set_ylabel("|σ_meas − σ_Eq.9| / |σ_Eq.9| (−)")
+    a2.set_xlabel("ε1 (%)")
+    a2.set_ylabel("principal directions apart (°)")
+    for ax in (a1, a2):
+        ax.set_xlim(0, EPS_MAX_PCT)
+        ax.grid(alpha=0.3)
+    if drawn:
+        a1.legend(fontsize=7)
+    fig.suptitle("Middle bag: measured wrapped-soil stress against Eq. (9) at its current axis", fontsize=10)
+    return _save(fig, path)
+
+
+def fig15_cohesion_vs_delta(envelopes, comparison, path, intervals=None, theory_inputs=None, calibration_phis=None):
     """Apparent cohesion c (kPa) vs delta (deg): simulated (phi fixed, +- stderr; phi free hollow;
     ``intervals``: dict delta -> analysis.uncertainty.c_interval, its 95 % interval over seeds as a
     thick bar where it exists),
@@ -456,7 +494,21 @@ def fig15_cohesion_vs_delta(envelopes, comparison, path, intervals=None):
     d14 = [d for d, c in comparison.items() if math.isfinite(c.cT_eq14_kPa)]
     if d14:
         ax.plot(d14, [comparison[d].cT_eq14_kPa for d in d14], "^", color="tab:blue", ms=7,
-                mfc="none", label="Eq. (14) with measured T(δ)")
+                mfc="none", label=f"Eq. (14), measured T(δ), frictional-box φ = {comparison[d14[0]].phi_deg:.1f}°")
+    ti = theory_inputs or {}
+    cal_phi = calibration_phis or {}
+    for key, marker, colour in (("periodic", "v", "tab:purple"), ("smooth_box", "<", "tab:cyan")):
+        dk = [d for d in sorted(ti) if math.isfinite((ti[d].get("cT_eq14_at_calibration_phi_kPa") or {}).get(key, math.nan))]
+        if dk and cal_phi.get(key) is not None:
+            ax.plot(dk, [ti[d]["cT_eq14_at_calibration_phi_kPa"][key] for d in dk], marker, color=colour, ms=6,
+                    mfc="none", label=f"Eq. (14), measured T(δ), {key.replace('_', ' ')} φ = {cal_phi[key]:.1f}°")
+    dw = [d for d in sorted(ti) if math.isfinite(ti[d].get("cT_eq14_measured_phi_kPa", math.nan))]
+    if dw:
+        ax.plot(dw, [ti[d]["cT_eq14_measured_phi_kPa"] for d in dw], "D", color="tab:green", ms=6,
+                label="Eq. (14), measured T(δ) and wrapped-soil φ_w")
+        dc = [d for d in dw if math.isfinite(ti[d].get("c_sim_at_phi_wrapped_kPa", math.nan))]
+        ax.plot(dc, [ti[d]["c_sim_at_phi_wrapped_kPa"] for d in dc], "x", color="tab:green", ms=8,
+                label="simulated, φ fixed at φ_w")
     ds = [d for d, e in envelopes.items() if e.fixed is not None]
     if ds:
         ax.errorbar(ds, [envelopes[d].fixed.c_Pa / 1e3 for d in ds],
@@ -500,6 +552,7 @@ FIGURES = (
     ("fig13_lambda_vs_strain.png", "Fig. 13: λ vs ε1 per σ3"),
     ("fig14_lambda_vs_delta.png", "Fig. 14: stabilised λ vs δ"),
     ("fig15_cohesion_vs_delta.png", "Fig. 15: apparent cohesion vs δ"),
+    ("fig16_eq9_check.png", "Eq. (9) checked: the middle bag's wrapped soil against the theory, every record"),
 )
 
 
@@ -522,7 +575,8 @@ def write_figures(study, outdir):
         "fig14_lambda_vs_delta.png": lambda p: fig14_lambda_vs_delta(
             study.lambda_summary, study.cos_fit, p, study.lambda_table, study.lambda_uncertainty),
         "fig15_cohesion_vs_delta.png": lambda p: fig15_cohesion_vs_delta(
-            study.envelopes, study.comparison, p, study.uncertainty),
+            study.envelopes, study.comparison, p, study.uncertainty, study.theory_inputs, study.calibration_phis),
+        "fig16_eq9_check.png": lambda p: fig16_eq9_check(r, p),
     }
     os.makedirs(outdir, exist_ok=True)
     written, errors = {}, {}

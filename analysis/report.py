@@ -113,6 +113,8 @@ def envelopes_dict(study):
             "cT_eq14_kPa": cmp_.cT_eq14_kPa, "cT_eq19_kPa": cmp_.cT_eq19_kPa,
             "cT_eq4_kPa": cmp_.cT_eq4_kPa, "cT_eq16_lambda_sim_kPa": cmp_.cT_eq16_lambda_sim_kPa,
             "paper_c_kPa": PAPER_C_KPA.get(d), "paper_lambda": PAPER_LAMBDA.get(d),
+            "cT_eq14_measured_phi_kPa": ((study.theory_inputs or {}).get(d) or {}).get("cT_eq14_measured_phi_kPa"),
+            "phi_wrapped_deg": ((study.theory_inputs or {}).get(d) or {}).get("phi_wrapped_deg"),
         }
     any_c = next(iter(study.comparison.values()), None)
     cf = study.cos_fit
@@ -123,6 +125,7 @@ def envelopes_dict(study):
         "phi_fixed_deg": study.phi_fixed_deg,
         "phi_source": study.phi_source,
         "calibration": {**as_kPa(study.calibration.free), "cases": list(study.calibration.states.names),
+                        **_phi_three_ways(study),
                         "notes": list(study.calibration.notes),
                         "phi_ci95_deg": (study.phi_uncertainty or {}).get("ci95"),
                         "phi_ci95_method": "t" if (study.phi_uncertainty or {}).get("ci95") else None,
@@ -134,6 +137,7 @@ def envelopes_dict(study):
                                  cf.rms_cos2delta, "rms_lambda_minus_a_cos2delta": cf.rms_scaled,
                                  "n_delta": cf.n},
         "settings": dict(study.settings),
+        "theory_inputs": {delta_key(d): v for d, v in (study.theory_inputs or {}).items()},
         "paper": {"c_kPa": {delta_key(k): v for k, v in PAPER_C_KPA.items()},
                   "lambda": {delta_key(k): v for k, v in PAPER_LAMBDA.items()},
                   "phi_deg": PAPER_PHI_DEG, "T_v_N": PAPER_TV_N},
@@ -141,6 +145,14 @@ def envelopes_dict(study):
                          for n, st, m, lg in r.problems()],
         "deltas": deltas,
     }
+
+
+def _phi_three_ways(study):
+    p = study.calibration_phis or {}
+    return {"phi_deg_periodic": p.get("periodic"), "phi_deg_periodic_critical": p.get("periodic_critical"),
+            "phi_deg_smooth_box": p.get("smooth_box"), "phi_deg_frictional_box": p.get("frictional_box"),
+            "phi_used": p.get("phi_used", "frictional_box"), "phi_used_why": p.get("phi_used_why"),
+            "phi_n_runs": p.get("n_runs")}
 
 
 def write_envelopes_json(study, path):
@@ -312,6 +324,57 @@ def _ci(ci, fmt="{:.1f}"):
     return f"[{fmt.format(ci[0])}, {fmt.format(ci[1])}]" if ci else "–"
 
 
+def theory_inputs_section(study):
+    """Markdown lines: the fill's φ three ways, and per δ the theory's inputs as the runs
+    measured them (analysis.theory_inputs), with Eq. (14) at the runs' own T and φ."""
+    p = study.calibration_phis or {}
+    L = ["## The theory's inputs, measured in the runs", "",
+         "**The fill's φ three ways** (`analysis/calibration_phi.py`): the paper's box with frictional walls "
+         "(Table 1's μ = 0.29), the same box with smooth walls (study `calibration-smooth`, folder "
+         "`<results>-smooth`), and a wall-free periodic cell (`periodic_s<σ3>_seed<N>`).", "",
+         "| source | φ (°) | runs |", "|---|---|---|",
+         f"| frictional box (the paper's) | {_f(p.get('frictional_box'), '{:.2f}')} | {len(study.calibration.states.names)} |",
+         f"| smooth box | {_f(p.get('smooth_box'), '{:.2f}')} | {(p.get('n_runs') or {}).get('smooth_box', 0)} |",
+         f"| periodic cell, peak (critical state) | {_f(p.get('periodic'), '{:.2f}')} "
+         f"({_f(p.get('periodic_critical'), '{:.2f}')}) | {(p.get('n_runs') or {}).get('periodic', 0)} |", "",
+         f"The envelopes and the Eq. (14), (19), (4) columns above use the {p.get('phi_used', 'frictional_box').replace('_', ' ')} φ: "
+         f"{p.get('phi_used_why', '')}.", ""]
+    ti = study.theory_inputs or {}
+    if not ti:
+        return L + ["No run of this folder records the wrapped soil's stress (runs made before it was recorded): "
+                    "nothing to check against Eqs. (9) and (14) here.", ""]
+    L += ["**Per inclination** (`analysis/theory_inputs.py`), at each run's failure record: φ_w is the φ the "
+          "middle bag's wrapped soil mobilises (its Love–Weber stress over its bag-particle polygon), T that "
+          "bag's tension. c_sim(φ_w) is the envelope fitted with φ fixed at φ_w, so it and Eq. (14) take the "
+          "same φ. The Eq. (9) residual is |σ_meas − σ_Eq9| / |σ_Eq9| for the middle bag at its current axis "
+          "and tension; the angle is between the measured and predicted major principal directions.", "",
+          "| δ (°) | runs | φ_w (°) per bag | T (N/m) | c_sim(φ_w) (kPa) | Eq. 14 (T, φ_w) | ratio [95 % over seeds] "
+          "| Eq. 14 at periodic / smooth / frictional φ | Eq. 9 residual median (max) | angle median (max) (°) "
+          "| governing: soil / slip / break | interface τ/σn, fabric share |",
+          "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for d in sorted(ti):
+        x = ti[d]
+        ci = x.get("ratio_ci95")
+        ratio = _f(x["ratio_sim_to_eq14"], "{:.2f}") + (f" [{ci[0]:.2f}, {ci[1]:.2f}]" if ci else "")
+        cal = x.get("cT_eq14_at_calibration_phi_kPa") or {}
+        m = x["mechanisms"]
+        inter = (f"{_f(x['interface_tau_over_sigma_n_mean'], '{:.2f}')}, "
+                 f"{_f(x['interface_fabric_share_mean'], '{:.2f}')}") if x.get("interface_tau_over_sigma_n_mean") is not None else "–"
+        L.append(f"| {d:g} | {x['n_cases']} | {_f(x['phi_wrapped_deg'], '{:.1f}')} ("
+                 + " / ".join(_f(v, '{:.1f}') for v in x["phi_wrapped_bags_deg"]) + ") "
+                 f"| {_f(x['T_N_per_m'], '{:.0f}')} | {_f(x['c_sim_at_phi_wrapped_kPa'])} | {_f(x['cT_eq14_measured_phi_kPa'])} "
+                 f"| {ratio} | " + " / ".join(_f(cal.get(k)) for k in ("periodic", "smooth_box", "frictional_box"))
+                 + f" | {_f(x['eq9_residual_median'], '{:.2f}')} ({_f(x['eq9_residual_max'], '{:.2f}')}) "
+                 f"| {_f(x['eq9_angle_median_deg'], '{:.0f}')} ({_f(x['eq9_angle_max_deg'], '{:.0f}')}) "
+                 f"| {m['wrapped_soil']} / {m['interface_slip']} / {m['bag_break']} | {inter} |")
+    L += ["", "Governing mechanism (`bagmodel.interfaces.governing_mechanism`): bag break where the failure rule "
+          "found one; interface slip where an interface slipped more than 0.5 m per metre of axial shortening "
+          "over the 1 % of ε1 before failure; else the wrapped soil. Fabric share: the part of an interface's "
+          "normal force carried by bag particle on bag particle (the rest goes through discs on the other "
+          "bag's fabric).", ""]
+    return L
+
+
 def uncertainty_section(study):
     """Markdown: c, phi and lambda with 95 % intervals over packing seeds, beside the fit-only
     error, and the seeds a +-10 % interval on c would need, from the measured spread."""
@@ -396,8 +459,15 @@ FIGURE_NOTES = {
         "Look at how close the stabilised λ lies to cos 2δ (Eq. 18) and to the paper's 0.47 and 0.13"),
     "fig15_cohesion_vs_delta.png": (
         "the paper's Fig. 15",
-        "Look at the simulated c against the closed forms: Eq. (14) at the runs' own tension, Eq. (19) "
-        "with T_v, Eq. (4), and the paper's simulated 88, 25 and 5 kPa"),
+        "Look at the simulated c against the closed forms: Eq. (14) at the runs' own tension with each φ "
+        "(the frictional box's, the smooth box's, the periodic cell's and the wrapped soil's), Eq. (19) with T_v, "
+        "Eq. (4), and the paper's simulated 88, 25 and 5 kPa; the green pair (c_sim and Eq. 14, both at φ_w) "
+        "is the theory's own test"),
+    "fig16_eq9_check.png": (
+        "no figure of the paper; the check of its Eq. (9)",
+        "Look at how far the middle bag's measured wrapped-soil stress stays from Eq. (9) as the test goes on, "
+        "per δ: a small residual and angle mean the applied stress plus 2T/H, 2T/B along the bag's current "
+        "axes is the soil's stress"),
 }
 
 
@@ -450,6 +520,7 @@ def report_markdown(study, figures=None, figure_errors=None):
           "λ = 0.47 at 30°, 0.13 at 45°. * λ still drifting at the end of the run (plateau shorter than "
           f"{100 * study.settings['min_plateau']:.0f} % of the valid strain range).", ""]
     L += uncertainty_section(study)
+    L += theory_inputs_section(study)
     L += ["## What the numbers say", ""]
     L += _statements(study)
     # lambda detail

@@ -15,7 +15,9 @@ Steps (each in its own module):
                                     mean over sigma3, fit against cos 2delta;
 4. ``compare``                      c by Eqs. (14), (19), (4) with the measured tensions;
 5. ``uncertainty``                  95 % intervals of c, the calibration phi and lambda over
-                                    packing seeds, and the seeds a +-10 % interval needs.
+                                    packing seeds, and the seeds a +-10 % interval needs;
+6. ``calibration_phi``, ``theory_inputs``  the fill's phi three ways; the wrapped soil's
+                                    phi, Eq. (9) and Eq. (14) with the runs' own inputs.
 """
 
 from __future__ import annotations
@@ -25,6 +27,8 @@ from dataclasses import dataclass
 
 from . import compare as _compare
 from . import envelopes as _env
+from . import theory_inputs as _inputs
+from .calibration_phi import calibration_phis
 from . import tension as _tension
 from . import uncertainty as _unc
 from .load import ResultSet, load_results
@@ -52,6 +56,8 @@ class Study:
     lambda_uncertainty: dict = None      # delta -> analysis.uncertainty.lambda_ci over seeds
     phi_uncertainty: dict = None         # the calibration phi over seeds (seed_t_ci of per-seed fits)
     seeds_for_10pct: dict = None         # delta -> seeds for a c interval of +-10 % of c(0 deg)
+    calibration_phis: dict = None        # the fill's phi three ways (analysis.calibration_phi)
+    theory_inputs: dict = None           # delta -> the measured theory inputs (analysis.theory_inputs)
 
 
 def study_from_results(results, start_fraction=_tension.START_FRACTION, band=_tension.BAND,
@@ -77,12 +83,14 @@ def study_from_results(results, start_fraction=_tension.START_FRACTION, band=_te
                     lambda_cut=lambda_cut)
     unc, lam_unc, phi_unc, need = seed_uncertainty(states, cal.states if cal is not None else None,
                                                    phi_cal, lsum)
+    phis = calibration_phis(results.root, phi_cal)
+    inputs = _inputs.by_delta(results, {k: phis[k] for k in ("periodic", "smooth_box", "frictional_box")})
     return Study(results=results, calibration=cal, phi_calibration_deg=phi_cal,
                  phi_fixed_deg=phi_fix, phi_source=phi_source, envelopes=envs,
                  envelopes_paper_phi=envs24, lambda_table=table, lambda_skipped=skipped,
                  lambda_summary=lsum, cos_fit=cos_fit, comparison=comp, settings=settings,
                  uncertainty=unc, lambda_uncertainty=lam_unc, phi_uncertainty=phi_unc,
-                 seeds_for_10pct=need)
+                 seeds_for_10pct=need, calibration_phis=phis, theory_inputs=inputs)
 
 
 def _seed_points(states):

@@ -26,7 +26,7 @@ with open(S.STUDIES_FILE, "rb") as _fh:
 
 def test_every_study_loads_and_expands():
     st = S.load()
-    assert set(st) == {"matrix", "demo", "calibration", "square", "strength-sweep", "accuracy", "stability"}
+    assert set(st) == {"matrix", "demo", "calibration", "calibration-smooth", "square", "strength-sweep", "accuracy", "stability"}
     for name in st:
         runs = S.expand(name)
         assert runs and len({r.folder for r in runs}) == len(runs), name

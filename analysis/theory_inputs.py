@@ -1,0 +1,167 @@
+"""The theory's inputs as the runs measured them: the wrapped soil, Eq. (9), Eq. (14), slip.
+
+The closed form rests on the wrapped soil's friction angle φ_s, on the bag tension T, on
+Eq. (9) (the wrapped soil's stress is the applied stress plus the bag's) and on assumption
+(ii) (no slip between bags).  Each run records the first three in every record
+(``soil_s??_bag<k>_kPa``, ``bag_axis_bag<k>_deg``, ``T_bag<k>_N_per_m``) and its
+interfaces (``interface_*``; docs/design.md, "series.csv").  This module reads them:
+
+* per case, at its failure record (bagmodel.strength): each bag's mobilised φ, the middle
+  bag's Eq. (9) residual and principal-direction angle at its current axis and tension
+  (bagmodel.bag_stress.wrapped_soil_at), and its governing mechanism
+  (bagmodel.interfaces.governing_mechanism);
+* per case, at every record: the middle bag's Eq. (9) residual (for the figure);
+* per δ: φ_w, the middle bag's mobilised φ at failure, mean over the δ's cases; Eq. (14)
+  at the runs' own T and φ_w (``cT_eq14_measured_phi_kPa``) beside c_sim fitted with φ
+  fixed at the same φ_w; the same per seed; Eq. (14) at each calibration φ.
+
+Runs recorded before these columns existed give None, and the report says so.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from bagmodel import theory
+from bagmodel.bag_stress import eq9_comparison, wrapped_soil_at
+from bagmodel.interfaces import governing_mechanism
+from bagmodel.series import bag_columns, bag_tension_column, interface_columns
+from bagmodel.strength import failure_summary
+
+from . import envelopes as _env
+from .compare import bag_geometry
+from .uncertainty import seed_t_ci
+
+MECHANISMS = ("wrapped_soil", "interface_slip", "bag_break")
+
+
+def _failure_index(case):
+    return failure_summary(case.series)["failure_index"]
+
+
+def case_inputs(case, B, H):
+    """The theory's inputs of one complete bagged case at its failure record, or None when
+    its series has no wrapped-soil columns: dict(phi_bags_deg, phi_wrapped_deg (middle bag),
+    T_N_per_m (middle bag), eq9_residual, eq9_angle_deg, mechanism, interfaces)."""
+    R = case.series
+    n_bags = int(case.get("n_bags", 3))
+    if R is None or n_bags < 1 or bag_columns(0)[0] not in R:
+        return None
+    i = _failure_index(case)
+    ws = wrapped_soil_at(R, i, n_bags, B, H)
+    mid = n_bags // 2
+    slips = [R[interface_columns(j)[2]] for j in range(n_bags - 1) if interface_columns(j)[2] in R]
+    h0 = case.get("specimen_height_at_shear_m", case.get("specimen_height_m", math.nan))
+    failure = case.get("failure")
+    mech = case.get("governing_mechanism", None)
+    if mech is None:
+        mech = governing_mechanism(failure, R["eps1"], slips, i, float(h0)) if slips and math.isfinite(h0) \
+            else ("bag_break" if failure == "bag_break" else "wrapped_soil")
+    inter = []
+    for j in range(n_bags - 1):
+        cols = interface_columns(j)
+        if cols[0] in R:
+            n, s, sl, fab = (float(R[c][i]) for c in cols)
+            inter.append(dict(normal_kN_per_m=n, shear_kN_per_m=s, slip_m=sl,
+                              tau_over_sigma_n=s / n if n > 0 else math.nan,
+                              fabric_share=fab / n if n > 0 else math.nan))
+    return dict(phi_bags_deg=[b["phi_mobilised_deg"] for b in ws["bags"]],
+                phi_wrapped_deg=ws["bags"][mid]["phi_mobilised_deg"], T_N_per_m=ws["bags"][mid]["T_N_per_m"],
+                axis_deg=ws["bags"][mid]["axis_deg"], eq9_residual=ws["eq9"]["relative_residual"],
+                eq9_angle_deg=ws["eq9"]["principal_angle_deg"],
+                eq9_residual_kPa=[x / 1e3 for x in ws["eq9"]["residual_Pa"]], mechanism=mech, interfaces=inter)
+
+
+def eq9_series(case, B, H, eps1_min=0.005):
+    """(ε1, relative residual, principal angle in deg) of the middle bag against Eq. (9) at
+    every record from ``eps1_min`` on (before it the bag tension is too small for a relative
+    measure to mean much), or None without wrapped-soil columns."""
+    R = case.series
+    n_bags = int(case.get("n_bags", 3))
+    if R is None or n_bags < 1 or bag_columns(0)[0] not in R:
+        return None
+    mid = n_bags // 2
+    cols = bag_columns(mid)
+    e, res, ang = [], [], []
+    for i in range(len(R["eps1"])):
+        if R["eps1"][i] < eps1_min:
+            continue
+        c = eq9_comparison(tuple(float(R[k][i]) * 1e3 for k in cols[:3]), float(R["sigma1_kPa"][i]) * 1e3,
+                           float(R["sigma3_kPa"][i]) * 1e3, float(R[cols[3]][i]),
+                           float(R[bag_tension_column(mid)][i]), B, H)
+        e.append(float(R["eps1"][i]))
+        res.append(c["relative_residual"])
+        ang.append(c["principal_angle_deg"])
+    return np.array(e), np.array(res), np.array(ang)
+
+
+def _fit_c_kPa(cases, phi_deg, delta):
+    if not math.isfinite(phi_deg) or not cases:
+        return math.nan
+    env = _env.fit_states(_env.failure_states(cases), phi_deg, delta)
+    fit = env.fixed
+    return fit.c_Pa / 1e3 if fit is not None else math.nan
+
+
+def _eq14_kPa(delta, T, B, H, phi):
+    try:
+        if not all(math.isfinite(x) for x in (T, B, H, phi)) or phi <= 0:
+            return math.nan
+        return float(theory.apparent_cohesion(delta, T, B, H, phi)) / 1e3
+    except ValueError:
+        return math.nan
+
+
+def by_delta(results, calibration_phis=None):
+    """dict δ -> the measured theory inputs of its complete cases (see the module docstring):
+    n_cases, phi_wrapped_deg (mean) and per-bag means, T_N_per_m (mean of the middle bag at
+    failure), cT_eq14_measured_phi_kPa, c_sim_at_phi_wrapped_kPa, their ratio, per seed the
+    same with a t-interval of the ratio, eq9 residual and angle at failure (median, max),
+    the mechanisms counted, and Eq. (14) at each φ of ``calibration_phis`` ({label: φ})."""
+    B, H = bag_geometry(results)
+    out = {}
+    for d in results.deltas:
+        cases = results.bagged(d)
+        rows = [(c, case_inputs(c, B, H)) for c in cases]
+        rows = [(c, r) for c, r in rows if r is not None]
+        if not rows:
+            continue
+        phis = np.array([r["phi_wrapped_deg"] for _, r in rows], float)
+        Ts = np.array([r["T_N_per_m"] for _, r in rows], float)
+        phi_w, T = float(np.nanmean(phis)), float(np.nanmean(Ts))
+        c_eq14 = _eq14_kPa(d, T, B, H, phi_w)
+        c_sim = _fit_c_kPa([c for c, _ in rows], phi_w, d)
+        seeds = {}
+        for c, r in rows:
+            seeds.setdefault(c.seed, []).append((c, r))
+        per_seed = {}
+        for seed, sr in seeds.items():
+            ph = float(np.nanmean([r["phi_wrapped_deg"] for _, r in sr]))
+            t = float(np.nanmean([r["T_N_per_m"] for _, r in sr]))
+            ce, cs = _eq14_kPa(d, t, B, H, ph), _fit_c_kPa([c for c, _ in sr], ph, d)
+            per_seed[str(seed)] = dict(phi_wrapped_deg=ph, T_N_per_m=t, cT_eq14_measured_phi_kPa=ce,
+                                       c_sim_at_phi_wrapped_kPa=cs, n_cases=len(sr),
+                                       ratio=cs / ce if ce and math.isfinite(ce) and math.isfinite(cs) else math.nan)
+        ratios = [v["ratio"] for v in per_seed.values() if math.isfinite(v["ratio"])]
+        res = np.array([r["eq9_residual"] for _, r in rows], float)
+        ang = np.array([r["eq9_angle_deg"] for _, r in rows], float)
+        mech = {m: sum(r["mechanism"] == m for _, r in rows) for m in MECHANISMS}
+        inter = [x for _, r in rows for x in r["interfaces"]]
+        out[d] = dict(
+            n_cases=len(rows), phi_wrapped_deg=phi_w,
+            phi_wrapped_bags_deg=[float(np.nanmean([r["phi_bags_deg"][k] for _, r in rows]))
+                                  for k in range(len(rows[0][1]["phi_bags_deg"]))],
+            T_N_per_m=T, cT_eq14_measured_phi_kPa=c_eq14, c_sim_at_phi_wrapped_kPa=c_sim,
+            ratio_sim_to_eq14=c_sim / c_eq14 if c_eq14 and math.isfinite(c_eq14) else math.nan,
+            ratio_ci95=(seed_t_ci(ratios)["ci95"] if len(ratios) >= 2 else None), per_seed=per_seed,
+            eq9_residual_median=float(np.nanmedian(res)), eq9_residual_max=float(np.nanmax(res)),
+            eq9_angle_median_deg=float(np.nanmedian(ang)), eq9_angle_max_deg=float(np.nanmax(ang)),
+            eq9_residual_kPa_mean=[float(np.nanmean([r["eq9_residual_kPa"][k] for _, r in rows])) for k in range(3)],
+            mechanisms=mech,
+            interface_tau_over_sigma_n_mean=float(np.nanmean([x["tau_over_sigma_n"] for x in inter])) if inter else None,
+            interface_fabric_share_mean=float(np.nanmean([x["fabric_share"] for x in inter])) if inter else None,
+            cT_eq14_at_calibration_phi_kPa={k: _eq14_kPa(d, T, B, H, v) for k, v in (calibration_phis or {}).items()
+                                            if v is not None and math.isfinite(v)},
+        )
+    return out

@@ -1,0 +1,142 @@
+"""The theory's inputs read from the runs (analysis.theory_inputs, analysis.calibration_phi)
+on synthetic results whose wrapped soil is, by construction, the theory's.
+
+A synthetic run at δ fails where Eq. (11) says, with its middle bag's soil stress exactly
+Eq. (9) at the run's T and axis: so the analysis must find a zero Eq. (9) residual, the
+wrapped soil mobilising exactly φ_s, and at δ = 0 (where Eq. 14 is exact) c_sim at φ_w
+equal to Eq. (14) at the runs' T and φ_w.  No YADE.
+"""
+import json
+import math
+import os
+
+import numpy as np
+import pytest
+
+from analysis import calibration_phi, load, report, run, study as study_mod, theory_inputs
+from bagmodel import series, theory
+from bagmodel.records import write_csv, write_json
+
+B, H, PHI_S, T_F = 0.4, 0.1, 20.0, 6000.0
+
+
+def write_run(root, delta, sigma3_kPa, seed=1, phi_s=PHI_S, T=T_F, axis=None, slip_rate=0.0):
+    """One synthetic three-bag run: the deviator rises to Eq. (11)'s failure at T and stays;
+    each bag's soil is Eq. (9) at that moment's σ1, σ3, T and axis; interface slip grows at
+    ``slip_rate`` m per metre of axial shortening."""
+    axis = delta if axis is None else axis
+    name = f"d{delta:g}_s{sigma3_kPa:g}_seed{seed}"
+    folder = os.path.join(root, name)
+    os.makedirs(folder, exist_ok=True)
+    n, eps_max, h0 = 61, 0.15, 0.35
+    eps = np.linspace(0, eps_max, n)
+    s3 = sigma3_kPa * 1e3
+    s1f = theory.failure_sigma1(s3, delta, T, B, H, phi_s)
+    ramp = np.minimum(eps / (0.6 * eps_max), 1.0)
+    s1 = s3 + (s1f - s3) * ramp
+    Ts = T * ramp
+    cols = {c: np.zeros(n) for c in series.columns(3)}
+    cols.update(step=np.arange(n) * 100, time_s=eps, eps1=eps, eps_v=0.1 * eps, sigma1_kPa=s1 / 1e3,
+                sigma3_kPa=np.full(n, sigma3_kPa), sigma3_left_kPa=np.full(n, sigma3_kPa),
+                sigma3_right_kPa=np.full(n, sigma3_kPa), deviator_kPa=(s1 - s3) / 1e3, T_mid_N_per_m=Ts,
+                unbalanced_force=np.full(n, 0.01), inertial_number=np.full(n, 1e-4))
+    for k in range(3):
+        cols[series.bag_tension_column(k)] = Ts
+        xx, yy, xy = theory.wrapped_soil_stress(s1, np.full(n, s3), axis, Ts, B, H)
+        for c, v in zip(series.bag_columns(k), (xx / 1e3, yy / 1e3, xy / 1e3, np.full(n, float(axis)))):
+            cols[c] = v
+    for j in range(2):
+        nm = series.interface_columns(j)
+        cols[nm[0]] = np.full(n, 50.0)
+        cols[nm[2]] = slip_rate * eps * h0
+        cols[nm[3]] = np.full(n, 5.0)
+    write_csv(os.path.join(folder, "series.csv"), cols)
+    write_json(os.path.join(folder, "summary.json"), {
+        "delta_deg": float(delta), "sigma3_kPa": float(sigma3_kPa), "preset": "synthetic", "n_bags": 3,
+        "seed": seed, "status": "complete", "strength_kPa": (s1f - s3) / 1e3, "failure": "peak",
+        "T_mid_at_failure_N_per_m": T, "sigma3_at_failure_kPa": sigma3_kPa, "specimen_height_at_shear_m": h0,
+        "parameters": {"geometry": {"bag_width_m": B, "bag_height_m": H}}})
+    return folder
+
+
+@pytest.fixture()
+def synthetic(tmp_path):
+    root = str(tmp_path / "synthetic")
+    for seed in (1, 2):
+        for s3 in (100, 200, 300):
+            write_run(root, 0, s3, seed, T=T_F * (1 + 0.05 * (seed - 1)))
+            write_run(root, 30, s3, seed, T=0.5 * T_F)
+            write_run(root, 45, s3, seed, T=0.2 * T_F, slip_rate=1.2)
+    return root
+
+
+def test_the_wrapped_soil_of_the_theory_is_read_back_as_such(synthetic):
+    rs = load.load_results(synthetic, deltas="present")
+    ti = theory_inputs.by_delta(rs)
+    for d in (0.0, 30.0, 45.0):
+        x = ti[d]
+        assert x["n_cases"] == 6
+        assert x["phi_wrapped_deg"] == pytest.approx(PHI_S, abs=1e-6)       # Eq. (11) fails at φ_s exactly
+        assert x["eq9_residual_max"] == pytest.approx(0.0, abs=1e-9)
+        assert x["eq9_angle_max_deg"] == pytest.approx(0.0, abs=1e-6)
+    # at δ = 0 Eq. (14) is exact: c_sim fitted at φ_w is Eq. (14) at (T, φ_w), per seed and pooled
+    x = ti[0.0]
+    assert x["ratio_sim_to_eq14"] == pytest.approx(1.0, abs=0.03)        # pooled T: the mean of the seeds'
+    for seed, v in x["per_seed"].items():
+        assert v["ratio"] == pytest.approx(1.0, rel=1e-6), seed
+        assert v["cT_eq14_measured_phi_kPa"] == pytest.approx(
+            theory.apparent_cohesion(0.0, v["T_N_per_m"], B, H, PHI_S) / 1e3, rel=1e-12)
+    # the mechanisms: slipping interfaces at 45°, the wrapped soil elsewhere
+    assert ti[45.0]["mechanisms"] == {"wrapped_soil": 0, "interface_slip": 6, "bag_break": 0}
+    assert ti[30.0]["mechanisms"]["wrapped_soil"] == 6
+    assert ti[30.0]["interface_fabric_share_mean"] == pytest.approx(0.1)
+
+
+def test_a_turned_bag_is_seen_against_its_own_axis(tmp_path):
+    """A bag recorded at an axis 10° off its nominal δ: Eq. (9) at the recorded axis still fits
+    (the analysis uses the measured axis, not the nominal δ)."""
+    root = str(tmp_path / "r")
+    for s3 in (100, 200, 300):
+        write_run(root, 30, s3, axis=40.0)
+    ti = theory_inputs.by_delta(load.load_results(root, deltas="present"))
+    assert ti[30.0]["eq9_residual_max"] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_report_and_json_carry_the_measured_inputs(synthetic):
+    assert run.main([synthetic, "--deltas", "present"]) == 0
+    out = os.path.join(synthetic, "analysis")
+    data = json.load(open(os.path.join(out, "envelopes.json")))
+    e0 = data["deltas"]["0"]
+    assert e0["phi_wrapped_deg"] == pytest.approx(PHI_S, abs=1e-6)
+    assert e0["cT_eq14_measured_phi_kPa"] == pytest.approx(data["theory_inputs"]["0"]["cT_eq14_measured_phi_kPa"])
+    cal = data["calibration"]
+    assert cal["phi_used"] == "frictional_box" and cal["phi_deg_periodic"] is None and cal["phi_deg_smooth_box"] is None
+    text = open(os.path.join(out, "report.md")).read()
+    assert "## The theory's inputs, measured in the runs" in text and "| 45 | 6 |" in text
+    assert os.path.getsize(os.path.join(out, "fig16_eq9_check.png")) > 10_000
+
+
+def test_phi_three_ways_reads_the_smooth_box_and_the_periodic_cell(tmp_path):
+    """The smooth box's φ comes from <root>-smooth's calibration envelope, the periodic cell's
+    from its runs' peak states; both are cohesionless fills here, so φ = asin((K−1)/(K+1))."""
+    root, smooth = str(tmp_path / "fast"), str(tmp_path / "fast-smooth")
+    os.makedirs(root)
+    for phi, folder, kind in ((21.0, smooth, "calib"), (19.0, root, "periodic")):
+        kp = theory.passive_coefficient(phi)
+        for s3 in (100.0, 200.0, 300.0):
+            name = f"{kind}_s{s3:g}_seed1"
+            f = os.path.join(folder, name)
+            os.makedirs(f)
+            s = {"status": "complete", "sigma3_kPa": s3, "delta_deg": 0.0, "n_bags": 0, "seed": 1,
+                 "preset": "synthetic", "strength_kPa": (kp - 1) * s3, "sigma3_at_failure_kPa": s3,
+                 "sigma3_at_peak_kPa": s3, "sigma1_at_peak_kPa": kp * s3, "phi_critical_deg": phi - 2}
+            write_json(os.path.join(f, "summary.json"), s)
+            e = np.linspace(0, 0.15, 31)
+            write_csv(os.path.join(f, "series.csv"), {
+                "eps1": e, "sigma1_kPa": s3 + (kp - 1) * s3 * np.minimum(e / 0.09, 1), "sigma3_kPa": np.full(31, s3),
+                "deviator_kPa": (kp - 1) * s3 * np.minimum(e / 0.09, 1), "T_mid_N_per_m": np.zeros(31),
+                "broken_links": np.zeros(31)})
+    p = calibration_phi.calibration_phis(root, 25.0)
+    assert p["smooth_box"] == pytest.approx(21.0, abs=1e-6) and p["n_runs"]["smooth_box"] == 3
+    assert p["periodic"] == pytest.approx(19.0, abs=1e-6) and p["periodic_critical"] == pytest.approx(17.0)
+    assert p["frictional_box"] == 25.0 and p["phi_used"] == "frictional_box"
