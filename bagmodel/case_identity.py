@@ -36,7 +36,7 @@ import math
 import os
 from dataclasses import dataclass
 
-from .parameters import ParameterError, load_preset, preset_names
+from .parameters import INTERFACE_INTRODUCED, ParameterError, load_preset, preset_names
 from .records import code_hash
 
 # ------------------------------------------------------------------ what a case is
@@ -218,7 +218,9 @@ def recorded_parameters(summary):
     for no case of today's code: its stiffening hold ran ``consolidation_max_steps`` at the
     test's step, which no single ``budget_dt_s`` reproduces.  So a preset as written
     matches its older runs, and a knob that changes the time step (whose budgets now keep
-    the physical time) does not.  A ``parameters`` that is not a dict raises TypeError."""
+    the physical time) does not.  A run recorded before the pair ``bag_interface`` existed
+    gets it as its code had it (:func:`with_interface_of_older_runs`).  A ``parameters`` that
+    is not a dict raises TypeError."""
     params = json.loads(json.dumps(summary["parameters"]))
     if not isinstance(params, dict):
         raise TypeError(f"parameters={params!r} is not a table of parameters")
@@ -227,11 +229,39 @@ def recorded_parameters(summary):
         for key in path[:-1]:
             section = section.setdefault(key, {})
         section.setdefault(path[-1], value)
+    with_interface_of_older_runs(params)
     if "budget_dt_s" in params or params.get("prep_contacts") is not None:
         return params
     dt = summary.get("dt_s")
     if isinstance(dt, (int, float)) and dt > 0:
         params["budget_dt_s"] = float(dt)
+    return params
+
+
+def with_interface_of_older_runs(params):
+    """A run's recorded ``parameters`` (dict, as :meth:`Preset.as_dict` gave them) with the
+    ``bag_interface`` pair filled in where the run was recorded before the pair existed:
+    Table 1's record gets :data:`INTERFACE_INTRODUCED`, and ``contacts`` (and
+    ``prep_contacts``, when recorded) get it scaled as :func:`load_preset` scales it, k_s by
+    the run's ``stiffness_scale`` (``prep_stiffness_scale``), η_s by its ``damping_scale``.
+    With μ = 0 the pair reaches YADE with the bag material's k_s = 0, as the code before it
+    did, so the filled-in run is the run it recorded.  A record that has the pair, or no
+    contacts at all, is returned as it is.  Called by :func:`recorded_parameters`."""
+    num = params.get("numerics") or {}
+    fd = num.get("damping_scale")
+
+    def fill(section, fs):
+        c = params.get(section)
+        if isinstance(c, dict) and "bag_interface" not in c and isinstance(fs, (int, float)) \
+                and isinstance(fd, (int, float)):
+            c["bag_interface"] = {"ks": INTERFACE_INTRODUCED["ks"] * fs,
+                                  "eta_s": INTERFACE_INTRODUCED["eta_s"] * fd,
+                                  "mu": INTERFACE_INTRODUCED["mu"]}
+    t1 = params.get("table1")
+    if isinstance(t1, dict) and "bag_interface" not in t1:
+        t1["bag_interface"] = dict(INTERFACE_INTRODUCED)
+    fill("contacts", num.get("stiffness_scale"))
+    fill("prep_contacts", num.get("prep_stiffness_scale"))
     return params
 
 

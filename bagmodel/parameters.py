@@ -20,7 +20,11 @@ SPECIMENS = ("fitted", "square")
 _RENAMED = {
     "loading_rate_m_per_s": "loading is an axial strain rate: set axial_strain_rate_per_s (1/s)",
 }
-PAIRS = ("particle_particle", "bag_bag", "particle_bag", "particle_wall", "bag_wall")
+TABLE1_PAIRS = ("particle_particle", "bag_bag", "particle_bag", "particle_wall", "bag_wall")
+# every pair of the presets file: Table 1's five and the interface between bags (not in Table 1)
+PAIRS = TABLE1_PAIRS + ("bag_interface",)
+PAIR_KEYS = {**{pair: ("kn", "ks", "eta_n", "eta_s", "mu") for pair in TABLE1_PAIRS},
+             "bag_interface": ("ks", "eta_s", "mu")}
 
 
 class ParameterError(ValueError):
@@ -71,13 +75,25 @@ class PairContact:
 
 
 @dataclass(frozen=True)
+class InterfaceContact:
+    """The contact between bag particles of different bags (not a pair of Table 1): its
+    normal spring and dashpot are bag_bag's; these are its shear spring, shear dashpot and
+    friction (per unit thickness).  ks and eta_s reach YADE only with mu > 0
+    (bagmodel.contacts.kind_materials)."""
+    ks: float      # N/m/m
+    eta_s: float   # N s/m/m
+    mu: float      # friction coefficient
+
+
+@dataclass(frozen=True)
 class Contacts:
     density_kg_per_m3: float
     particle_particle: PairContact
-    bag_bag: PairContact
+    bag_bag: PairContact          # bag particles of one bag
     particle_bag: PairContact
     particle_wall: PairContact
     bag_wall: PairContact
+    bag_interface: InterfaceContact   # bag particles of different bags
 
 
 @dataclass(frozen=True)
@@ -260,9 +276,10 @@ def _build(cls, table, where):
     for f in fields(cls):
         if f.name not in table:
             raise ParameterError(f"{where}.{f.name} is missing from the presets file")
-        typ = {"float": float, "int": int, "str": str, "PairContact": PairContact}[f.type]
-        if typ is PairContact:
-            kw[f.name] = _build(PairContact, table[f.name], f"{where}.{f.name}")
+        typ = {"float": float, "int": int, "str": str, "PairContact": PairContact,
+               "InterfaceContact": InterfaceContact}[f.type]
+        if typ in (PairContact, InterfaceContact):
+            kw[f.name] = _build(typ, table[f.name], f"{where}.{f.name}")
         else:
             kw[f.name] = _check_value(where, f.name, table[f.name], typ)
     return cls(**kw)
@@ -308,9 +325,10 @@ def load_preset(name, path=PRESETS_FILE, overrides=None):
     for k, v in (overrides or {}).items():
         if k.startswith("contacts."):
             parts = k.split(".")
-            if len(parts) != 3 or parts[1] not in PAIRS or parts[2] not in ("kn", "ks", "eta_n", "eta_s", "mu"):
+            if len(parts) != 3 or parts[1] not in PAIRS or parts[2] not in PAIR_KEYS[parts[1]]:
                 raise ParameterError(f"override {k}={v!r}: expected contacts.<pair>.<kn|ks|eta_n|eta_s|mu> "
-                                     f"with pair one of {', '.join(PAIRS)}")
+                                     f"(accepted pairs: {', '.join(TABLE1_PAIRS)}), or "
+                                     f"contacts.bag_interface.<ks|eta_s|mu> (its k_n and eta_n are bag_bag's)")
             contact_overrides[(parts[1], parts[2])] = _check_value(f"contacts.{parts[1]}", parts[2],
                                                                    float(v) if isinstance(v, int) else v, float)
             continue
@@ -363,6 +381,14 @@ def load_preset(name, path=PRESETS_FILE, overrides=None):
     prep = None
     if num.prep_stiffness_scale > 0 and num.prep_stiffness_scale != num.stiffness_scale:
         prep = _scaled_contacts(table1, num.prep_stiffness_scale, num.damping_scale, contact_overrides)
+    if contact_overrides:
+        # an override must reach YADE as written (bagmodel.contacts.unreachable), not be
+        # recorded and ignored
+        from .contacts import unreachable
+        for c in (contacts,) if prep is None else (contacts, prep):
+            why = unreachable(c, contact_overrides)
+            if why:
+                raise ParameterError(why)
     bag = bag_law(material, geom, num)
     preset = Preset(name=name, geometry=geom, contacts=contacts, bag=bag, numerics=num, table1=table1,
                     bag_material=material, prep_contacts=prep)
@@ -375,10 +401,11 @@ def load_preset(name, path=PRESETS_FILE, overrides=None):
 def _scaled_contacts(table1, fs, fd, contact_overrides):
     """Table 1 with every contact k x ``fs`` and every η x ``fd``; then the contact
     overrides, which give the value as used (an experiment on one pair)."""
-    scaled = {p: dataclasses.replace(getattr(table1, p), kn=getattr(table1, p).kn * fs,
-                                     ks=getattr(table1, p).ks * fs,
-                                     eta_n=getattr(table1, p).eta_n * fd,
-                                     eta_s=getattr(table1, p).eta_s * fd) for p in PAIRS}
+    scaled = {}
+    for p in PAIRS:
+        c = getattr(table1, p)
+        scale = {"kn": fs, "ks": fs, "eta_n": fd, "eta_s": fd}
+        scaled[p] = dataclasses.replace(c, **{k: getattr(c, k) * scale[k] for k in PAIR_KEYS[p] if k in scale})
     for (pair, key), v in contact_overrides.items():
         scaled[pair] = dataclasses.replace(scaled[pair], **{key: v})
     return Contacts(density_kg_per_m3=table1.density_kg_per_m3, **scaled)
@@ -400,3 +427,8 @@ def bag_law(material, geom, num):
                   tensile_strength_N_per_m=material.tensile_strength_N_per_m,
                   filling_pressure_Pa=material.filling_pressure_Pa,
                   link_rest_length_m=L0, link_kn=J / L0, link_eta_n=C / L0)
+
+
+# the bag_interface pair as the presets file introduced it: frictionless, so a run recorded
+# before the pair existed (whose bags were frictionless between them) is that run
+INTERFACE_INTRODUCED = {"ks": 1.4e7, "eta_s": 0.0, "mu": 0.0}

@@ -36,7 +36,7 @@ if os.path.isdir(YADE_PY) and YADE_PY not in sys.path:
 import numpy as np  # noqa: E402
 import yade  # noqa: E402,F401
 from yade import Vector3, O  # noqa: E402
-from yade.wrapper import (Box, Sphere, Body, State, ViscElMat, ForceResetter,  # noqa: E402
+from yade.wrapper import (Box, Sphere, Body, State, ViscElMat, ForceResetter, MatchMaker,  # noqa: E402
                           InsertionSortCollider, Bo1_Sphere_Aabb, Bo1_Box_Aabb, InteractionLoop,
                           Ig2_Sphere_Sphere_ScGeom, Ig2_Box_Sphere_ScGeom,
                           Ip2_ViscElMat_ViscElMat_ViscElPhys, Law2_ScGeom_ViscElPhys_Basic,
@@ -54,40 +54,168 @@ def yade_version():
     return str(config.version)
 
 
-def make_materials(preset):
-    """ViscElMat ids per kind, from :func:`bagmodel.contacts.kind_materials` (x thickness)."""
+def make_materials(preset, n_bags=1):
+    """ViscElMat ids: dict "particle", "bag0" ... "bag<n_bags-1>", "wall" -> material id.
+
+    Values from :func:`bagmodel.contacts.kind_materials` (x thickness); every bag has its
+    own bag-particle material with the bag kind's values, so that bag particles of
+    different bags (the ``bag_interface`` pair) are a pair of material ids YADE's
+    MatchMaker can tell from bag particles of one bag (``bag_bag``).  Each material's own
+    ``frictionAngle`` is atan of its kind's μ; the biaxial scene's Ip2 takes each pair's μ
+    from :func:`friction_matchmaker` instead (:func:`install_pair_friction`)."""
     t = preset.geometry.thickness_m
     rho = preset.contacts.density_kg_per_m3
+    kinds = ct.kind_materials(preset.contacts)
+    names = ["particle"] + [f"bag{k}" for k in range(n_bags)] + ["wall"]
     ids = {}
-    for kind, m in ct.kind_materials(preset.contacts).items():
+    for name in names:
+        kind = _kind_of_name(name)[0]
+        m = kinds[kind]
         dens = rho * (preset.numerics.bag_density_scale if kind == "bag" else 1.0)
         mat = ViscElMat(kn=m.kn * t, ks=m.ks * t, cn=m.cn * t, cs=m.cs * t,
-                        frictionAngle=math.atan(m.mu), density=dens, label=kind)
-        ids[kind] = O.materials.append(mat)
+                        frictionAngle=math.atan(m.mu), density=dens, label=name)
+        ids[name] = O.materials.append(mat)
     return ids
+
+
+def _kind_of_name(name):
+    """("bag", k) for "bag<k>", (name, None) for "particle" and "wall"."""
+    if name.startswith("bag") and name[3:].isdigit():
+        return "bag", int(name[3:])
+    if name in ("particle", "wall"):
+        return name, None
+    raise KeyError(f"{name!r} is not a material of make_materials")
+
+
+def material_kinds(mat_ids):
+    """{material id: (kind, bag index or None)} of :func:`make_materials`' ids."""
+    return {mid: _kind_of_name(name) for name, mid in mat_ids.items()}
+
+
+def pair_of_materials(mat_ids):
+    """A function (material id, material id) -> the contact pair of
+    :data:`bagmodel.contacts.PAIR_KINDS` (``bag_bag`` within one bag, ``bag_interface``
+    between two); None for two walls, which never touch (no Ig2 for two boxes)."""
+    kinds = material_kinds(mat_ids)
+    table = {}
+    for a, (ka, ba) in kinds.items():
+        for b, (kb, bb) in kinds.items():
+            table[(a, b)] = None if ka == kb == "wall" else ct.contact_pair(ka, kb, same_bag=(ba == bb))
+
+    def pair(a, b):
+        return table[(a, b)]
+    return pair
+
+
+def friction_matchmaker(mat_ids, contacts, on=True):
+    """YADE MatchMaker of the friction angle of every pair of material ids (each pair once,
+    a material with itself included): atan μ of its contact pair (bagmodel.contacts.pair_table)
+    when ``on``, else 0.  YADE's Ip2_ViscElMat_ViscElMat_ViscElPhys calls it without the
+    materials' own angles and takes tan of what it returns; a pair missing from it would
+    stop the run (no fallback values), so none is missing (wall with wall: 0)."""
+    mu = {pair: v["mu"] for pair, v in ct.pair_table(contacts).items()}
+    mu[None] = 0.0
+    pair = pair_of_materials(mat_ids)
+    ids = sorted(mat_ids.values())
+    matches = [(a, b, math.atan(mu[pair(a, b)]) if on else 0.0) for i, a in enumerate(ids) for b in ids[i:]]
+    return MatchMaker(matches=matches)
+
+
+def contact_law():
+    """The Ip2_ViscElMat_ViscElMat_ViscElPhys of the current scene's InteractionLoop."""
+    for e in O.engines:
+        if isinstance(e, InteractionLoop):
+            for f in e.physDispatcher.functors:
+                if isinstance(f, Ip2_ViscElMat_ViscElMat_ViscElPhys):
+                    return f
+    raise LookupError("the scene has no InteractionLoop with Ip2_ViscElMat_ViscElMat_ViscElPhys")
+
+
+FRICTION_SWITCH_LABEL = "frictionSwitch"
+
+
+def install_pair_friction(mat_ids, contacts):
+    """Give the current scene per-pair friction: the Ip2's ``frictAngle`` becomes
+    :func:`friction_matchmaker` (on), and a PyRunner running :class:`FrictionSwitch`
+    (registered as "friction", bagmodel.yade_adapter.register) goes first in the engine
+    list, before the interaction loop makes the step's new contacts."""
+    contact_law().frictAngle = friction_matchmaker(mat_ids, contacts, on=True)
+    if not any(e.label == FRICTION_SWITCH_LABEL for e in O.engines):
+        O.engines = [PyRunner(command="_soilbag_objects['friction'].step()", iterPeriod=1, initRun=True,
+                              label=FRICTION_SWITCH_LABEL)] + list(O.engines)
+
+
+class FrictionSwitch:
+    """Per-pair friction, switched off and on with the fill's materials.
+
+    The scene's preparation (yade_scripts/prepare.py, ``set_friction``) turns friction off
+    and back on by writing the particle and wall materials' ``frictionAngle`` (0, or atan
+    of their μ) and the μ of existing contacts without a bag particle.  With a MatchMaker
+    the Ip2 reads no material angle, so this engine, run first in every step, follows
+    those two materials: when they change, friction is on if either is non-zero; the Ip2
+    gets the MatchMaker of every pair's μ (:func:`friction_matchmaker`), or of zeros when
+    off, and every existing contact gets its pair's μ (or 0), as ``set_friction`` gives the
+    ones it sets.  So new and old contacts of every pair, bag particles included, are
+    frictionless in the preparation's frictionless stage and carry their pair's μ after it.
+    Built (and rebuilt after a checkpoint is loaded) from the materials' current angles,
+    so a reload is no switch.  Once friction is switched back on after being off (the end
+    of the preparation's frictionless stage) the PyRunner stops (``dead``): nothing turns
+    friction off again, and it costs about as much per step as the top-wall driver.
+    ``mat_ids``: :func:`make_materials`' ids; ``contacts``: the preset's
+    (bagmodel.parameters.Contacts; μ is the same in its preparation's)."""
+
+    def __init__(self, mat_ids, contacts):
+        self.mat_ids = dict(mat_ids)
+        self.mu = {pair: v["mu"] for pair, v in ct.pair_table(contacts).items()}
+        self.law = contact_law()
+        self.matchmakers = {True: friction_matchmaker(mat_ids, contacts, on=True),
+                            False: friction_matchmaker(mat_ids, contacts, on=False)}
+        self._fill = (O.materials[self.mat_ids["particle"]], O.materials[self.mat_ids["wall"]])
+        self.seen = self._angles()
+
+    def _angles(self):
+        return (self._fill[0].frictionAngle, self._fill[1].frictionAngle)
+
+    def step(self):
+        a = self._angles()
+        if a != self.seen:
+            was_off, self.seen = self.seen == (0.0, 0.0), a
+            on = a != (0.0, 0.0)
+            self.switch(on)
+            if on and was_off:
+                runner = engine(FRICTION_SWITCH_LABEL)
+                if runner is not None:
+                    runner.dead = True
+
+    def switch(self, on):
+        """Friction on (every pair its μ) or off (0), for new contacts and existing ones."""
+        self.law.frictAngle = self.matchmakers[bool(on)]
+        pair = pair_of_materials(self.mat_ids)
+        bodies = O.bodies
+        for it in O.interactions:
+            if not it.isReal:
+                continue
+            it.phys.tangensOfFrictionAngle = (
+                self.mu[pair(bodies[it.id1].material.id, bodies[it.id2].material.id)] if on else 0.0)
 
 
 def set_contact_stiffness(mat_ids, contacts, before, thickness):
     """Give the scene the contact stiffnesses of ``contacts`` (bagmodel.parameters.Contacts)
     when it has those of ``before``: the materials' k_n, k_s (contacts made from now on)
     and every existing contact's, multiplied by :func:`bagmodel.contacts.step_factors`
-    (YADE fixes a contact's k when it is made).  ``mat_ids``: kind -> material id, as
-    :func:`make_materials` returns.  Returns the number of contacts changed."""
+    (YADE fixes a contact's k when it is made).  ``mat_ids``: :func:`make_materials`' ids.
+    Returns the number of contacts changed."""
     kinds = ct.kind_materials(contacts)
-    kind_of_mat = {}
-    for kind, mid in mat_ids.items():
+    for mid, (kind, _bag) in material_kinds(mat_ids).items():
         O.materials[mid].kn = kinds[kind].kn * thickness
         O.materials[mid].ks = kinds[kind].ks * thickness
-        kind_of_mat[mid] = kind
     factor = ct.step_factors(before, contacts, thickness)
-    pair_of = {}
-    for pair, (a, b) in ct.PAIR_KINDS.items():
-        pair_of[(a, b)] = pair_of[(b, a)] = pair
+    pair_of = pair_of_materials(mat_ids)
     n = 0
     for it in O.interactions:
         if not it.isReal:
             continue
-        pair = pair_of[(kind_of_mat[O.bodies[it.id1].material.id], kind_of_mat[O.bodies[it.id2].material.id])]
+        pair = pair_of(O.bodies[it.id1].material.id, O.bodies[it.id2].material.id)
         it.phys.kn *= factor[pair]["kn"]
         it.phys.ks *= factor[pair]["ks"]
         n += 1

@@ -121,16 +121,14 @@ def test_prepared_soft_then_stiffened_keeps_the_packing_and_has_the_test_contact
     thick = SOFT_THEN_STIFF.geometry.thickness_m
     table = ct.pair_table(SOFT_THEN_STIFF.contacts, thick)
     kinds = ct.kind_materials(SOFT_THEN_STIFF.contacts)
-    kind_of = {mid: kind for kind, mid in t.state.mats.items()}
-    for kind, mid in t.state.mats.items():
+    for mid, (kind, _bag) in ya.material_kinds(t.state.mats).items():
         assert O.materials[mid].kn == pytest.approx(kinds[kind].kn * thick, rel=1e-12)
-    pair_of = {frozenset(ab): pair for pair, ab in ct.PAIR_KINDS.items()}
+    pair_of = ya.pair_of_materials(t.state.mats)
     n = 0
     for it in O.interactions:
         if not it.isReal:
             continue
-        ab = (kind_of[O.bodies[it.id1].material.id], kind_of[O.bodies[it.id2].material.id])
-        pair = pair_of[frozenset(ab)]
+        pair = pair_of(O.bodies[it.id1].material.id, O.bodies[it.id2].material.id)
         assert it.phys.kn == pytest.approx(table[pair]["kn"], rel=1e-9), pair
         assert it.phys.ks == pytest.approx(table[pair]["ks"], rel=1e-9, abs=1e-12), pair
         n += 1

@@ -206,11 +206,11 @@ def test_two_bag_particles_and_a_disc_hand_built():
                               Law2_ScGeom_ViscElPhys_Basic, NewtonIntegrator)
     O.reset()
     p = load_preset("tiny")
-    mats = ya.make_materials(p)
+    mats = ya.make_materials(p, n_bags=2)
     th, rho = p.geometry.thickness_m, p.contacts.density_kg_per_m3
     r, d, ov = 0.001, 0.004, 1e-5
-    A = ya.add_disc(0.0, 0.0, r, mats["bag"], rho, th)
-    P = ya.add_disc(0.0, 2 * r - ov, r, mats["bag"], rho, th)
+    A = ya.add_disc(0.0, 0.0, r, mats["bag0"], rho, th)
+    P = ya.add_disc(0.0, 2 * r - ov, r, mats["bag1"], rho, th)
     u = np.array([1.0, -1.0]) / math.sqrt(2)              # from P towards D
     D = ya.add_disc(*(np.array([0.0, 2 * r - ov]) + (r + d - ov) * u), d, mats["particle"], rho, th)
     O.engines = [ForceResetter(), InsertionSortCollider([Bo1_Sphere_Aabb()]),

@@ -3,9 +3,10 @@
 :class:`BuildPhase` is one part of :class:`yade_scripts.scene.BiaxialTest`; it
 creates the walls (fitted to the rotated stack, or the square of
 ``geometry.specimen = "square"``), the discs of the bags and of the fill at their
-growth-start size, the bag particles (fixed until the bags are released), and the
-engine list of :func:`bagmodel.yade_adapter.biaxial_engines`.  Side walls are held by
-the PI wall servo (``numerics.servo = "pi"``, every preset) or by YADE's
+growth-start size, the bag particles (fixed until the bags are released; each bag
+its own material), and the engine list of :func:`bagmodel.yade_adapter.biaxial_engines`
+with every pair's friction as written (:func:`bagmodel.yade_adapter.install_pair_friction`).
+Side walls are held by the PI wall servo (``numerics.servo = "pi"``, every preset) or by YADE's
 TriaxialStressController (``"tsc"``); an unconfined test (σ3 = 0) has no side walls.
 """
 from __future__ import annotations
@@ -31,7 +32,7 @@ class BuildPhase:
         st.dt = ct.time_step(prep)
         st.layout = L = geometry.build_specimen(g, self.n_bags, self.delta, self.seed,
                                                 with_fill=not self.unconfined)
-        st.mats = mats = ya.make_materials(prep)
+        st.mats = mats = ya.make_materials(prep, n_bags=len(L.bags))     # one bag-particle material per bag
         t = g.thickness_m
         rho = p.contacts.density_kg_per_m3
         st.rho_bag = rho * p.numerics.bag_density_scale
@@ -48,8 +49,8 @@ class BuildPhase:
                        for (x, y), r in zip(L.fill, L.fill_radii)]
         st.disc_ids += st.fill_ids
         st.disc_radius += list(L.fill_radii)
-        st.bag_particle_ids = [[ya.add_disc(x, y, L.bag_particle_radius, mats["bag"], st.rho_bag, t,
-                                            dynamic=False) for x, y in b.outline] for b in L.bags]
+        st.bag_particle_ids = [[ya.add_disc(x, y, L.bag_particle_radius, mats[f"bag{k}"], st.rho_bag, t,
+                                            dynamic=False) for x, y in b.outline] for k, b in enumerate(L.bags)]
         side = None if self.unconfined else p.numerics.servo
         tsc = None
         if side == "tsc":
@@ -64,6 +65,9 @@ class BuildPhase:
         # VTKRecorder engine: YADE 2023.02's VTKRecorder segfaults in its first write
         # after a checkpoint reload (O.load); a Python exporter survives reloads
         O.engines = ya.biaxial_engines(side, bool(self.n_bags), tsc, damping=p.numerics.prep_local_damping)
+        # each pair's friction as written: a MatchMaker on the material ids, switched off and on
+        # with the preparation's frictionless stage (ya.FrictionSwitch, first engine)
+        ya.install_pair_friction(mats, p.contacts)
         O.dt = st.dt
         self.make_python_engines()
         st.interior_paths = None
@@ -85,6 +89,8 @@ class BuildPhase:
         """
         p, st = self.p, self.state
         t = p.geometry.thickness_m
+        self.friction = ya.FrictionSwitch(st.mats, p.contacts)
+        ya.register("friction", self.friction)
         self.servo = None
         if not self.unconfined and p.numerics.servo == "pi":
             w = st.walls
