@@ -27,7 +27,8 @@ KINDS = ("grid", "settings", "named")
 
 _COMMON = ("description", "kind", "preset", "folder", "set")
 _KEYS = {
-    "grid": _COMMON + ("deltas", "sigma3s", "calibration", "bags", "seeds", "seeds_per_preset", "case_folder"),
+    "grid": _COMMON + ("deltas", "sigma3s", "calibration", "bags", "seeds", "seeds_per_preset", "case_folder",
+                       "seeds_at_most"),
     "settings": _COMMON + ("sigma3", "reference", "rate_half", "order", "settings", "comparisons"),
     "named": _COMMON + ("cases",),
 }
@@ -94,6 +95,7 @@ class Study:
     seeds: tuple = (1,)
     case_folder: str = "{case}"
     seeds_per_preset: dict | None = None     # {preset or "default": N}: seeds 1..N, folders name the seed
+    seeds_at_most: dict | None = None        # {δ: N}: that δ runs at seeds 1..min(N, the study's) only
     # settings
     sigma3: float | None = None
     reference: str | None = None
@@ -213,8 +215,22 @@ def _parse_grid(where, t, base):
     deltas = _numbers(where, "deltas", t.get("deltas", []), 0, 90)
     if not deltas and not calibration:
         raise _bad(where, "deltas", [], "at least one δ, or calibration = true")
+    at_most = t.get("seeds_at_most")
+    if at_most is not None:
+        if per_preset is None or not isinstance(at_most, dict):
+            raise _bad(where, "seeds_at_most", at_most, "a table {\"<δ>\" = N, ...} beside seeds_per_preset")
+        parsed = {}
+        for k, n in at_most.items():
+            try:
+                d = float(k)
+            except ValueError:
+                raise _bad(where, "seeds_at_most", k, "keys that are δ of the study's deltas") from None
+            if d not in deltas:
+                raise _bad(where, "seeds_at_most", k, f"keys that are δ of the study's deltas {list(deltas)}")
+            parsed[d] = _int(where, f"seeds_at_most.{k}", n, lo=1)
+        at_most = parsed
     return Study(deltas=deltas, sigma3s=sigma3s, calibration=calibration, bags=bags, seeds=seeds,
-                 case_folder=case_folder, seeds_per_preset=per_preset, **base)
+                 case_folder=case_folder, seeds_per_preset=per_preset, seeds_at_most=at_most, **base)
 
 
 def _parse_case_key(where, c):
@@ -394,7 +410,8 @@ def study_seeds(study, preset=None, n_seeds=None):
 def _grid_runs(study, preset, root, deltas, sigma3s, n_seeds=None):
     runs = []
     for seed in study_seeds(study, preset, n_seeds):
-        cases = [(d, s, study.bags) for d in deltas for s in sigma3s]
+        cases = [(d, s, study.bags) for d in deltas for s in sigma3s
+                 if seed <= (study.seeds_at_most or {}).get(float(d), seed)]
         if study.calibration:
             cases += [(0, s, 0) for s in sigma3s]
         for d, s, bags in cases:

@@ -26,7 +26,8 @@ with open(S.STUDIES_FILE, "rb") as _fh:
 
 def test_every_study_loads_and_expands():
     st = S.load()
-    assert set(st) == {"matrix", "demo", "calibration", "calibration-smooth", "square", "strength-sweep", "accuracy", "stability"}
+    assert set(st) == {"matrix", "demo", "calibration", "calibration-smooth", "square", "strength-sweep", "accuracy",
+                       "stability", "interfaces-fabric", "interfaces-bag", "interfaces-both"}
     for name in st:
         runs = S.expand(name)
         assert runs and len({r.folder for r in runs}) == len(runs), name
@@ -649,3 +650,20 @@ def test_a_preset_edited_after_its_study_finished_makes_its_runs_stale(stub, tmp
         s = json.load(open(os.path.join(f, "summary.json")))
         assert s["parameters"]["numerics"]["axial_strain_rate_per_s"] == 1.0       # the new run
     assert study().stdout.splitlines()[0] == "3 of 3 finished already, skipped"
+
+
+def test_the_interface_studies_run_fewer_seeds_where_slip_cannot_govern():
+    """seeds_at_most: δ = 0° at seed 1 only, δ = 30° and 45° at seeds 1..3 (fast), every run with
+    the study's friction; a key that is not one of the study's δ is refused in one line."""
+    runs = S.expand("interfaces-both", "fast")
+    by = {}
+    for r in runs:
+        a = dict(zip(r.args[::2], r.args[1::2]))
+        by.setdefault(float(a["--delta"]), set()).add(r.seed)
+        assert "contacts.particle_bag.mu=0.5" in r.args and "contacts.bag_interface.mu=0.5" in r.args
+    assert by == {0.0: {1}, 30.0: {1, 2, 3}, 45.0: {1, 2, 3}} and len(runs) == 21
+    assert {len(S.expand(n, "smoke")) for n in ("interfaces-fabric", "interfaces-bag", "interfaces-both")} == {9}
+    bad = dict(RAW["interfaces-both"], seeds_at_most={"15": 1})
+    with pytest.raises(ValueError) as e:
+        S.parse({"x": bad})
+    assert "\n" not in str(e.value) and "seeds_at_most" in str(e.value) and "'15'" in str(e.value)
