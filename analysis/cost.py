@@ -16,7 +16,9 @@ preparation.  Over a study run on ``cores`` cores at once, the floor is the sum 
 The projection (:func:`project`, ``--study matrix --preset fast --seeds 3``): every run
 of a study of bagmodel/studies.toml is given the mean measured wall time and floor of
 the measured cases of its kind (same δ, bags and parameters, any σ3 and seed), or of
-the nearest δ measured with them when its own δ was not, and the sums over ``cores``
+the nearest δ measured with them when its own δ was not, or, for a run whose parameters
+no measured case has, of the cases that differ from it only in contact friction (said
+in the "priced from" column), and the sums over ``cores``
 say how long the study takes as measured and at the floor.  Cases another study
 finished with the same parameters are counted apart: the runner copies them
 (yade_scripts/reuse.py).  Which runs are finished, stale, copied or still to run is
@@ -127,6 +129,25 @@ def _kind_key(delta, bags, parameters):
     return (k[0], k[2], k[4])                      # δ, bags, parameters
 
 
+FRICTION_KEYS = ("mu",)     # pair keys that change what a run costs too little to price apart
+
+
+def _without_friction(parameters_json):
+    """A canonical parameter text without the contacts' friction and the interface pair: runs
+    that differ only there take about the same time per step and the same steps."""
+    import json
+    p = json.loads(parameters_json)
+    for section in ("contacts", "prep_contacts", "table1"):
+        c = p.get(section)
+        if isinstance(c, dict):
+            c.pop("bag_interface", None)
+            for pair in c.values():
+                if isinstance(pair, dict):
+                    for k in FRICTION_KEYS:
+                        pair.pop(k, None)
+    return json.dumps(p, sort_keys=True)
+
+
 def _overrides(args):
     """The --set values of a run's command line, as one label."""
     return ", ".join(args[i + 1] for i, a in enumerate(args) if a == "--set" and i + 1 < len(args))
@@ -162,6 +183,11 @@ def project(cases, runs, inertial_max=1e-3, cores=2, reuse_from=None):
             continue
         delta, _s3, bags, _seed, params = key
         same = [k for k in kinds if k[1] == bags and k[2] == params]
+        proxy = None
+        if not same:                 # priced from runs that differ only in contact friction
+            loose = _without_friction(params)
+            same = [k for k in kinds if k[1] == bags and _without_friction(k[2]) == loose]
+            proxy = "other friction" if same else None
         if not same:
             unpriced[r.name] = "no measured case with its bags and parameters"
             continue
@@ -170,6 +196,7 @@ def project(cases, runs, inertial_max=1e-3, cores=2, reuse_from=None):
         finished, copied = plan.kind == "finished", plan.kind == "copy"
         rows.append(dict(name=r.name, delta_deg=delta, bags=bags, overrides=_overrides(r.args),
                          from_delta=None if near[0] == delta else near[0], n_measured=len(cs),
+                         **({"priced_from_other_friction": True} if proxy else {}),
                          finished=finished, copied=copied, **({"stale": True} if plan.kind == "stale" else {}),
                          wall_s=sum(c["wall_s"] for c in cs) / len(cs),
                          floor_s=sum(shear_floor(c, inertial_max)[1] for c in cs) / len(cs)))
@@ -187,7 +214,8 @@ def project_markdown(p, label):
     overrides), then the totals."""
     groups = {}
     for x in p["rows"]:
-        g = groups.setdefault((x["bags"] == 0, x["delta_deg"], x["overrides"], x["from_delta"]),
+        g = groups.setdefault((x["bags"] == 0, x["delta_deg"], x["overrides"], x["from_delta"],
+                               bool(x.get("priced_from_other_friction"))),
                               dict(n=0, finished=0, copied=0, wall=x["wall_s"], floor=x["floor_s"],
                                    m=x["n_measured"]))
         g["n"] += 1
@@ -197,10 +225,11 @@ def project_markdown(p, label):
          "| case kind | runs | finished | to copy | priced from | measured cases | wall per run (s) "
          "| floor per run (s) |",
          "|---|---|---|---|---|---|---|---|"]
-    for (calib, d, ov, fr), g in sorted(groups.items(), key=lambda kv: (kv[0][2], kv[0][0], kv[0][1])):
+    for (calib, d, ov, fr, other), g in sorted(groups.items(), key=lambda kv: (kv[0][2], kv[0][0], kv[0][1])):
         kind = ("calibration (no bags)" if calib else f"δ = {d:g}°") + (f", {ov}" if ov else "")
+        src = ("its own" if fr is None else f"δ = {fr:g}°") + (", runs of other friction" if other else "")
         L.append(f"| {kind} | {g['n']} | {g['finished']} | {g['copied']} | "
-                 f"{'its own' if fr is None else f'δ = {fr:g}°'} | {g['m']} | {g['wall']:.0f} | {g['floor']:.0f} |")
+                 f"{src} | {g['m']} | {g['wall']:.0f} | {g['floor']:.0f} |")
     c = p["cores"]
     L += ["", f"{p['n_priced']} of {p['n_runs']} runs priced. On {c} cores the {p['n_priced']} take "
           f"{p['all_s'] / 3600:.1f} h as measured, {p['all_floor_s'] / 3600:.1f} h at the floor "

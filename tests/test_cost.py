@@ -137,3 +137,26 @@ def test_runs_measured_before_the_physical_time_budgets_price_their_preset_but_n
     by = {r["name"]: r for r in p["rows"]}
     assert by["ref/d0_s100"]["wall_s"] == pytest.approx(300.0) and by["ref/d0_s100"]["n_measured"] == 1
     assert p["unpriced"]["dt_0.25/d0_s100"] == "no measured case with its bags and parameters"
+
+
+def test_a_friction_setting_nobody_ran_is_priced_from_the_frictionless_runs_and_says_so(tmp_path):
+    """The interface study: runs that differ from the measured ones only in contact friction
+    take their time per kind, marked in the 'priced from' column; a knob that changes the
+    run's cost (the strain rate) is still not priced from them."""
+    from bagmodel import studies
+    m = tmp_path / "measured"
+    measured(str(m / "d0"), 0.0, 3, 300.0, preset="fast")
+    measured(str(m / "d45"), 45.0, 3, 500.0, preset="fast")
+    runs = studies.expand(studies.get("interfaces-both"), "fast", str(tmp_path / "res"), None, None, None)
+    p = cost.project(cost.case_costs(str(m)), runs, 1e-3, cores=1)
+    by = {r["name"]: r for r in p["rows"]}
+    assert len(by) == 21 and not p["unpriced"]
+    assert by["d0_s100_seed1"]["wall_s"] == pytest.approx(300.0) and by["d0_s100_seed1"]["priced_from_other_friction"]
+    assert by["d45_s300_seed3"]["wall_s"] == pytest.approx(500.0)
+    assert by["d30_s100_seed2"]["from_delta"] == 45.0                 # the nearest measured δ
+    assert p["all_s"] == pytest.approx(3 * 300.0 + 18 * 500.0)
+    text = "\n".join(cost.project_markdown(p, "interfaces-both"))
+    assert "| its own, runs of other friction | 1 | 300 |" in text
+    rate = studies.expand(studies.get("accuracy"), "fast", str(tmp_path / "res"), None, None, None)
+    q = cost.project(cost.case_costs(str(m)), [r for r in rate if r.name.startswith("rate_x2/d0")], 1e-3, cores=1)
+    assert "rate_x2/d0_s100" in q["unpriced"]
