@@ -6,9 +6,8 @@ over the interactions, a box in equilibrium against its boundary tractions, and 
 hand-built two-bag contact against its spring law.  Scenes run inside the pytest process
 with the `tiny` preset (as tests/test_preparation.py does).
 """
+import copy
 import math
-import os
-import tempfile
 
 import numpy as np
 import pytest
@@ -109,9 +108,22 @@ def python_branch_force_sum(ids):
     return m
 
 
+@pytest.fixture(scope="module")
+def saved_scene(tmp_path_factory):
+    """One sheared three-bag scene, built once and saved (other tests replace the YADE scene)."""
+    t = sheared_scene()
+    path = str(tmp_path_factory.mktemp("scene") / "sheared.yade.gz")
+    ya.save_scene(path)
+    return t, path, copy.deepcopy(t.checkpoint_state())
+
+
 @pytest.fixture()
-def scene():
-    return sheared_scene()
+def scene(saved_scene):
+    """The saved sheared scene, loaded afresh for each test."""
+    t, path, state = saved_scene
+    ya.load_scene(path)
+    t.restore_state(copy.deepcopy(state))
+    return t
 
 
 def test_yade_branch_force_sums_equal_a_sum_over_the_interactions(scene):
