@@ -367,6 +367,16 @@ def theory_inputs_section(study):
                  + f" | {_f(x['eq9_residual_median'], '{:.2f}')} ({_f(x['eq9_residual_max'], '{:.2f}')}) "
                  f"| {_f(x['eq9_angle_median_deg'], '{:.0f}')} ({_f(x['eq9_angle_max_deg'], '{:.0f}')}) "
                  f"| {m['wrapped_soil']} / {m['interface_slip']} / {m['bag_break']} | {inter} |")
+    rows = [(d, ti[d]) for d in sorted(ti) if ti[d].get("c_sim_at_calibration_phi_kPa")]
+    if rows:
+        L += ["", "**c_sim / Eq. (14) at each φ** (both at the same φ and the runs' own T): how much of the "
+              "shortfall each φ source explains.", "",
+              "| δ (°) | frictional box | smooth box | periodic cell | wrapped soil φ_w |", "|---|---|---|---|---|"]
+        for d, x in rows:
+            cs, ce = x["c_sim_at_calibration_phi_kPa"], x["cT_eq14_at_calibration_phi_kPa"]
+            cells = [_f(cs[k] / ce[k], "{:.2f}") if k in cs and k in ce and ce[k] else "–"
+                     for k in ("frictional_box", "smooth_box", "periodic")]
+            L.append(f"| {d:g} | " + " | ".join(cells) + f" | {_f(x['ratio_sim_to_eq14'], '{:.2f}')} |")
     L += ["", "Governing mechanism (`bagmodel.interfaces.governing_mechanism`): bag break where the failure rule "
           "found one; interface slip where an interface slipped more than 0.5 m per metre of axial shortening "
           "over the 1 % of ε1 before failure; else the wrapped soil. Fabric share: the part of an interface's "

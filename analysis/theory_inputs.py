@@ -118,7 +118,8 @@ def by_delta(results, calibration_phis=None):
     n_cases, phi_wrapped_deg (mean) and per-bag means, T_N_per_m (mean of the middle bag at
     failure), cT_eq14_measured_phi_kPa, c_sim_at_phi_wrapped_kPa, their ratio, per seed the
     same with a t-interval of the ratio, eq9 residual and angle at failure (median, max),
-    the mechanisms counted, and Eq. (14) at each φ of ``calibration_phis`` ({label: φ})."""
+    the mechanisms counted, and Eq. (14) and c_sim at each φ of ``calibration_phis``
+    ({label: φ}): the ratio c_sim / Eq. (14) at each φ decomposes the shortfall by φ source."""
     B, H = bag_geometry(results)
     out = {}
     for d in results.deltas:
@@ -163,5 +164,8 @@ def by_delta(results, calibration_phis=None):
             interface_fabric_share_mean=float(np.nanmean([x["fabric_share"] for x in inter])) if inter else None,
             cT_eq14_at_calibration_phi_kPa={k: _eq14_kPa(d, T, B, H, v) for k, v in (calibration_phis or {}).items()
                                             if v is not None and math.isfinite(v)},
+            c_sim_at_calibration_phi_kPa={k: _fit_c_kPa([c for c, _ in rows], v, d)
+                                          for k, v in (calibration_phis or {}).items()
+                                          if v is not None and math.isfinite(v)},
         )
     return out
