@@ -45,9 +45,11 @@ help:
 	@echo "make matrix PRESET=fast [SEEDS=3] delta 0,5,15,30,45 x sigma3 100,200,300 + calibration, each case SEEDS times"
 	@echo "                                  (default 3 for fast, 1 for smoke), JOBS=2 at a time; finished runs are skipped"
 	@echo "make calibration PRESET=fast      unbagged fill at sigma3 100,200,300"
+	@echo "make calibration-periodic PRESET=fast [SEEDS=3]  the fill without walls (periodic cell) at sigma3 100,200,300"
+	@echo "make calibration-smooth PRESET=fast  the calibration box with smooth walls -> results/<preset>-smooth/"
 	@echo "make theory-figures               closed-form figures in results/theory/"
 	@echo "make analysis PRESET=fast         envelopes, lambda, theory comparison, figures -> results/<preset>/analysis/"
-	@echo "make paper PRESET=fast [SEEDS=3]  matrix + calibration + analysis (intervals over seeds)"
+	@echo "make paper PRESET=fast [SEEDS=3]  matrix + calibration (box, smooth box, periodic cell) + analysis (intervals over seeds)"
 	@echo "make square PRESET=fast           delta 0 in the earlier fixed square, with its own calibration"
 	@echo "make strength-sweep PRESET=fast   unbreakable delta 0 runs, seeds 1 2: the bag strengths of the paper's breakage pattern"
 	@echo "make bench                        link cost per step, Python vs native vs none -> docs/benchmarks.md"
@@ -81,6 +83,8 @@ theory-figures: setup
 DEMO_PRESET ?= smoke
 demo: setup theory-figures
 	@$(call study,demo,$(DEMO_PRESET)) $(SEEDING); status=$$?; \
+	$(MAKE) --no-print-directory calibration-periodic PRESET=$(DEMO_PRESET) RESULTS=$(RESULTS) SEEDS=$(or $(SEEDS),1) \
+	  || status=$$?; \
 	$(PY) -m analysis.run $$($(STUDY) root demo --preset $(DEMO_PRESET) --results $(RESULTS)) --deltas 0,45 || status=$$?; \
 	echo "report: $(RESULTS)/$(DEMO_PRESET)/analysis/report.md"; exit $$status
 
@@ -98,6 +102,35 @@ matrix: setup
 calibration: setup
 	@$(call study,calibration,$(PRESET)) $(if $(strip $(SIGMA3S)),--sigma3s "$(SIGMA3S)") $(SEEDING)
 
+# The fill's φ without walls: the periodic biaxial test (yade_scripts/periodic.py) at
+# σ3 = 100, 200, 300 kPa (or SIGMA3S) and seeds 1..SEEDS (default as the calibration: 3 for
+# fast, 1 otherwise), one run at a time, into $(RESULTS)/<preset>/periodic_s<σ3>_seed<N>/
+# with its stdout.log.  periodic.py itself skips a folder that holds the same finished run
+# (exit 0, its stdout.log kept) and refuses one of another run (exit 2).  A loop, not a
+# study: bagmodel/studies.py runs only yade_scripts/biaxial.py.
+PERIODIC_COMMA := ,
+PERIODIC_SIGMA3S = $(if $(strip $(SIGMA3S)),$(subst $(PERIODIC_COMMA), ,$(SIGMA3S)),100 200 300)
+PERIODIC_SEEDS = $(if $(strip $(SEEDS)),$(SEEDS),$(if $(filter fast,$(PRESET)),3,1))
+# The same calibration box with smooth walls (particle–wall μ = 0), into $(RESULTS)/<preset>-smooth/:
+# the fill's φ without wall friction, which the analysis of $(RESULTS)/<preset> sets beside the others.
+.PHONY: calibration-smooth
+calibration-smooth: setup
+	@$(call study,calibration-smooth,$(PRESET)) $(if $(strip $(SIGMA3S)),--sigma3s "$(SIGMA3S)") $(SEEDING)
+
+.PHONY: calibration-periodic
+calibration-periodic: setup
+	@status=0; for seed in $$(seq 1 $(PERIODIC_SEEDS)); do for s3 in $(PERIODIC_SIGMA3S); do \
+	  out=$(RESULTS)/$(PRESET)/periodic_s$${s3}_seed$${seed}; mkdir -p $$out; \
+	  OMP_NUM_THREADS=1 $(YADE) -n -x yade_scripts/periodic.py --sigma3 $$s3 --preset $(PRESET) --seed $$seed \
+	    --out $$out > $$out/.stdout.log 2>&1; code=$$?; \
+	  if grep -q "nothing to do" $$out/.stdout.log; then rm -f $$out/.stdout.log; echo "$$out: finished, skipped"; \
+	  else mv $$out/.stdout.log $$out/stdout.log; \
+	    if [ $$code -eq 0 ]; then $(PY) -c "import json,sys; s=json.load(open(sys.argv[1])); \
+print(f\"{sys.argv[2]}: complete in {s['wall_s']:.0f} s: phi peak {s['phi_peak_deg']:.2f} deg, critical {s['phi_critical_deg']:.2f} deg\")" \
+	      $$out/summary.json $$out; \
+	    else echo "$$out: FAILED (exit $$code), see $$out/stdout.log"; status=1; fi; fi; \
+	done; done; exit $$status
+
 matrix-status:
 	@$(PY) -m analysis.batch_status $(RESULTS)/$(PRESET)
 
@@ -108,6 +141,8 @@ analysis: setup
 # lists them); the exit status says whether every case completed.
 paper: setup
 	@$(call study,matrix,$(PRESET)) $(GRID) $(SEEDING); status=$$?; \
+	$(MAKE) --no-print-directory calibration-periodic PRESET=$(PRESET) RESULTS=$(RESULTS) SEEDS=$(SEEDS) || status=$$?; \
+	$(call study,calibration-smooth,$(PRESET)) $(SEEDING) || status=$$?; \
 	$(PY) -m analysis.run $$($(STUDY) root matrix --preset $(PRESET) --results $(RESULTS)) || status=$$?; exit $$status
 
 # ---------------------------------------------------------------- the square specimen

@@ -9,7 +9,9 @@ own.  Beside it the analysis reads, where they were run:
 * ``smooth_box``: the same box with frictionless walls, the study ``calibration-smooth``
   in the sibling folder ``<results>-smooth`` (same preset, ``contacts.particle_wall.mu=0``);
 * ``periodic``: a wall-free periodic cell of the fill (``periodic_s<σ3>_seed<N>`` folders
-  in the results folder, yade_scripts/periodic.py), the envelope of their peak states.
+  in the results folder, yade_scripts/periodic.py): the mean over its runs of the peak φ,
+  asin(q/(2σ3 + q)) (the fill is cohesionless), with the φ-free envelope and the
+  critical-state φ beside it.
 
 Which one enters the envelopes and Eq. (14) (PHI_USED, and why): the envelopes and the
 Eqs. (14), (19), (4) columns keep the paper's procedure, φ of the frictional box, so that
@@ -84,13 +86,13 @@ def periodic_phi(root):
     states = _env.FailureStates(names=tuple(x[0] for x in st), sigma3_Pa=np.array([x[1] for x in st]),
                                 sigma1_Pa=np.array([x[2] for x in st]), failure=tuple("peak" for _ in st))
     fit = _env.fit_states(states, None, None).free
-    if fit is not None:
-        phi = float(fit.phi_deg)
-    else:        # one σ3 only: the cohesionless φ of the mean peak ratio
-        r = float(np.mean(states.sigma1_Pa / states.sigma3_Pa))
-        phi = math.degrees(math.asin((r - 1) / (r + 1)))
+    envelope = float(fit.phi_deg) if fit is not None else None
+    # the fill is cohesionless: its φ is the mean of the runs' own asin(q/(2σ3 + q)) at peak,
+    # as the box's φ at one σ3 is quoted; the φ-free envelope is kept beside it
+    per_run = [math.degrees(math.asin((s1 - s3) / (s1 + s3))) for _, s3, s1, _ in st]
     crit = [x[3] for x in st if x[3] is not None]
-    return dict(phi_deg=phi, phi_critical_deg=float(np.mean(crit)) if crit else None, n=len(st))
+    return dict(phi_deg=float(np.mean(per_run)), phi_envelope_deg=envelope,
+                phi_critical_deg=float(np.mean(crit)) if crit else None, n=len(st))
 
 
 def calibration_phis(root, phi_frictional_deg):
@@ -101,5 +103,6 @@ def calibration_phis(root, phi_frictional_deg):
     fr = phi_frictional_deg if phi_frictional_deg is not None and math.isfinite(phi_frictional_deg) else None
     return dict(periodic=per["phi_deg"] if per else None,
                 periodic_critical=per["phi_critical_deg"] if per else None,
+                periodic_envelope=per["phi_envelope_deg"] if per else None,
                 smooth_box=smooth, frictional_box=fr, phi_used=PHI_USED, phi_used_why=PHI_USED_WHY,
                 n_runs=dict(periodic=per["n"] if per else 0, smooth_box=n_smooth))

@@ -284,8 +284,8 @@ def load_results(root, deltas=None, sigma3s=None, include_present=True):
             continue
         p = parse_case(name)
         if p is None:
-            if name != "analysis" and not name.startswith("."):
-                ignored.append(name)
+            if name not in ("analysis", "stale") and not name.startswith(".") and not name.startswith("periodic_"):
+                ignored.append(name)      # periodic cells are read by analysis.calibration_phi
             continue
         found.append((name, p))
     if any(p[3] is None for _, p in found) and any(p[3] is not None for _, p in found):

@@ -335,8 +335,9 @@ def theory_inputs_section(study):
          "| source | φ (°) | runs |", "|---|---|---|",
          f"| frictional box (the paper's) | {_f(p.get('frictional_box'), '{:.2f}')} | {len(study.calibration.states.names)} |",
          f"| smooth box | {_f(p.get('smooth_box'), '{:.2f}')} | {(p.get('n_runs') or {}).get('smooth_box', 0)} |",
-         f"| periodic cell, peak (critical state) | {_f(p.get('periodic'), '{:.2f}')} "
-         f"({_f(p.get('periodic_critical'), '{:.2f}')}) | {(p.get('n_runs') or {}).get('periodic', 0)} |", "",
+         f"| periodic cell, peak (critical state; φ-free envelope) | {_f(p.get('periodic'), '{:.2f}')} "
+         f"({_f(p.get('periodic_critical'), '{:.2f}')}; {_f(p.get('periodic_envelope'), '{:.2f}')}) "
+         f"| {(p.get('n_runs') or {}).get('periodic', 0)} |", "",
          f"The envelopes and the Eq. (14), (19), (4) columns above use the {p.get('phi_used', 'frictional_box').replace('_', ' ')} φ: "
          f"{p.get('phi_used_why', '')}.", ""]
     ti = study.theory_inputs or {}
