@@ -5,6 +5,8 @@
     /usr/bin/python3 -m yade_scripts.study root square --preset fast   # the study's folder
     /usr/bin/python3 -m yade_scripts.study table matrix --preset fast  # a yade-batch table
     /usr/bin/python3 -m yade_scripts.study folder --delta 30 --sigma3 100 --preset fast
+    /usr/bin/python3 -m yade_scripts.study state -- --delta 0 --sigma3 100 --preset fast --out DIR
+                                                  # finished <status> | stale (<why>) | run
 
 `run` sorts every run as bagmodel.case_identity.classify does: it skips a finished
 one (its summary.json records this run, or, for a comparison, its output file exists),
