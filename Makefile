@@ -39,7 +39,7 @@ study  = YADE=$(YADE) $(STUDY) run $(1) --preset $(2) --jobs $(JOBS) --results $
 
 help:
 	@echo "make demo                         the main job, small: smoke-preset DEM cases at delta 0,45 x sigma3 100,200,300"
-	@echo "                                  + calibration, the analysis and report, the closed-form figures (about 2 min on 2 cores)"
+	@echo "                                  + calibration, the analysis and report, the closed-form figures (a few minutes on 2 cores)"
 	@echo "make test                         install what is missing, run the test suite"
 	@echo "make case DELTA=0 SIGMA3=100 PRESET=fast [BAGS=3] [SEED=1]"
 	@echo "make matrix PRESET=fast [SEEDS=3] delta 0,5,15,30,45 x sigma3 100,200,300 + calibration, each case SEEDS times"
