@@ -103,7 +103,8 @@ def test_a_turned_bag_is_seen_against_its_own_axis(tmp_path):
 
 
 def test_report_and_json_carry_the_measured_inputs(synthetic):
-    assert run.main([synthetic, "--deltas", "present"]) == 0
+    from analysis import figures
+    assert run.main([synthetic, "--deltas", "present", "--no-figures"]) == 0
     out = os.path.join(synthetic, "analysis")
     data = json.load(open(os.path.join(out, "envelopes.json")))
     e0 = data["deltas"]["0"]
@@ -113,7 +114,8 @@ def test_report_and_json_carry_the_measured_inputs(synthetic):
     assert cal["phi_used"] == "frictional_box" and cal["phi_deg_periodic"] is None and cal["phi_deg_smooth_box"] is None
     text = open(os.path.join(out, "report.md")).read()
     assert "## The theory's inputs, measured in the runs" in text and "| 45 | 6 |" in text
-    assert os.path.getsize(os.path.join(out, "fig16_eq9_check.png")) > 10_000
+    path = figures.fig16_eq9_check(load.load_results(synthetic, deltas="present"), os.path.join(out, "fig16.png"))
+    assert os.path.getsize(path) > 10_000
 
 
 def test_phi_three_ways_reads_the_smooth_box_and_the_periodic_cell(tmp_path):
