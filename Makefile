@@ -83,8 +83,7 @@ theory-figures: setup
 DEMO_PRESET ?= smoke
 demo: setup theory-figures
 	@$(call study,demo,$(DEMO_PRESET)) $(SEEDING); status=$$?; \
-	$(MAKE) --no-print-directory calibration-periodic PRESET=$(DEMO_PRESET) RESULTS=$(RESULTS) SEEDS=$(or $(SEEDS),1) \
-	  || status=$$?; \
+	$(call periodic,$(DEMO_PRESET),$(or $(SEEDS),1)) || status=$$?; \
 	$(PY) -m analysis.run $$($(STUDY) root demo --preset $(DEMO_PRESET) --results $(RESULTS)) --deltas 0,45 || status=$$?; \
 	echo "report: $(RESULTS)/$(DEMO_PRESET)/analysis/report.md"; exit $$status
 
@@ -117,19 +116,23 @@ PERIODIC_SEEDS = $(if $(strip $(SEEDS)),$(SEEDS),$(if $(filter fast,$(PRESET)),3
 calibration-smooth: setup
 	@$(call study,calibration-smooth,$(PRESET)) $(if $(strip $(SIGMA3S)),--sigma3s "$(SIGMA3S)") $(SEEDING)
 
+# $(call periodic,<preset>,<seeds>): the loop as one subshell, so that a recipe can run it beside
+# a study without $(MAKE) (which `make -n` would execute)
+periodic = (status=0; for seed in $$(seq 1 $(2)); do for s3 in $(PERIODIC_SIGMA3S); do \
+  out=$(RESULTS)/$(1)/periodic_s$${s3}_seed$${seed}; mkdir -p $$out; \
+  OMP_NUM_THREADS=1 $(YADE) -n -x yade_scripts/periodic.py --sigma3 $$s3 --preset $(1) --seed $$seed \
+    --out $$out > $$out/.stdout.log 2>&1; code=$$?; \
+  if grep -q "nothing to do" $$out/.stdout.log; then rm -f $$out/.stdout.log; echo "$$out: finished, skipped"; \
+  else mv $$out/.stdout.log $$out/stdout.log; \
+    if [ $$code -eq 0 ]; then $(PY) -c "import json,sys; s=json.load(open(sys.argv[1])); \
+print(f\"{sys.argv[2]}: complete in {s['wall_s']:.0f} s: phi peak {s['phi_peak_deg']:.2f} deg, critical {s['phi_critical_deg']:.2f} deg\")" \
+      $$out/summary.json $$out; \
+    else echo "$$out: FAILED (exit $$code), see $$out/stdout.log"; status=1; fi; fi; \
+  done; done; exit $$status)
+
 .PHONY: calibration-periodic
 calibration-periodic: setup
-	@status=0; for seed in $$(seq 1 $(PERIODIC_SEEDS)); do for s3 in $(PERIODIC_SIGMA3S); do \
-	  out=$(RESULTS)/$(PRESET)/periodic_s$${s3}_seed$${seed}; mkdir -p $$out; \
-	  OMP_NUM_THREADS=1 $(YADE) -n -x yade_scripts/periodic.py --sigma3 $$s3 --preset $(PRESET) --seed $$seed \
-	    --out $$out > $$out/.stdout.log 2>&1; code=$$?; \
-	  if grep -q "nothing to do" $$out/.stdout.log; then rm -f $$out/.stdout.log; echo "$$out: finished, skipped"; \
-	  else mv $$out/.stdout.log $$out/stdout.log; \
-	    if [ $$code -eq 0 ]; then $(PY) -c "import json,sys; s=json.load(open(sys.argv[1])); \
-print(f\"{sys.argv[2]}: complete in {s['wall_s']:.0f} s: phi peak {s['phi_peak_deg']:.2f} deg, critical {s['phi_critical_deg']:.2f} deg\")" \
-	      $$out/summary.json $$out; \
-	    else echo "$$out: FAILED (exit $$code), see $$out/stdout.log"; status=1; fi; fi; \
-	done; done; exit $$status
+	@$(call periodic,$(PRESET),$(PERIODIC_SEEDS))
 
 matrix-status:
 	@$(PY) -m analysis.batch_status $(RESULTS)/$(PRESET)
@@ -141,7 +144,7 @@ analysis: setup
 # lists them); the exit status says whether every case completed.
 paper: setup
 	@$(call study,matrix,$(PRESET)) $(GRID) $(SEEDING); status=$$?; \
-	$(MAKE) --no-print-directory calibration-periodic PRESET=$(PRESET) RESULTS=$(RESULTS) SEEDS=$(SEEDS) || status=$$?; \
+	$(call periodic,$(PRESET),$(if $(strip $(SEEDS)),$(SEEDS),$(if $(filter fast,$(PRESET)),3,1))) || status=$$?; \
 	$(call study,calibration-smooth,$(PRESET)) $(SEEDING) || status=$$?; \
 	$(PY) -m analysis.run $$($(STUDY) root matrix --preset $(PRESET) --results $(RESULTS)) || status=$$?; exit $$status
 
