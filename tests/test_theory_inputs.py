@@ -7,13 +7,12 @@ wrapped soil mobilising exactly φ_s, and at δ = 0 (where Eq. 14 is exact) c_si
 equal to Eq. (14) at the runs' T and φ_w.  No YADE.
 """
 import json
-import math
 import os
 
 import numpy as np
 import pytest
 
-from analysis import calibration_phi, load, report, run, study as study_mod, theory_inputs
+from analysis import calibration_phi, load, run, theory_inputs
 from bagmodel import series, theory
 from bagmodel.records import write_csv, write_json
 
