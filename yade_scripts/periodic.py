@@ -171,9 +171,19 @@ def identity(args, preset):
 
 
 def identity_differs(summary, ident):
-    """None when ``summary`` records ``ident``, else the first key that differs."""
+    """None when ``summary`` records ``ident``, else the first key that differs.  The parameters
+    compare as bagmodel.case_identity compares a biaxial run's: canonical, the preset's
+    description aside, an older run's parameters read as what its code did."""
     for k, v in ident.items():
         got = summary.get(k)
+        if k == "parameters":
+            try:
+                same = ci.canonical_parameters(ci.recorded_parameters(summary)) == ci.canonical_parameters(v)
+            except (KeyError, TypeError, ValueError):
+                same = False
+            if not same:
+                return k
+            continue
         if isinstance(v, float):
             if not isinstance(got, (int, float)) or float(got) != v:
                 return k
