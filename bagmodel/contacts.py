@@ -147,9 +147,7 @@ def unreachable(contacts, overrides):
     or η_s must be what YADE then uses for its pair (:func:`pair_table`, to REL_TOL); an
     override of μ > 0 needs a shear spring there (k_s as used > 0), or it would do
     nothing; bag particles of one bag stay frictionless and shear-free among themselves
-    (bag_bag μ, k_s, η_s: only 0); friction on a pair with a bag particle needs
-    particle-particle or particle-wall friction, by which the preparation's frictionless
-    stage is switched off and on (bagmodel.yade_adapter.FrictionSwitch)."""
+    (bag_bag μ, k_s, η_s: only 0)."""
     used = pair_table(contacts)
     for (pair, key), value in overrides.items():
         name = f"contacts.{pair}.{key}={value}"
@@ -167,11 +165,6 @@ def unreachable(contacts, overrides):
                        if pair == "bag_wall" else "")
                 return (f"{name} would do nothing: the pair's k_s as YADE uses it is 0, so it carries no "
                         f"friction{why} (accepted: 0)")
-            if value > 0.0 and pair in ("particle_bag", "bag_wall", "bag_interface") and \
-                    contacts.particle_particle.mu == 0.0 and contacts.particle_wall.mu == 0.0:
-                return (f"{name} cannot reach YADE as written: with contacts.particle_particle.mu = "
-                        f"contacts.particle_wall.mu = 0 the scene cannot tell the preparation's "
-                        f"frictionless stage from the test (accepted: 0, or a frictional fill or wall)")
             continue
         u = used[pair][key]
         if not math.isclose(u, value, rel_tol=REL_TOL, abs_tol=0.0):

@@ -7,7 +7,8 @@ wraps the pure laws as engines that read YADE state and write forces or velociti
 * :class:`BagLinks` -- the link law (:class:`bagmodel.links.BagChains`) on the bag particles;
 * :class:`WallStressMeter` -- interval means of wall forces (:class:`bagmodel.control.ForceAverager`);
 * :class:`TopWallDriver` -- the top wall's ramped speed (:func:`bagmodel.control.ramp_velocity`);
-* :class:`WallServo` -- the PI side-wall servo (:func:`bagmodel.control.servo_displacement`).
+* :class:`WallServo` -- the PI side-wall servo (:func:`bagmodel.control.servo_displacement`);
+* :class:`PythonEngines` -- consecutive Python engines run by one PyRunner.
 
 The YADE library path of Debian's package is put on ``sys.path`` here and nowhere else
 (:data:`YADE_PY`), so ``/usr/bin/python3`` can import this module (the tests do).
@@ -19,6 +20,7 @@ import math
 import operator
 import os
 import sys
+import time
 from collections import deque
 from itertools import chain, repeat
 
@@ -136,31 +138,23 @@ FRICTION_SWITCH_LABEL = "frictionSwitch"
 
 def install_pair_friction(mat_ids, contacts):
     """Give the current scene per-pair friction: the Ip2's ``frictAngle`` becomes
-    :func:`friction_matchmaker` (on), and a PyRunner running :class:`FrictionSwitch`
-    (registered as "friction", bagmodel.yade_adapter.register) goes first in the engine
-    list, before the interaction loop makes the step's new contacts."""
+    :func:`friction_matchmaker` (on).  The preparation switches it off and on through
+    :meth:`FrictionSwitch.switch`."""
     contact_law().frictAngle = friction_matchmaker(mat_ids, contacts, on=True)
-    if not any(e.label == FRICTION_SWITCH_LABEL for e in O.engines):
-        O.engines = [PyRunner(command="_soilbag_objects['friction'].step()", iterPeriod=1, initRun=True,
-                              label=FRICTION_SWITCH_LABEL)] + list(O.engines)
 
 
 class FrictionSwitch:
-    """Per-pair friction, switched off and on with the fill's materials.
+    """Per-pair friction, switched off and on.
 
     The scene's preparation (yade_scripts/prepare.py, ``set_friction``) turns friction off
-    and back on by writing the particle and wall materials' ``frictionAngle`` (0, or atan
-    of their μ) and the μ of existing contacts without a bag particle.  With a MatchMaker
-    the Ip2 reads no material angle, so this engine, run first in every step, follows
-    those two materials: when they change, friction is on if either is non-zero; the Ip2
-    gets the MatchMaker of every pair's μ (:func:`friction_matchmaker`), or of zeros when
-    off, and every existing contact gets its pair's μ (or 0), as ``set_friction`` gives the
-    ones it sets.  So new and old contacts of every pair, bag particles included, are
-    frictionless in the preparation's frictionless stage and carry their pair's μ after it.
-    Built (and rebuilt after a checkpoint is loaded) from the materials' current angles,
-    so a reload is no switch.  Once friction is switched back on after being off (the end
-    of the preparation's frictionless stage) the PyRunner stops (``dead``): nothing turns
-    friction off again, and it costs about as much per step as the top-wall driver.
+    and back on between steps by calling :meth:`switch`, which gives the Ip2 the
+    MatchMaker of every pair's μ (:func:`friction_matchmaker`), or of zeros when off, and
+    every existing contact its pair's μ (or 0).  So new and old contacts of every pair, bag
+    particles included, are frictionless in the preparation's frictionless stage and carry
+    their pair's μ after it.  (Until Dec 2026 a PyRunner ran :meth:`step` first in every
+    preparation step and called the switch when the fill's material angles changed; the
+    direct call acts at the same point, between two steps, and costs no PyRunner, about
+    0.07 ms a step.  :meth:`step` stays for scenes saved with that PyRunner.)
     ``mat_ids``: :func:`make_materials`' ids; ``contacts``: the preset's
     (bagmodel.parameters.Contacts; μ is the same in its preparation's)."""
 
@@ -177,6 +171,8 @@ class FrictionSwitch:
         return (self._fill[0].frictionAngle, self._fill[1].frictionAngle)
 
     def step(self):
+        """The PyRunner of scenes saved before the direct call: follows the fill's material
+        angles (friction on if either is non-zero) and stops once friction is back on."""
         a = self._angles()
         if a != self.seen:
             was_off, self.seen = self.seen == (0.0, 0.0), a
@@ -189,6 +185,7 @@ class FrictionSwitch:
 
     def switch(self, on):
         """Friction on (every pair its μ) or off (0), for new contacts and existing ones."""
+        self.seen = self._angles()
         self.law.frictAngle = self.matchmakers[bool(on)]
         pair = pair_of_materials(self.mat_ids)
         bodies = O.bodies
@@ -332,18 +329,6 @@ class BagLinks(BagChains):
                       zip(fx[nz].tolist(), fy[nz].tolist(), repeat(0.0))), 0)
 
 
-def register(name, obj):
-    """Make obj reachable from PyRunner commands as _soilbag_objects[name].
-
-    PyRunner evaluates its command in __main__; this dict is the one place the
-    scene's Python-side engines live.
-    """
-    import __main__
-    if not hasattr(__main__, "_soilbag_objects"):
-        __main__._soilbag_objects = {}
-    __main__._soilbag_objects[name] = obj
-
-
 class WallStressMeter(ForceAverager):
     """Adds every step the outward-positive force of each wall, sign·F[axis] (N).
 
@@ -439,6 +424,119 @@ class WallServo:
         self.goal = float(st["goal"])
 
 
+# The labels the Python engines' own time is reported under (summary.json's
+# phase_engine_ms_per_step, docs/benchmarks.md), by registered name.
+ENGINE_LABELS = {"meter": "meter", "servo": "servo", "bag_links": "bagLinkEngine", "top_wall": "topWallDriver"}
+# PyRunner label -> registered name of its PythonEngines (a scene has one run of
+# Python engines, or two when YADE's TriaxialStressController stands between them)
+PYTHON_RUNNERS = {"pythonEngines": "python_engines", "pythonEngines2": "python_engines2"}
+
+
+def _registry():
+    import __main__
+    return __main__.__dict__.setdefault("_soilbag_objects", {})
+
+
+def register(name, obj):
+    """Make obj reachable from PyRunner commands as _soilbag_objects[name].
+
+    PyRunner evaluates its command in __main__; this dict is the one place the
+    scene's Python-side engines live.
+    """
+    _registry()[name] = obj
+
+
+class PythonEngines:
+    """Consecutive Python engines of a step, run by one PyRunner in their order.
+
+    A PyRunner costs about 0.07 ms a step of its own whatever it runs (YADE runs its
+    command string through the interpreter every step; docs/benchmarks.md), as much as a
+    ``tiny`` scene's whole top-wall driver, so the Python engines that follow one another
+    in a step share one.  ``names``: registered objects (:func:`register`), each with a
+    ``step()``, called in this order every step; one in ``dead`` is skipped.  Each one's
+    own time is kept (``ns``, nanoseconds by name), so a scene reports its cost per engine
+    as before (:func:`engine_clock`).  The objects are looked up by name at every step, so
+    one registered in place of another (yade_scripts/native_links.py) takes over its turn."""
+
+    def __init__(self, names):
+        self.names = tuple(names)
+        self.ns = dict.fromkeys(self.names, 0)
+        self.dead = set()
+        self._objects = _registry()
+
+    def step(self):
+        objects, ns, clock = self._objects, self.ns, time.perf_counter_ns
+        for name in self.names:
+            if name not in self.dead:
+                t0 = clock()
+                objects[name].step()
+                ns[name] += clock() - t0
+
+
+def _engine_plan(side_control, with_links):
+    """The biaxial step after the interaction loop, in order: registered Python engine
+    names, and "tsc" for YADE's TriaxialStressController."""
+    plan = ["meter"]
+    if side_control in ("pi", "tsc"):
+        plan.append("servo" if side_control == "pi" else "tsc")
+    if with_links:
+        plan.append("bag_links")
+    plan.append("top_wall")
+    return plan
+
+
+def python_engine_groups(side_control, with_links):
+    """[(PyRunner label, registered name, engine names)]: the runs of consecutive Python
+    engines of :func:`biaxial_engines`, each run by one PyRunner (:class:`PythonEngines`)."""
+    groups, run = [], []
+    for item in _engine_plan(side_control, with_links) + ["tsc"]:
+        if item != "tsc":
+            run.append(item)
+        elif run:
+            label = list(PYTHON_RUNNERS)[len(groups)]
+            groups.append((label, PYTHON_RUNNERS[label], tuple(run)))
+            run = []
+    return groups
+
+
+def register_python_engines(side_control, with_links):
+    """Register the :class:`PythonEngines` of :func:`python_engine_groups` (after the
+    engines themselves are registered; again after a checkpoint is loaded)."""
+    for _label, name, names in python_engine_groups(side_control, with_links):
+        register(name, PythonEngines(names))
+
+
+def python_engines_running(name):
+    """The registered PythonEngines whose turn includes the engine ``name``, or None."""
+    for group_name in PYTHON_RUNNERS.values():
+        group = _registry().get(group_name)
+        if isinstance(group, PythonEngines) and name in group.names:
+            return group
+    return None
+
+
+def engine_clock():
+    """{label: ns} of the current scene's engines so far: YADE's execTime of each engine
+    (counted while ``O.timingEnabled``) by label (else class name); for a PyRunner of
+    :class:`PythonEngines`, each of its engines' own time under that engine's label
+    (:data:`ENGINE_LABELS`) and the rest of the PyRunner's time (the call itself) under
+    its own label.  Differences of two calls give the time spent between them."""
+    out = {}
+    for e in O.engines:
+        label = e.label or type(e).__name__
+        group = _registry().get(PYTHON_RUNNERS.get(label, ""), None)
+        if isinstance(e, PyRunner) and isinstance(group, PythonEngines):
+            own = 0
+            for name, ns in group.ns.items():
+                sub = ENGINE_LABELS.get(name, name)
+                out[sub] = out.get(sub, 0) + ns
+                own += ns
+            out[label] = out.get(label, 0) + max(e.execTime - own, 0)
+        else:
+            out[label] = out.get(label, 0) + e.execTime
+    return out
+
+
 def biaxial_engines(side_control, with_links, tsc_kwargs=None, damping=0.0):
     """The engine list of a biaxial scene, in execution order.
 
@@ -447,25 +545,27 @@ def biaxial_engines(side_control, with_links, tsc_kwargs=None, damping=0.0):
     (``side_control``: "pi" for :class:`WallServo`, "tsc" for YADE's
     TriaxialStressController built from ``tsc_kwargs``, None for an unconfined test),
     the bag links when ``with_links``, the top-wall driver, Newton's integrator
-    (local damping ``damping``; gravity off).  Python engines are PyRunners calling
-    the objects registered under "meter", "servo", "bag_links", "top_wall"."""
+    (local damping ``damping``; gravity off).  The Python engines are the objects
+    registered under "meter", "servo", "bag_links", "top_wall"; consecutive ones share
+    one PyRunner (:func:`python_engine_groups`; register them with
+    :func:`register_python_engines`)."""
     engines = [
         ForceResetter(),
         InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Box_Aabb()], label="collider"),
         InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Box_Sphere_ScGeom()],
                         [Ip2_ViscElMat_ViscElMat_ViscElPhys()],
                         [Law2_ScGeom_ViscElPhys_Basic()]),
-        PyRunner(command="_soilbag_objects['meter'].step()", iterPeriod=1, label="meter"),
     ]
-    if side_control == "pi":
-        engines.append(PyRunner(command="_soilbag_objects['servo'].step()", iterPeriod=1, label="servo"))
-    elif side_control == "tsc":
-        engines.append(TriaxialStressController(label="tsc", dead=True, **(tsc_kwargs or {})))
-    if with_links:
-        engines.append(PyRunner(command="_soilbag_objects['bag_links'].step()", iterPeriod=1,
-                                label="bagLinkEngine"))
-    engines.append(PyRunner(command="_soilbag_objects['top_wall'].step()", iterPeriod=1,
-                            label="topWallDriver"))
+    groups = iter(python_engine_groups(side_control, with_links))
+    previous_python = False
+    for item in _engine_plan(side_control, with_links):
+        if item == "tsc":
+            engines.append(TriaxialStressController(label="tsc", dead=True, **(tsc_kwargs or {})))
+            previous_python = False
+        elif not previous_python:
+            label, name, _names = next(groups)
+            engines.append(PyRunner(command=f"_soilbag_objects['{name}'].step()", iterPeriod=1, label=label))
+            previous_python = True
     engines.append(NewtonIntegrator(damping=damping, gravity=(0, 0, 0), label="newton"))
     return engines
 

@@ -130,8 +130,6 @@ def test_interface_mu_sets_interface_friction_only():
     ({"contacts.bag_interface.ks": 2e6}, "contacts.bag_interface.ks=2000000.0 cannot reach YADE"),
     ({"contacts.bag_interface.mu": 0.5, "contacts.bag_interface.ks": 0.0},
      "contacts.bag_interface.mu=0.5 would do nothing"),
-    ({"contacts.particle_bag.mu": 0.3, "contacts.particle_particle.mu": 0.0, "contacts.particle_wall.mu": 0.0},
-     "contacts.particle_bag.mu=0.3 cannot reach YADE"),
     ({"contacts.bag_interface.kn": 1e8}, "expected contacts.<pair>.<kn|ks|eta_n|eta_s|mu>"),
 ])
 def test_an_override_that_cannot_reach_yade_is_refused(overrides, needle):
@@ -160,6 +158,8 @@ def test_the_refusal_says_what_is_accepted():
     {"contacts.particle_wall.kn": 1.8e9},                 # what YADE uses anyway (2 x particle-particle)
     {"contacts.bag_interface.mu": 0.5, "contacts.bag_interface.ks": 3e6, "contacts.bag_interface.eta_s": 2.0},
     {"contacts.bag_interface.mu": 0.5, "contacts.bag_wall.mu": 0.1, "contacts.particle_bag.mu": 0.2},
+    # friction on the fabric alone: the preparation switches it off and on itself
+    {"contacts.particle_bag.mu": 0.3, "contacts.particle_particle.mu": 0.0, "contacts.particle_wall.mu": 0.0},
 ])
 def test_an_override_the_mapping_gives_is_accepted_and_used_as_written(overrides):
     p = load_preset("smoke", overrides=overrides)
@@ -212,8 +212,7 @@ def scene(overrides, delta=0.0):
 
     The frictionless stage is [(pair, μ)] of every contact at the moment the preparation
     restores friction (PreparePhase.set_friction(True), watched), after the growth and
-    the frictionless consolidation.  After the consolidation a few more steps run: the
-    friction switch acts at the start of the step after the preparation restores friction."""
+    the frictionless consolidation.  After the consolidation a few more steps run."""
     ya = pytest.importorskip(
         "bagmodel.yade_adapter",
         reason="YADE cannot be imported (needs the Debian yade package and /usr/bin/python3)")
@@ -232,7 +231,9 @@ def scene(overrides, delta=0.0):
     t.grow()
     t.consolidate()
     t.run(20, "test")
-    assert ya.engine(ya.FRICTION_SWITCH_LABEL).dead        # switched on after the frictionless stage
+    # switched back on after the frictionless stage: the Ip2 has every pair's μ
+    assert [tuple(m) for m in ya.contact_law().frictAngle.matches] == \
+        [tuple(m) for m in ya.friction_matchmaker(t.state.mats, p.contacts, on=True).matches]
     return t, p, frictionless
 
 
@@ -373,6 +374,22 @@ def test_scene_reload_keeps_the_pair_friction(frictional_scene, tmp_path):
     assert all(after[k] == v for k, v in before.items() if k in after)
     mats = t.state.mats
     assert ya.contact_law().frictAngle(mats["bag0"], mats["bag1"]) == math.atan(BI_MU)
+
+
+def test_scene_soil_on_fabric_friction_with_a_frictionless_fill_reaches_yade():
+    """Friction on the bag alone (particle_bag μ > 0, fill and walls frictionless): the
+    preparation's frictionless stage is still frictionless, and afterwards only the
+    contacts of a disc on a bag particle carry μ (the switch is called by the preparation,
+    not inferred from the fill's materials)."""
+    t, p, frictionless = scene({"contacts.particle_bag.mu": PB_MU, "contacts.particle_particle.mu": 0.0,
+                                "contacts.particle_wall.mu": 0.0})
+    assert {mu for _, mu in frictionless} == {0.0}
+    found = pairs_of_scene(t)
+    table = ct.pair_table(p.contacts, p.geometry.thickness_m)
+    mu = {pair: v["mu"] for pair, v in table.items()}
+    assert mu["particle_bag"] == PB_MU and mu["particle_particle"] == 0.0 and mu["particle_wall"] == 0.0
+    count = check_phys(found, table, mu)
+    assert count.get("particle_bag", 0) > 10, count
 
 
 def test_scene_table1_defaults_give_the_phys_of_before():

@@ -75,12 +75,10 @@ def machine_info():
 
 
 def engine_times(O):
-    """{name: (execTime ns, execCount)} of the scene's engines (label, else class name)."""
-    out = {}
-    for e in O.engines:
-        name = e.label or type(e).__name__
-        out[name] = (e.execTime, e.execCount)
-    return out
+    """{name: ns} of the scene's engines so far (label, else class name; the Python
+    engines that share a PyRunner each under its own label): bagmodel.yade_adapter.engine_clock."""
+    from bagmodel import yade_adapter as ya
+    return ya.engine_clock()
 
 
 def time_chunk(steps):
@@ -97,7 +95,7 @@ def time_chunk(steps):
     wall = time.perf_counter() - t0
     cpu = time.process_time() - c0
     after = engine_times(O)
-    per_engine = {k: (after[k][0] - before[k][0]) / 1e6 / steps for k in after}
+    per_engine = {k: (after[k] - before.get(k, 0)) / 1e6 / steps for k in after}
     return sum(per_engine.values()), wall / steps * 1e3, cpu / steps * 1e3, per_engine
 
 

@@ -19,7 +19,7 @@ LABEL = {
     "python": "Python link engine, optimised (now in `BagLinks`)",
     "native": "native WirePM links (`yade_scripts/native_links.py`)",
 }
-ENGINE_ORDER = ("ForceResetter", "collider", "InteractionLoop", "meter", "servo", "bagLinkEngine",
+ENGINE_ORDER = ("ForceResetter", "collider", "InteractionLoop", "pythonEngines", "meter", "servo", "bagLinkEngine",
                 "topWallDriver", "newton")
 
 

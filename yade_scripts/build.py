@@ -66,7 +66,7 @@ class BuildPhase:
         # after a checkpoint reload (O.load); a Python exporter survives reloads
         O.engines = ya.biaxial_engines(side, bool(self.n_bags), tsc, damping=p.numerics.prep_local_damping)
         # each pair's friction as written: a MatchMaker on the material ids, switched off and on
-        # with the preparation's frictionless stage (ya.FrictionSwitch, first engine)
+        # by the preparation (set_friction: ya.FrictionSwitch)
         ya.install_pair_friction(mats, p.contacts)
         O.dt = st.dt
         self.make_python_engines()
@@ -118,5 +118,7 @@ class BuildPhase:
         ya.register("meter", self.meter)
         self.top_driver = ya.TopWallDriver(st.walls["top"])
         ya.register("top_wall", self.top_driver)
+        # the PyRunner(s) that run them in turn (bagmodel.yade_adapter.biaxial_engines)
+        ya.register_python_engines(None if self.unconfined else p.numerics.servo, bool(self.n_bags))
         self.newton = ya.engine("newton")
         self.tsc = ya.engine("tsc")

@@ -121,8 +121,9 @@ def install(links, engine_label="bagLinkEngine", kill_engine=True):
     """Give every intact link of ``links`` (a BagLinks) a native WirePM interaction.
 
     The Python engine is switched off (``links.active = False``) and, with
-    ``kill_engine``, its PyRunner ``engine_label`` is made dead so that it costs
-    nothing.  An existing contact between two linked particles is replaced by the
+    ``kill_engine``, taken out of the PyRunner it shares with the other Python engines
+    (bagmodel.yade_adapter.PythonEngines; in a scene of before, its own PyRunner
+    ``engine_label`` is made dead) so that it costs nothing.  An existing contact between two linked particles is replaced by the
     link.  The bag particles get WireStates (:func:`use_wire_states`): create any
     object that caches their states (e.g. :class:`NativeLinkMonitor`) afterwards.
     Returns the number of links installed.
@@ -131,6 +132,9 @@ def install(links, engine_label="bagLinkEngine", kill_engine=True):
     use_wire_states(links.ids)
     links.active = False
     if kill_engine:
+        group = ya.python_engines_running("bag_links")
+        if group is not None:
+            group.dead.add("bag_links")
         for e in O.engines:
             if e.label == engine_label:
                 e.dead = True

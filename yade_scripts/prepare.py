@@ -106,23 +106,14 @@ class PreparePhase:
         return f / (float(np.sum(self.state.layout.bags[k].link_rest_length)) * t)
 
     def set_friction(self, on):
-        """Friction of discs and walls: their kinds' μ (on; Table 1: 0.29 for both) or zero
-        (preparation).  Existing contacts take the pair's μ, the smaller of the two kinds'
-        (YADE's rule for new ones); contacts with a bag particle stay frictionless."""
+        """Friction on (every pair its μ, bagmodel.contacts.pair_table; Table 1: 0.29 for
+        discs and walls) or off (the preparation's frictionless stage), for new contacts
+        and existing ones (:meth:`bagmodel.yade_adapter.FrictionSwitch.switch`).  The disc
+        and wall materials' angles say which, for a scene saved and loaded."""
         kinds = ct.kind_materials(self.p.contacts)
-        mu = {k: (kinds[k].mu if on else 0.0) for k in ("particle", "wall")}
         for kind in ("particle", "wall"):
-            O.materials[self.state.mats[kind]].frictionAngle = math.atan(mu[kind])
-        bag_ids = set(i for ids in self.state.bag_particle_ids for i in ids)
-        wall_ids = set(self.state.walls.values())
-        tan_pp, tan_pw = mu["particle"], min(mu["particle"], mu["wall"])
-        for i in O.interactions:
-            if not i.isReal:
-                continue
-            if i.id1 in bag_ids or i.id2 in bag_ids:
-                continue
-            wall = i.id1 in wall_ids or i.id2 in wall_ids
-            i.phys.tangensOfFrictionAngle = tan_pw if wall else tan_pp
+            O.materials[self.state.mats[kind]].frictionAngle = math.atan(kinds[kind].mu if on else 0.0)
+        self.friction.switch(on)
 
     def release_bags(self):
         for ids in self.state.bag_particle_ids:

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from bagmodel import control, series
+from bagmodel import yade_adapter as ya
 from bagmodel.strength import failure_state
 
 from yade import O
@@ -181,14 +182,14 @@ class BiaxialTest(BuildPhase, PreparePhase, ShearPhase, SceneChecks):
         st = self.state
         step = O.step
         O.timingEnabled = True            # execTime per engine: where a case's time goes
-        before = [(e.label or type(e).__name__, e.execTime) for e in O.engines]
+        before = ya.engine_clock()
         t0 = time.perf_counter()
         for _ in range(int(n)):
             step()
         st.phase_wall_s[phase] = st.phase_wall_s.get(phase, 0.0) + time.perf_counter() - t0
         per = st.phase_engine_s.setdefault(phase, {})
-        for (label, t_before), e in zip(before, O.engines):
-            per[label] = per.get(label, 0.0) + max(e.execTime - t_before, 0) * 1e-9
+        for label, ns in ya.engine_clock().items():
+            per[label] = per.get(label, 0.0) + max(ns - before.get(label, 0), 0) * 1e-9
         st.phase_steps[phase] = st.phase_steps.get(phase, 0) + int(n)
 
     def failure(self):
