@@ -134,6 +134,24 @@ print(f\"{sys.argv[2]}: complete in {s['wall_s']:.0f} s: phi peak {s['phi_peak_d
 calibration-periodic: setup
 	@$(call periodic,$(PRESET),$(PERIODIC_SEEDS))
 
+# The interface's own φ_i: the interface shear test (yade_scripts/interface_shear.py) of two
+# bags at σn = 100, 200, 300 kPa (or SIGMANS) and seeds 1..SEEDS (default 1), one run at a time,
+# into $(RESULTS)/<preset>/interface[-<TAG>]/interface_s<σn>_seed<N>/, with the pair values
+# of SETS (e.g. SETS="contacts.bag_interface.mu=0.5 contacts.particle_bag.mu=0.5" TAG=mu0.5-0.5);
+# a finished folder is skipped, then analysis.interface_phi fits φ_i over the σn.
+SIGMANS ?= 100 200 300
+INTERFACE_DIR = $(RESULTS)/$(PRESET)/interface$(if $(strip $(TAG)),-$(TAG))
+.PHONY: interface-shear
+interface-shear: setup
+	@status=0; for seed in $$(seq 1 $(or $(SEEDS),1)); do for sn in $(SIGMANS); do \
+	  out=$(INTERFACE_DIR)/interface_s$${sn}_seed$${seed}; mkdir -p $$out; \
+	  OMP_NUM_THREADS=1 $(YADE) -n -x yade_scripts/interface_shear.py --sigma-n $$sn --preset $(PRESET) \
+	    --seed $$seed --out $$out $(foreach s,$(SETS),--set $(s)) > $$out/.stdout.log 2>&1; code=$$?; \
+	  if grep -q "nothing to do" $$out/.stdout.log; then rm -f $$out/.stdout.log; echo "$$out: finished, skipped"; \
+	  else mv $$out/.stdout.log $$out/stdout.log; \
+	    if [ $$code -eq 0 ]; then tail -1 $$out/run.log; else echo "$$out: FAILED (exit $$code), see $$out/stdout.log"; status=1; fi; fi; \
+	done; done; $(PY) -m analysis.interface_phi $(INTERFACE_DIR) || status=$$?; exit $$status
+
 matrix-status:
 	@$(PY) -m analysis.batch_status $(RESULTS)/$(PRESET)
 

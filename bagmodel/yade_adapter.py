@@ -268,15 +268,21 @@ def add_walls(width, height, wall_mat, sides=True, wall_thickness=0.05, depth=1.
         if not sides and name in ("left", "right"):
             continue
         c, e = spec[name]
-        b = Body()
-        b.shape = Box(extents=Vector3(*e), wire=True)
-        b.material = O.materials[wall_mat]
-        b.state = State()
-        b.state.pos = Vector3(*c)
-        b.dynamic = False
-        b.state.blockedDOFs = "xyzXYZ"
-        ids[name] = O.bodies.append(b)
+        ids[name] = add_box(c, e, wall_mat)
     return ids
+
+
+def add_box(centre, half_extents, material):
+    """A fixed Box wall (it moves only at the velocity given to it) at ``centre`` with
+    ``half_extents`` (m); returns its body id."""
+    b = Body()
+    b.shape = Box(extents=Vector3(*half_extents), wire=True)
+    b.material = O.materials[material]
+    b.state = State()
+    b.state.pos = Vector3(*centre)
+    b.dynamic = False
+    b.state.blockedDOFs = "xyzXYZ"
+    return O.bodies.append(b)
 
 
 class BagLinks(BagChains):

@@ -51,8 +51,9 @@ from bagmodel import case_identity as ci  # noqa: E402
 from bagmodel import periodic as pr  # noqa: E402
 from bagmodel.cli import OneLineParser, argument_type  # noqa: E402
 from bagmodel.parameters import ParameterError, load_preset  # noqa: E402
+from yade_scripts.one_run import (EXIT_BAD_INPUT, EXIT_BLOWUP, EXIT_OK, claim_folder,  # noqa: E402
+                                  finish)
 
-EXIT_OK, EXIT_FAIL, EXIT_BAD_INPUT, EXIT_BLOWUP, EXIT_LOCKED = 0, 1, 2, 3, 4
 KIND = "periodic"
 MIN_DISCS = 16
 # the lateral (stress-controlled) axis's strain-rate cap in shear, as a multiple of the axial
@@ -85,12 +86,6 @@ SKIP_RECORDS = 3             # records at the start of shear left out of sigma3_
 # the files that decide a periodic run's mechanics (summary's code_sha256)
 SOURCES = ("bagmodel/contacts.py", "bagmodel/geometry.py", "bagmodel/parameters.py", "bagmodel/presets.toml",
            "bagmodel/periodic.py", "bagmodel/strength.py", "bagmodel/yade_adapter.py", "yade_scripts/periodic.py")
-
-
-def finish(code):
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(code)
 
 
 def folder_name(sigma3, seed):
@@ -168,28 +163,6 @@ def identity(args, preset):
     return dict(kind=KIND, sigma3_kPa=float(args.sigma3), preset=preset.name, seed=int(args.seed),
                 n_discs=int(args.n_discs), cell_period_steps=int(args.cell_period),
                 parameters=json.loads(json.dumps(_clean(preset.as_dict()), sort_keys=True)))
-
-
-def identity_differs(summary, ident):
-    """None when ``summary`` records ``ident``, else the first key that differs.  The parameters
-    compare as bagmodel.case_identity compares a biaxial run's: canonical, the preset's
-    description aside, an older run's parameters read as what its code did."""
-    for k, v in ident.items():
-        got = summary.get(k)
-        if k == "parameters":
-            try:
-                same = ci.canonical_parameters(ci.recorded_parameters(summary)) == ci.canonical_parameters(v)
-            except (KeyError, TypeError, ValueError):
-                same = False
-            if not same:
-                return k
-            continue
-        if isinstance(v, float):
-            if not isinstance(got, (int, float)) or float(got) != v:
-                return k
-        elif got != v:
-            return k
-    return None
 
 
 class Meter:
@@ -566,30 +539,17 @@ def summarise(test, preset, args, status, message, wall):
 
 def run_periodic(args, preset):
     from bagmodel.records import code_hash, git_revision, write_csv, write_json
-    from yade_scripts.run_case import Logger, finished_summary, lock_case, unsafe_dt_message
+    from yade_scripts.run_case import Logger, unsafe_dt_message
     msg = unsafe_dt_message(preset)
     if msg and not args.allow_unsafe_dt:
         print(f"periodic.py: error: {msg}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    ident = identity(args, preset)
-    done = finished_summary(args.out)
-    if done is not None and not args.rerun:
-        why = identity_differs(done, ident)
-        if why is None:
-            print(f"periodic.py: --out={args.out!r} already holds this run, complete (phi peak "
-                  f"{done.get('phi_peak_deg')} deg); nothing to do (--rerun runs it again)", flush=True)
-            return EXIT_OK
-        print(f"periodic.py: error: --out={args.out!r} holds a finished run with another {why}; choose another "
-              f"--out, or pass --rerun to replace it", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    lock = lock_case(args.out)
+    code, lock = claim_folder("periodic.py", args.out, identity(args, preset), args.rerun,
+                              lambda done: f"phi peak {done.get('phi_peak_deg')} deg",
+                              ("summary.json", "series.csv", "contacts_final.npz"))
     if lock is None:
-        print(f"periodic.py: error: --out={args.out!r} is in use by another run", file=sys.stderr)
-        return EXIT_LOCKED
+        return code
     out = args.out
-    for name in ("summary.json", "series.csv", "contacts_final.npz"):
-        if os.path.exists(os.path.join(out, name)):
-            os.unlink(os.path.join(out, name))
     log = Logger(out)
     args.code_sha256 = code_hash(sources=SOURCES)      # the code this run starts with, and its revision
     args.git = git_revision()
