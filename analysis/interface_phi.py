@@ -83,6 +83,19 @@ def summarise(runs):
     return out
 
 
+def phi_i_of_study(root, state="sliding"):
+    """The interface's φ_i (degrees) for the runs under ``root`` (results/<preset>): the
+    envelope through the origin of the interface shear tests in ``<root>/interface`` (the
+    pair values of Table 1), in ``state`` ("sliding" or "peak"), or None when there are none."""
+    folder = os.path.join(root, "interface")
+    if not os.path.isdir(folder):
+        return None
+    runs, _ = read_runs(folder)
+    if not runs:
+        return None
+    return float(summarise(runs)[state]["phi_i_origin_deg"])
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python3 -m analysis.interface_phi", description=__doc__.split("\n\n")[0])
     ap.add_argument("folder", help="a folder holding interface_s<σn>_seed<N> runs")

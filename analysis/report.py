@@ -383,6 +383,21 @@ def theory_inputs_section(study):
           "over the 1 % of ε1 before failure; else the wrapped soil. Fabric share: the part of an interface's "
           "normal force carried by bag particle on bag particle (the rest goes through discs on the other "
           "bag's fabric).", ""]
+    named = [(d, ti[d]) for d in sorted(ti) if ti[d].get("mechanism_agreement") is not None]
+    if named:
+        phi_i = named[0][1]["phi_i_deg"]
+        L += [f"**The closed form's mechanism** at each run's own T and φ_w, with the interfaces' φ_i = {phi_i:.1f}° "
+              "(the sliding φ_i of the interface shear tests in `<results>/interface`, `analysis/interface_phi.py`): "
+              "the lesser of Eq. (11) and the slip closed form (`bagmodel.theory.stack_failure_sigma1`). A bag "
+              "break counts as the wrapped soil's failure (Eq. 11 at the bag's limit tension).", "",
+              "| δ (°) | runs | predicted soil / slip | named right | σ1f sim / slip closed form (where slip) |",
+              "|---|---|---|---|---|"]
+        for d, x in named:
+            mp = x["mechanisms_predicted"]
+            r = x["sigma1_sim_over_slip_closed_form"] or []
+            L.append(f"| {d:g} | {x['n_cases']} | {mp['wrapped_soil']} / {mp['interface_slip']} "
+                     f"| {x['mechanism_agreement']:.0%} | " + (", ".join(f"{v:.2f}" for v in r) or "–") + " |")
+        L.append("")
     return L
 
 

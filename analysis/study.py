@@ -29,6 +29,7 @@ from . import compare as _compare
 from . import envelopes as _env
 from . import theory_inputs as _inputs
 from .calibration_phi import calibration_phis
+from .interface_phi import phi_i_of_study
 from . import tension as _tension
 from . import uncertainty as _unc
 from .load import ResultSet, load_results
@@ -84,7 +85,8 @@ def study_from_results(results, start_fraction=_tension.START_FRACTION, band=_te
     unc, lam_unc, phi_unc, need = seed_uncertainty(states, cal.states if cal is not None else None,
                                                    phi_cal, lsum)
     phis = calibration_phis(results.root, phi_cal)
-    inputs = _inputs.by_delta(results, {k: phis[k] for k in ("periodic", "smooth_box", "frictional_box")})
+    inputs = _inputs.by_delta(results, {k: phis[k] for k in ("periodic", "smooth_box", "frictional_box")},
+                              phi_i_deg=phi_i_of_study(results.root))
     return Study(results=results, calibration=cal, phi_calibration_deg=phi_cal,
                  phi_fixed_deg=phi_fix, phi_source=phi_source, envelopes=envs,
                  envelopes_paper_phi=envs24, lambda_table=table, lambda_skipped=skipped,

@@ -73,6 +73,32 @@ def case_inputs(case, B, H):
                 eq9_residual_kPa=[x / 1e3 for x in ws["eq9"]["residual_Pa"]], mechanism=mech, interfaces=inter)
 
 
+def closed_form_mechanism(case, inputs, B, H, phi_i_deg):
+    """What the closed form says of one case at its own measured inputs: dict(predicted
+    ("wrapped_soil" or "interface_slip", bagmodel.theory.governing_mechanism_closed_form at the
+    case's σ3, δ, the middle bag's T and wrapped-soil φ at failure, and the interfaces' φ_i),
+    sigma1_eq11_kPa, sigma1_slip_kPa (inf where slip cannot happen), sigma1_sim_kPa,
+    agrees).  A run that failed by a bag break agrees with "wrapped_soil": Eq. (11) is the
+    wrapped soil's failure at the bag's tension, and a break is that tension's limit.  None
+    without the inputs."""
+    phi, T = inputs["phi_wrapped_deg"], inputs["T_N_per_m"]
+    if not all(x is not None and math.isfinite(x) for x in (phi, T, phi_i_deg)) or phi <= 0:
+        return None
+    f = failure_summary(case.series)
+    s3 = float(f["sigma3_at_failure_kPa"]) * 1e3
+    d = float(case.delta_deg)
+    pred = theory.governing_mechanism_closed_form(s3, d, T, B, H, phi, phi_i_deg)
+    try:
+        s1_soil = float(theory.failure_sigma1(s3, d, T, B, H, phi)) / 1e3
+    except ValueError:
+        s1_soil = math.nan
+    s1_slip = (s3 + float(theory.slip_deviator(s3, d, phi_i_deg))) / 1e3
+    measured = inputs["mechanism"]
+    agrees = pred == ("wrapped_soil" if measured in ("wrapped_soil", "bag_break") else measured)
+    return dict(predicted=pred, sigma1_eq11_kPa=s1_soil, sigma1_slip_kPa=s1_slip,
+                sigma1_sim_kPa=float(f["sigma1_at_failure_kPa"]), agrees=bool(agrees))
+
+
 def eq9_series(case, B, H, eps1_min=0.005):
     """(ε1, relative residual, principal angle in deg) of the middle bag against Eq. (9) at
     every record from ``eps1_min`` on (before it the bag tension is too small for a relative
@@ -113,13 +139,16 @@ def _eq14_kPa(delta, T, B, H, phi):
         return math.nan
 
 
-def by_delta(results, calibration_phis=None):
+def by_delta(results, calibration_phis=None, phi_i_deg=None):
     """dict δ -> the measured theory inputs of its complete cases (see the module docstring):
     n_cases, phi_wrapped_deg (mean) and per-bag means, T_N_per_m (mean of the middle bag at
     failure), cT_eq14_measured_phi_kPa, c_sim_at_phi_wrapped_kPa, their ratio, per seed the
     same with a t-interval of the ratio, eq9 residual and angle at failure (median, max),
     the mechanisms counted, and Eq. (14) and c_sim at each φ of ``calibration_phis``
-    ({label: φ}): the ratio c_sim / Eq. (14) at each φ decomposes the shortfall by φ source."""
+    ({label: φ}): the ratio c_sim / Eq. (14) at each φ decomposes the shortfall by φ source.
+    With the interfaces' ``phi_i_deg`` (analysis.interface_phi): per case the closed form's
+    mechanism (:func:`closed_form_mechanism`), the share of cases it names right, and where it
+    predicts slip, the measured σ1f over the slip closed form's."""
     B, H = bag_geometry(results)
     out = {}
     for d in results.deltas:
@@ -149,6 +178,10 @@ def by_delta(results, calibration_phis=None):
         ang = np.array([r["eq9_angle_deg"] for _, r in rows], float)
         mech = {m: sum(r["mechanism"] == m for _, r in rows) for m in MECHANISMS}
         inter = [x for _, r in rows for x in r["interfaces"]]
+        closed = [closed_form_mechanism(c, r, B, H, phi_i_deg) for c, r in rows] if phi_i_deg is not None else []
+        closed = [x for x in closed if x is not None]
+        slip_ratio = [x["sigma1_sim_kPa"] / x["sigma1_slip_kPa"] for x in closed
+                      if x["predicted"] == "interface_slip" and math.isfinite(x["sigma1_slip_kPa"])]
         out[d] = dict(
             n_cases=len(rows), phi_wrapped_deg=phi_w,
             phi_wrapped_bags_deg=[float(np.nanmean([r["phi_bags_deg"][k] for _, r in rows]))
@@ -160,6 +193,11 @@ def by_delta(results, calibration_phis=None):
             eq9_angle_median_deg=float(np.nanmedian(ang)), eq9_angle_max_deg=float(np.nanmax(ang)),
             eq9_residual_kPa_mean=[float(np.nanmean([r["eq9_residual_kPa"][k] for _, r in rows])) for k in range(3)],
             mechanisms=mech,
+            phi_i_deg=phi_i_deg,
+            mechanisms_predicted=({m: sum(x["predicted"] == m for x in closed) for m in MECHANISMS[:2]}
+                                  if closed else None),
+            mechanism_agreement=(sum(x["agrees"] for x in closed) / len(closed)) if closed else None,
+            sigma1_sim_over_slip_closed_form=[float(v) for v in slip_ratio] if closed else None,
             interface_tau_over_sigma_n_mean=float(np.nanmean([x["tau_over_sigma_n"] for x in inter])) if inter else None,
             interface_fabric_share_mean=float(np.nanmean([x["fabric_share"] for x in inter])) if inter else None,
             cT_eq14_at_calibration_phi_kPa={k: _eq14_kPa(d, T, B, H, v) for k, v in (calibration_phis or {}).items()

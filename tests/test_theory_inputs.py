@@ -141,3 +141,26 @@ def test_phi_three_ways_reads_the_smooth_box_and_the_periodic_cell(tmp_path):
     assert p["smooth_box"] == pytest.approx(21.0, abs=1e-6) and p["n_runs"]["smooth_box"] == 3
     assert p["periodic"] == pytest.approx(19.0, abs=1e-6) and p["periodic_critical"] == pytest.approx(17.0)
     assert p["frictional_box"] == 25.0 and p["phi_used"] == "frictional_box"
+
+
+def test_the_closed_form_names_the_mechanism_at_the_runs_own_inputs(synthetic):
+    """The synthetic runs fail at Eq. (11) with φ_s and slip at 45° (their interfaces move).
+    With φ_i = 5° the slip closed form is below Eq. (11) at 45° (it names slip: right) and
+    cannot act at 0° (δ ≤ φ_i: the wrapped soil, right); with φ_i = 40° slip needs
+    σ1/σ3 = (1 + tan 40°)/(1 − tan 40°) = 11.4 at 45°, so it names the wrapped soil there
+    (wrong: agreement 0).  Where it names slip, the measured σ1f is set over its σ1 (1e-9)."""
+    rs = load.load_results(synthetic, deltas="present")
+    low = theory_inputs.by_delta(rs, phi_i_deg=5.0)
+    assert low[0.0]["mechanism_agreement"] == 1.0 and low[0.0]["mechanisms_predicted"]["interface_slip"] == 0
+    assert low[45.0]["mechanism_agreement"] == 1.0 and low[45.0]["mechanisms_predicted"]["interface_slip"] == 6
+    for case in rs.bagged(45.0):
+        r = theory_inputs.case_inputs(case, B, H)
+        x = theory_inputs.closed_form_mechanism(case, r, B, H, 5.0)
+        s3 = case.sigma3_kPa * 1e3
+        assert x["sigma1_slip_kPa"] == pytest.approx((s3 + theory.slip_deviator(s3, 45.0, 5.0)) / 1e3, rel=1e-12)
+        assert x["sigma1_eq11_kPa"] == pytest.approx(x["sigma1_sim_kPa"], rel=1e-3)   # the run fails at Eq. (11)
+    ratios = low[45.0]["sigma1_sim_over_slip_closed_form"]
+    assert len(ratios) == 6 and all(r > 1.0 for r in ratios)
+    high = theory_inputs.by_delta(rs, phi_i_deg=40.0)
+    assert high[45.0]["mechanism_agreement"] == 0.0
+    assert theory_inputs.by_delta(rs)[45.0]["mechanism_agreement"] is None      # no φ_i: not asked
