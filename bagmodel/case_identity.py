@@ -56,7 +56,8 @@ NOT_PHYSICS = (("numerics", "description"),)     # keys of `parameters` that do 
 
 # keys added to the parameters after runs were recorded, with the value that does what the
 # code before them did: no soft preparation (prep_stiffness_scale 0, no prep_contacts)
-ADDED_KEYS = ((("numerics", "prep_stiffness_scale"), 0.0), (("prep_contacts",), None))
+ADDED_KEYS = ((("numerics", "prep_stiffness_scale"), 0.0), (("prep_contacts",), None),
+              (("geometry", "bag_particle_spacing"), "paper"))
 
 
 class CaseInputError(ValueError):

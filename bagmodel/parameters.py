@@ -16,6 +16,9 @@ from dataclasses import dataclass, fields
 
 PRESETS_FILE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "presets.toml")
 SPECIMENS = ("fitted", "square")
+BAG_PARTICLE_SPACINGS = ("paper", "touching")
+# "touching": the bag particles' centre spacing along the outline, in diameters
+TOUCHING_PITCH = 1.05
 # keys of earlier presets files, and what replaced them
 _RENAMED = {
     "loading_rate_m_per_s": "loading is an axial strain rate: set axial_strain_rate_per_s (1/s)",
@@ -42,6 +45,7 @@ class Geometry:
     size_exponent: float
     bag_particles: int
     bag_particle_diameter_m: float
+    bag_particle_spacing: str
     specimen: str
     wall_clearance_m: float
     specimen_width_m: float
@@ -300,6 +304,17 @@ def preset_names(path=PRESETS_FILE):
     return sorted(read_presets(path).get("presets", {}))
 
 
+def touching_bag_particles(geom):
+    """The number of bag particles along a bag's outline at which neighbours nearly touch:
+    the least n whose spacing, perimeter / n (bagmodel.geometry.outline_perimeter), is at most
+    TOUCHING_PITCH bag-particle diameters, so the gap (5 % of a diameter) is far narrower than
+    another bag's particle and two touching outlines cannot interleave.  ``geom``: a Geometry
+    (its bag size and, as coarsened, its bag-particle diameter in m)."""
+    from .geometry import outline_perimeter
+    per = outline_perimeter(geom.bag_width_m, geom.bag_height_m, geom.corner_radius_m)
+    return int(math.ceil(per / (TOUCHING_PITCH * geom.bag_particle_diameter_m)))
+
+
 def load_preset(name, path=PRESETS_FILE, overrides=None):
     """Load preset ``name``; ``overrides``: dict of Numerics keys, "bag.<key>" or
     "geometry.<key>" (the latter applied after coarsening) to replace.
@@ -374,6 +389,14 @@ def load_preset(name, path=PRESETS_FILE, overrides=None):
         table_g = dataclasses.asdict(geom)
         table_g.update(geom_overrides)
         geom = _build(Geometry, table_g, "geometry (with overrides)")
+    if geom.bag_particle_spacing not in BAG_PARTICLE_SPACINGS:
+        raise ParameterError(f"geometry.bag_particle_spacing={geom.bag_particle_spacing!r} is not accepted "
+                             f"(accepted: {', '.join(BAG_PARTICLE_SPACINGS)})")
+    if geom.bag_particle_spacing == "touching":
+        if "bag_particles" in geom_overrides:
+            raise ParameterError("geometry.bag_particles cannot be set with geometry.bag_particle_spacing=touching "
+                                 "(which gives the count; accepted: one of the two)")
+        geom = dataclasses.replace(geom, bag_particles=touching_bag_particles(geom))
     if geom.specimen not in SPECIMENS:
         raise ParameterError(f"geometry.specimen={geom.specimen!r} is not accepted "
                              f"(accepted: {', '.join(SPECIMENS)})")

@@ -413,3 +413,43 @@ def test_step_budgets_are_physical_time_counted_at_the_preset_as_written():
     # prepared soft: the preparation's step is fast's, so the growth keeps fast's steps
     soft = load_preset("fast", overrides={"stiffness_scale": 1.0, "prep_stiffness_scale": 0.1})
     assert soft.budget_steps(n.growth_steps, time_step(soft.preparation())) == n.growth_steps
+
+
+# ---------------------------------------------------------------- bag-particle spacing
+
+def test_touching_spacing_keeps_the_bag_and_closes_the_gap():
+    """geometry.bag_particle_spacing=touching: the bag particles' gap is at most 5 % of a
+    diameter (the paper's 480 leave 1.28 diameters, room for another bag's particle), the
+    particle size is the preset's, and the bag's J and strength are unchanged: k L0 = J."""
+    from bagmodel.geometry import outline_perimeter
+    from bagmodel.parameters import TOUCHING_PITCH
+    for name in ("tiny", "fast", "paper"):
+        paper = load_preset(name)
+        touch = load_preset(name, overrides={"geometry.bag_particle_spacing": "touching"})
+        g, gp = touch.geometry, paper.geometry
+        per = outline_perimeter(g.bag_width_m, g.bag_height_m, g.corner_radius_m)
+        spacing = per / g.bag_particles
+        assert spacing <= TOUCHING_PITCH * g.bag_particle_diameter_m
+        assert spacing > per / (g.bag_particles - 1) / 1.1 and g.bag_particles > 2 * gp.bag_particles
+        assert per / gp.bag_particles - gp.bag_particle_diameter_m > gp.bag_particle_diameter_m   # paper: wide gap
+        assert g.bag_particle_diameter_m == gp.bag_particle_diameter_m
+        assert touch.bag.link_kn * touch.bag.link_rest_length_m == pytest.approx(
+            paper.bag.link_kn * paper.bag.link_rest_length_m, rel=1e-12)
+        assert touch.bag.tensile_strength_N_per_m == paper.bag.tensile_strength_N_per_m
+
+
+def test_bag_particle_spacing_refuses_bad_values_and_a_second_count():
+    with pytest.raises(ParameterError, match=r"geometry.bag_particle_spacing='tight' is not accepted \(accepted: paper, touching\)"):
+        load_preset("tiny", overrides={"geometry.bag_particle_spacing": "tight"})
+    with pytest.raises(ParameterError, match="geometry.bag_particles cannot be set with geometry.bag_particle_spacing=touching"):
+        load_preset("tiny", overrides={"geometry.bag_particle_spacing": "touching", "geometry.bag_particles": 300})
+
+
+def test_runs_recorded_before_the_spacing_key_are_the_paper_spacing():
+    from bagmodel import case_identity as ci
+    p = load_preset("fast")
+    params = p.as_dict()
+    older = {"parameters": {k: (dict(v, **{}) if isinstance(v, dict) else v) for k, v in params.items()}}
+    del older["parameters"]["geometry"]["bag_particle_spacing"]
+    assert ci.canonical_parameters(ci.recorded_parameters(dict(older, dt_s=1.0))) == \
+        ci.canonical_parameters(ci.recorded_parameters(dict({"parameters": params}, dt_s=1.0)))
