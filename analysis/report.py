@@ -378,6 +378,18 @@ def theory_inputs_section(study):
             cells = [_f(cs[k] / ce[k], "{:.2f}") if k in cs and k in ce and ce[k] else "–"
                      for k in ("frictional_box", "smooth_box", "periodic")]
             L.append(f"| {d:g} | " + " | ".join(cells) + f" | {_f(x['ratio_sim_to_eq14'], '{:.2f}')} |")
+    dec = [(d, ti[d]["decomposition"]) for d in sorted(ti) if (ti[d].get("decomposition") or {}).get("walls")]
+    if dec:
+        L += ["", "**The shortfall in measured factors** (`analysis.theory_inputs.decomposition`): c_sim / Eq. (14) "
+              "at the paper's (frictional box) φ = walls × wrapped layer × c_sim / Eq. (14) at the wrapped soil's φ_w; "
+              "walls = ratio(frictional) / ratio(periodic), wrapped layer = ratio(periodic) / ratio(φ_w). "
+              "Tension uniformity: mean / largest link tension at failure.", "",
+              "| δ (°) | ratio at frictional φ | walls | wrapped layer | ratio at φ_w | tension uniformity |",
+              "|---|---|---|---|---|---|"]
+        for d, x in dec:
+            L.append(f"| {d:g} | {_f(x['ratio_frictional'], '{:.2f}')} | {_f(x['walls'], '{:.2f}')} "
+                     f"| {_f(x['wrapped_layer'], '{:.2f}')} | {_f(x['ratio_wrapped'], '{:.2f}')} "
+                     f"| {_f(x['tension_uniformity'], '{:.2f}')} |")
     L += ["", "Governing mechanism (`bagmodel.interfaces.governing_mechanism`): bag break where the failure rule "
           "found one; interface slip where an interface slipped more than 0.5 m per metre of axial shortening "
           "over the 1 % of ε1 before failure; else the wrapped soil. Fabric share: the part of an interface's "

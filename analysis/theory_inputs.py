@@ -66,7 +66,8 @@ def case_inputs(case, B, H):
             inter.append(dict(normal_kN_per_m=n, shear_kN_per_m=s, slip_m=sl,
                               tau_over_sigma_n=s / n if n > 0 else math.nan,
                               fabric_share=fab / n if n > 0 else math.nan))
-    return dict(phi_bags_deg=[b["phi_mobilised_deg"] for b in ws["bags"]],
+    t_max = float(R["T_link_max_N_per_m"][i]) if "T_link_max_N_per_m" in R else math.nan
+    return dict(phi_bags_deg=[b["phi_mobilised_deg"] for b in ws["bags"]], T_link_max_N_per_m=t_max,
                 phi_wrapped_deg=ws["bags"][mid]["phi_mobilised_deg"], T_N_per_m=ws["bags"][mid]["T_N_per_m"],
                 axis_deg=ws["bags"][mid]["axis_deg"], eq9_residual=ws["eq9"]["relative_residual"],
                 eq9_angle_deg=ws["eq9"]["principal_angle_deg"],
@@ -182,8 +183,10 @@ def by_delta(results, calibration_phis=None, phi_i_deg=None):
         closed = [x for x in closed if x is not None]
         slip_ratio = [x["sigma1_sim_kPa"] / x["sigma1_slip_kPa"] for x in closed
                       if x["predicted"] == "interface_slip" and math.isfinite(x["sigma1_slip_kPa"])]
+        t_max = float(np.nanmean([r["T_link_max_N_per_m"] for _, r in rows]))
         out[d] = dict(
-            n_cases=len(rows), phi_wrapped_deg=phi_w,
+            n_cases=len(rows), phi_wrapped_deg=phi_w, T_link_max_N_per_m=t_max,
+            tension_uniformity=T / t_max if t_max > 0 else math.nan,
             phi_wrapped_bags_deg=[float(np.nanmean([r["phi_bags_deg"][k] for _, r in rows]))
                                   for k in range(len(rows[0][1]["phi_bags_deg"]))],
             T_N_per_m=T, cT_eq14_measured_phi_kPa=c_eq14, c_sim_at_phi_wrapped_kPa=c_sim,
@@ -206,4 +209,29 @@ def by_delta(results, calibration_phis=None, phi_i_deg=None):
                                           for k, v in (calibration_phis or {}).items()
                                           if v is not None and math.isfinite(v)},
         )
+    for x in out.values():
+        x["decomposition"] = decomposition(x)
     return out
+
+
+def decomposition(x):
+    """The shortfall of c_sim against Eq. (14) at the paper's φ, in measured factors (one δ's
+    :func:`by_delta` entry): ratio(φ) = c_sim / Eq. (14), both at φ and the runs' own T.
+
+        ratio(φ_frictional) = walls × wrapped_layer × ratio(φ_w),
+        walls = ratio(φ_frictional) / ratio(φ_periodic),  wrapped_layer = ratio(φ_periodic) / ratio(φ_w),
+
+    so "walls" is what the calibration box's walls take (against the wall-free fill), the
+    "wrapped layer" what the soil inside a bag gives up against the free fill, and ratio(φ_w)
+    what is left at the wrapped soil's own φ.  ``tension_uniformity`` = mean / largest link
+    tension at failure (Eq. 14 is linear in T: the factor Eq. 14 would lose, read at the
+    largest link's tension instead of the mean).  None where a φ is missing."""
+    cs, ce = x.get("c_sim_at_calibration_phi_kPa") or {}, x.get("cT_eq14_at_calibration_phi_kPa") or {}
+
+    def ratio(k):
+        return cs[k] / ce[k] if k in cs and k in ce and ce[k] and math.isfinite(cs[k]) else None
+    rf, rp, rw = ratio("frictional_box"), ratio("periodic"), x.get("ratio_sim_to_eq14")
+    ok = all(v is not None and math.isfinite(v) and v != 0 for v in (rf, rp, rw))
+    return dict(ratio_frictional=rf, ratio_periodic=rp, ratio_wrapped=rw,
+                walls=rf / rp if ok else None, wrapped_layer=rp / rw if ok else None,
+                tension_uniformity=x.get("tension_uniformity"))

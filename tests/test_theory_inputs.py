@@ -164,3 +164,16 @@ def test_the_closed_form_names_the_mechanism_at_the_runs_own_inputs(synthetic):
     high = theory_inputs.by_delta(rs, phi_i_deg=40.0)
     assert high[45.0]["mechanism_agreement"] == 0.0
     assert theory_inputs.by_delta(rs)[45.0]["mechanism_agreement"] is None      # no φ_i: not asked
+
+
+def test_the_shortfall_decomposes_into_its_measured_factors(synthetic):
+    """walls × wrapped layer × ratio(φ_w) is the ratio at the frictional φ (1e-12), each factor
+    the ratio of two measured ratios; the tension uniformity is mean / largest link tension."""
+    rs = load.load_results(synthetic, deltas="present")
+    ti = theory_inputs.by_delta(rs, {"periodic": 17.0, "smooth_box": 21.0, "frictional_box": 26.0})
+    x = ti[0.0]["decomposition"]
+    assert x["walls"] * x["wrapped_layer"] * x["ratio_wrapped"] == pytest.approx(x["ratio_frictional"], rel=1e-12)
+    cs, ce = ti[0.0]["c_sim_at_calibration_phi_kPa"], ti[0.0]["cT_eq14_at_calibration_phi_kPa"]
+    assert x["walls"] == pytest.approx((cs["frictional_box"] / ce["frictional_box"]) / (cs["periodic"] / ce["periodic"]))
+    assert x["ratio_wrapped"] == pytest.approx(ti[0.0]["ratio_sim_to_eq14"])
+    assert theory_inputs.decomposition({})["walls"] is None             # no calibration φ: no factors
