@@ -477,7 +477,8 @@ def fig15_cohesion_vs_delta(envelopes, comparison, path, intervals=None, theory_
     ``intervals``: dict delta -> analysis.uncertainty.c_interval, its 95 % interval over seeds as a
     thick bar where it exists),
     Eq. (19) and Eq. (4) curves with the measured T_v, Eq. (14) points with the measured T(delta),
-    and the paper's DEM values 88 / 25 / 5 kPa at 0 / 30 / 45 deg.
+    the paper's DEM values 88 / 25 / 5 kPa at 0 / 30 / 45 deg, and the study of record's c with its
+    95 % interval (analysis/reference), beside every study's own.
     """
     fig, ax = plt.subplots(figsize=(6.0, 4.4))
     any_c = next((c for c in comparison.values()), None)
@@ -530,6 +531,17 @@ def fig15_cohesion_vs_delta(envelopes, comparison, path, intervals=None, theory_
     pd = sorted(PAPER_C_KPA)
     ax.plot(pd, [PAPER_C_KPA[d] for d in pd], "s", color="tab:gray", ms=7, mfc="none",
             label="paper DEM (88, 25, 5 kPa)")
+    try:
+        from .reference import read_reference
+        ref = [r for r in read_reference()[0] if r["quantity"] == "c"]
+    except (OSError, ValueError):
+        ref = []
+    if ref:
+        rd = [r["delta_deg"] - 1.0 for r in ref]
+        ax.errorbar(rd, [r["value"] for r in ref],
+                    yerr=[[r["value"] - r["ci95_low"] for r in ref], [r["ci95_high"] - r["value"] for r in ref]],
+                    fmt="P", color="tab:olive", ms=7, capsize=3, lw=1.5,
+                    label="study of record (fast, 3 seeds), 95 % interval")
     ax.set_xlabel("inclination δ (°)")
     ax.set_ylabel("apparent cohesion c (kPa)")
     ax.set_xlim(-2, 47)

@@ -509,6 +509,66 @@ FIGURE_NOTES = {
 }
 
 
+def _coarsening(r):
+    """(size_scale, discs per bag, bag particles, n seeds) of a study's runs, from the first
+    complete run's parameters (None where unknown)."""
+    for c in r.complete():
+        params = c.get("parameters", None)
+        if isinstance(params, dict):
+            g, n = params.get("geometry", {}), params.get("numerics", {})
+            return (n.get("size_scale"), g.get("discs_per_bag"), g.get("bag_particles"),
+                    len([x for x in getattr(r, "seeds", ()) if x is not None]) or 1)
+    return None, None, None, None
+
+
+def study_of_record_section(study):
+    """Markdown: this study's c, φ and λ beside the study of record's (analysis/reference), with
+    one sentence on what this preset gives up against it."""
+    from .reference import read_reference
+    try:
+        ref, _prov = read_reference()
+    except (OSError, ValueError) as exc:
+        return ["## Beside the study of record", "", f"The reference data could not be read ({exc}).", ""]
+    r = study.results
+    k, discs, bps, seeds = _coarsening(r)
+    L = ["## Beside the study of record", "",
+         "The study of record is `make paper PRESET=fast SEEDS=3`: 54 runs, 4.6 h on 2 cores "
+         "(`docs/results.md`; its numbers are `analysis/reference/study_of_record_fast.csv`)."]
+    if r.preset != "fast" or (seeds or 1) < 3:
+        what = (f"`{r.preset}` makes the discs and bag particles {k:g} times the paper's size ({discs} discs and "
+                f"{bps} bag particles a bag, against 409 and 320 in `fast`)" if k and discs and bps else
+                f"`{r.preset}` is not the study of record's preset")
+        L.append(f"{what} and ran {seeds or 1} packing{'s' if (seeds or 1) > 1 else ''}: it checks that the chain "
+                 "runs end to end and reads its own numbers the same way, but its c carries the coarse packing's "
+                 "bias and no interval over packings, so it is no measurement of the soilbag's strength; the "
+                 "study of record's column is.")
+    L += ["", "| quantity | this study | its 95 % interval | study of record | its 95 % interval | paper |",
+          "|---|---|---|---|---|---|"]
+    unc = study.uncertainty or {}
+    for row in ref:
+        d, q = row["delta_deg"], row["quantity"]
+        mine, ci = None, None
+        label = f"c({d:g}°) (kPa)" if q == "c" else f"{q}({'' if d is None else f'{d:g}°'})"
+        if q == "c":
+            if d in study.envelopes and study.envelopes[d].primary is not None:
+                mine = as_kPa(study.envelopes[d].primary)["c_kPa"]
+                ci = (unc.get(d) or {}).get("c_ci95_kPa")
+        elif q == "phi_fill":
+            mine = study.phi_calibration_deg
+            ci = (study.phi_uncertainty or {}).get("ci95") if isinstance(study.phi_uncertainty, dict) else None
+            label = "φ of the fill, calibration (°)"
+        elif q == "lambda":
+            lam = study.lambda_summary.get(d) if d is not None else None
+            mine = lam.mean if lam else None
+            ci = ((study.lambda_uncertainty or {}).get(d) or {}).get("lambda_ci95") \
+                if isinstance(study.lambda_uncertainty, dict) else None
+            label = f"λ({d:g}°)"
+        L.append(f"| {label} | {_f(mine, '{:.2f}' if q == 'lambda' else '{:.1f}')} | {_ci(ci) if ci else '–'} "
+                 f"| {row['value']:g} | [{row['ci95_low']:g}, {row['ci95_high']:g}] | {_f(row['paper'], '{:g}')} |")
+    L.append("")
+    return L
+
+
 def report_markdown(study, figures=None, figure_errors=None):
     """The text of report.md.  ``figures``: dict file name -> path (links relative to the report)."""
     r = study.results
@@ -530,7 +590,8 @@ def report_markdown(study, figures=None, figure_errors=None):
     revs = sorted({str(c.get("git_rev", "?")) for c in r.complete()})
     if revs:
         L.append(f"- simulation git rev(s): {', '.join('`%s`' % x[:12] for x in revs)}")
-    L += [""] + paper_check(study)
+    L += [""] + study_of_record_section(study)
+    L += paper_check(study)
     L += ["## Envelopes and theory per inclination", "",
           f"c and φ: Mohr–Coulomb fit σ1f = K_p σ3f + 2c√K_p over the σ3 of one δ, φ fixed at "
           f"{study.phi_fixed_deg:.2f}° ({study.phi_source}); ± is the standard error. "
