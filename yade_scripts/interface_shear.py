@@ -52,9 +52,8 @@ import numpy as np  # noqa: E402
 from bagmodel import case_identity as ci  # noqa: E402
 from bagmodel import interface_shear as ish  # noqa: E402
 from bagmodel.cli import OneLineParser, argument_type  # noqa: E402
-from bagmodel.parameters import ParameterError, load_preset  # noqa: E402
-from yade_scripts.one_run import (EXIT_BAD_INPUT, EXIT_BLOWUP, EXIT_OK, claim_folder,  # noqa: E402
-                                  finish)
+from yade_scripts.one_run import (EXIT_BAD_INPUT, EXIT_BLOWUP, EXIT_OK, add_run_options,  # noqa: E402
+                                  claim_folder, finish, make_out, parse_run)
 
 KIND = "interface_shear"
 PROG = "interface_shear.py"
@@ -78,39 +77,16 @@ def make_parser():
     ap.add_argument("--sigma-n", dest="sigma_n", required=True,
                     type=argument_type(ci.number, "--sigma-n", lo=lo, hi=hi, lo_open=True),
                     help=f"normal stress on the interface, kPa in ({lo:g}, {hi:g}]")
-    ap.add_argument("--preset", default=ci.DEFAULT_PRESET,
-                    help=f"numerical preset in bagmodel/presets.toml (default {ci.DEFAULT_PRESET})")
-    ap.add_argument("--seed", type=argument_type(ci.integer, "--seed", lo=ci.MIN_SEED), default=ci.DEFAULT_SEED,
-                    help=f"packing seed (default {ci.DEFAULT_SEED})")
-    ap.add_argument("--out", default=None, help="output folder (default results/<preset>/interface_s<σn>_seed<N>)")
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="override one key of the preset (as biaxial.py --set), e.g. "
-                         "contacts.bag_interface.mu=0.5; recorded in summary.json")
-    ap.add_argument("--rerun", action="store_true",
-                    help="run again when --out already holds a finished run (replaces it)")
-    ap.add_argument("--allow-unsafe-dt", dest="allow_unsafe_dt", action="store_true",
-                    help="run a fast or paper preset above 0.5 x the critical time step")
+    add_run_options(ap, out_help="output folder (default results/<preset>/interface_s<σn>_seed<N>)",
+                    set_help="override one key of the preset (as biaxial.py --set), e.g. "
+                             "contacts.bag_interface.mu=0.5; recorded in summary.json")
     return ap
 
 
 def parse(argv):
     ap = make_parser()
-    if any(a in ("-h", "--help") for a in argv):
-        ap.print_help()
-        finish(0)
-    args = ap.parse_args(argv)
-    try:
-        ci.preset_name("--preset", args.preset)
-        args.overrides = ci.parse_overrides(args.set)
-        preset = load_preset(args.preset, overrides=args.overrides)
-    except (ci.CaseInputError, ParameterError) as exc:
-        ap.error(str(exc))
-    if args.out is None:
-        args.out = os.path.join("results", args.preset, ish.folder_name(args.sigma_n, args.seed))
-    try:
-        os.makedirs(args.out, exist_ok=True)
-    except OSError as exc:
-        ap.error(f"--out={args.out!r} cannot be written ({exc.strerror})")
+    args, preset = parse_run(ap, argv)
+    make_out(ap, args, ish.folder_name(args.sigma_n, args.seed))
     return args, preset
 
 

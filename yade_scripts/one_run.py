@@ -6,7 +6,7 @@ has its own flow with checkpoints (yade_scripts/run_case.py).  Their exit status
 (or the folder already holds this run), 1 unexpected error, 2 bad input (one line) or an
 ``--out`` holding another finished run, 3 blow-up (partial outputs kept), 4 ``--out`` locked.
 
-Index: EXIT_*, finish, identity_differs, claim_folder.
+Index: EXIT_*, finish, add_run_options, parse_run, make_out, identity_differs, claim_folder.
 """
 import os
 import sys
@@ -21,6 +21,50 @@ def finish(code):
     sys.stdout.flush()
     sys.stderr.flush()
     os._exit(code)
+
+
+def add_run_options(ap, out_help, set_help):
+    """The options every one-folder run takes: --preset, --seed, --out, --set, --rerun and
+    --allow-unsafe-dt (``ap``: a bagmodel.cli.OneLineParser)."""
+    from bagmodel.cli import argument_type
+    ap.add_argument("--preset", default=ci.DEFAULT_PRESET,
+                    help=f"numerical preset in bagmodel/presets.toml (default {ci.DEFAULT_PRESET})")
+    ap.add_argument("--seed", type=argument_type(ci.integer, "--seed", lo=ci.MIN_SEED), default=ci.DEFAULT_SEED,
+                    help=f"packing seed (default {ci.DEFAULT_SEED})")
+    ap.add_argument("--out", default=None, help=out_help)
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=set_help)
+    ap.add_argument("--rerun", action="store_true",
+                    help="run again when --out already holds a finished run (replaces it)")
+    ap.add_argument("--allow-unsafe-dt", dest="allow_unsafe_dt", action="store_true",
+                    help="run a fast or paper preset above 0.5 x the critical time step")
+
+
+def parse_run(ap, argv):
+    """(args, preset) of a one-folder run's command line: --help prints and exits 0; a bad
+    option, preset or override exits 2 with one line (``args.overrides``: the parsed --set)."""
+    from bagmodel.parameters import ParameterError, load_preset
+    if any(a in ("-h", "--help") for a in argv):
+        ap.print_help()
+        finish(0)
+    args = ap.parse_args(argv)
+    try:
+        ci.preset_name("--preset", args.preset)
+        args.overrides = ci.parse_overrides(args.set)
+        preset = load_preset(args.preset, overrides=args.overrides)
+    except (ci.CaseInputError, ParameterError) as exc:
+        ap.error(str(exc))
+    return args, preset
+
+
+def make_out(ap, args, folder):
+    """Make ``args.out`` (default results/<preset>/<folder>); exits 2 with one line when it
+    cannot be written."""
+    if args.out is None:
+        args.out = os.path.join("results", args.preset, folder)
+    try:
+        os.makedirs(args.out, exist_ok=True)
+    except OSError as exc:
+        ap.error(f"--out={args.out!r} cannot be written ({exc.strerror})")
 
 
 def identity_differs(summary, ident):

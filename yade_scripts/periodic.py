@@ -50,9 +50,8 @@ import numpy as np  # noqa: E402
 from bagmodel import case_identity as ci  # noqa: E402
 from bagmodel import periodic as pr  # noqa: E402
 from bagmodel.cli import OneLineParser, argument_type  # noqa: E402
-from bagmodel.parameters import ParameterError, load_preset  # noqa: E402
-from yade_scripts.one_run import (EXIT_BAD_INPUT, EXIT_BLOWUP, EXIT_OK, claim_folder,  # noqa: E402
-                                  finish)
+from yade_scripts.one_run import (EXIT_BAD_INPUT, EXIT_BLOWUP, EXIT_OK, add_run_options,  # noqa: E402
+                                  claim_folder, finish, make_out, parse_run)
 
 KIND = "periodic"
 MIN_DISCS = 16
@@ -104,11 +103,6 @@ def make_parser():
     s_lo, s_hi = ci.SIGMA3_RANGE_KPA
     ap.add_argument("--sigma3", type=argument_type(ci.number, "--sigma3", lo=s_lo, hi=s_hi, lo_open=True),
                     required=True, help=f"confining stress σ3 = σ_xx, kPa in ({s_lo:g}, {s_hi:g}]")
-    ap.add_argument("--preset", default=ci.DEFAULT_PRESET,
-                    help=f"numerical preset in bagmodel/presets.toml (default {ci.DEFAULT_PRESET})")
-    ap.add_argument("--seed", type=argument_type(ci.integer, "--seed", lo=ci.MIN_SEED), default=ci.DEFAULT_SEED,
-                    help=f"packing seed (default {ci.DEFAULT_SEED}); the same seed draws the calibration "
-                         f"box's disc sizes")
     ap.add_argument("--discs", type=argument_type(ci.integer, "--discs", lo=MIN_DISCS), default=None,
                     help="number of discs (default: the calibration box's count for the preset, "
                          "about 1500 in fast)")
@@ -116,28 +110,14 @@ def make_parser():
                     type=argument_type(ci.integer, "--cell-period", lo=4),
                     help=f"the dynamic cell's period in shear, steps (default {CELL_PERIOD_STEPS}); a larger one "
                          f"is a heavier cell, slower to hold sigma_xx (a check that phi does not depend on it)")
-    ap.add_argument("--out", default=None, help="output folder (default results/<preset>/periodic_s<σ3>_seed<N>)")
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="override one key of the preset (as biaxial.py --set); recorded in summary.json")
-    ap.add_argument("--rerun", action="store_true",
-                    help="run again when --out already holds a finished run (replaces it)")
-    ap.add_argument("--allow-unsafe-dt", dest="allow_unsafe_dt", action="store_true",
-                    help="run a fast or paper preset above 0.5 x the critical time step")
+    add_run_options(ap, out_help="output folder (default results/<preset>/periodic_s<σ3>_seed<N>)",
+                    set_help="override one key of the preset (as biaxial.py --set); recorded in summary.json")
     return ap
 
 
 def parse(argv):
     ap = make_parser()
-    if any(a in ("-h", "--help") for a in argv):
-        ap.print_help()
-        finish(0)
-    args = ap.parse_args(argv)
-    try:
-        ci.preset_name("--preset", args.preset)
-        args.overrides = ci.parse_overrides(args.set)
-        preset = load_preset(args.preset, overrides=args.overrides)
-    except (ci.CaseInputError, ParameterError) as exc:
-        ap.error(str(exc))
+    args, preset = parse_run(ap, argv)
     g = preset.geometry
     n = args.discs if args.discs is not None else pr.calibration_disc_count(g)
     # the sheared cell must stay wider than the periodic collider's 2.1 x the largest Aabb
@@ -147,12 +127,7 @@ def parse(argv):
         ap.error(f"--discs={n} is too few: the cell (about {dense:.3g} m) would be narrower than the periodic "
                  f"collider's 2.1 x the largest disc's Aabb (d_max = {g.d_max:g} m); use more discs")
     args.n_discs = n
-    if args.out is None:
-        args.out = os.path.join("results", args.preset, folder_name(args.sigma3, args.seed))
-    try:
-        os.makedirs(args.out, exist_ok=True)
-    except OSError as exc:
-        ap.error(f"--out={args.out!r} cannot be written ({exc.strerror})")
+    make_out(ap, args, folder_name(args.sigma3, args.seed))
     return args, preset
 
 
