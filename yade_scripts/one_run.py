@@ -6,10 +6,11 @@ has its own flow with checkpoints (yade_scripts/run_case.py).  Their exit status
 (or the folder already holds this run), 1 unexpected error, 2 bad input (one line) or an
 ``--out`` holding another finished run, 3 blow-up (partial outputs kept), 4 ``--out`` locked.
 
-Index: EXIT_*, finish, add_run_options, parse_run, make_out, identity_differs, claim_folder.
+Index: EXIT_*, finish, run_main, add_run_options, parse_run, make_out, identity_differs, claim_folder.
 """
 import os
 import sys
+import traceback
 
 from bagmodel import case_identity as ci
 
@@ -21,6 +22,18 @@ def finish(code):
     sys.stdout.flush()
     sys.stderr.flush()
     os._exit(code)
+
+
+def run_main(parse, run, argv):
+    """The script's entry: ``run(*parse(argv))``'s exit code, a usage error's 2, a traceback
+    and 1 on anything unexpected; always through :func:`finish`."""
+    try:
+        finish(run(*parse(argv)))
+    except SystemExit as exc:
+        finish(exc.code if isinstance(exc.code, int) else 1)
+    except BaseException:
+        traceback.print_exc()
+        finish(1)
 
 
 def add_run_options(ap, out_help, set_help):

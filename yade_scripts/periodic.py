@@ -38,7 +38,6 @@ import math
 import os
 import sys
 import time
-import traceback
 
 _here = __file__ if __file__.endswith(".py") else sys.argv[0]
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(_here)))
@@ -51,7 +50,8 @@ from bagmodel import case_identity as ci  # noqa: E402
 from bagmodel import periodic as pr  # noqa: E402
 from bagmodel.cli import OneLineParser, argument_type  # noqa: E402
 from yade_scripts.one_run import (EXIT_BAD_INPUT, EXIT_BLOWUP, EXIT_OK, add_run_options,  # noqa: E402
-                                  claim_folder, finish, make_out, parse_run)
+                                  claim_folder, make_out, parse_run,
+                                  run_main)
 
 KIND = "periodic"
 MIN_DISCS = 16
@@ -559,15 +559,8 @@ def run_periodic(args, preset):
 
 
 def main(argv):
-    args, preset = parse(argv)
-    finish(run_periodic(args, preset))
+    run_main(parse, run_periodic, argv)
 
 
 if __name__ == "__main__":
-    try:
-        main(sys.argv[1:])
-    except SystemExit as exc:
-        finish(exc.code if isinstance(exc.code, int) else 1)
-    except BaseException:
-        traceback.print_exc()
-        finish(1)
+    main(sys.argv[1:])
