@@ -51,9 +51,9 @@ import numpy as np  # noqa: E402
 from bagmodel import case_identity as ci  # noqa: E402
 from bagmodel import interface_shear as ish  # noqa: E402
 from bagmodel.cli import OneLineParser, argument_type  # noqa: E402
-from yade_scripts.one_run import (EXIT_BAD_INPUT, EXIT_BLOWUP, EXIT_OK, add_run_options,  # noqa: E402
+from yade_scripts.one_run import (EXIT_BLOWUP, EXIT_OK, add_run_options, add_warnings,  # noqa: E402
                                   claim_folder, make_out, parse_run,
-                                  run_main)
+                                  run_main, unsafe_dt_refused)
 
 KIND = "interface_shear"
 PROG = "interface_shear.py"
@@ -326,14 +326,8 @@ def summarise(test, preset, args, status, message, wall):
         s["inertial_number"] = float(R["inertial_number"].max())
         s["displacement_final_m"] = float(R["displacement_m"][-1])
         s["broken_links_final"] = int(R["broken_links"][-1])
-        warnings = []
-        if s["inertial_number"] > 1e-3:
-            warnings.append(f"inertial number {s['inertial_number']:.2g} > 1e-3: not quasi-static")
-        if s["broken_links_final"]:
-            warnings.append(f"{s['broken_links_final']} links broke: a bag opened")
-        if warnings:
-            s["warnings"] = warnings
-            s["warning"] = "; ".join(warnings)
+        add_warnings(s, s["inertial_number"],
+                     [f"{s['broken_links_final']} links broke: a bag opened" if s["broken_links_final"] else ""])
     if status != "complete":
         s["failure"] = "blowup"
     return s
@@ -342,11 +336,10 @@ def summarise(test, preset, args, status, message, wall):
 def run_interface_shear(args, preset):
     from bagmodel.records import code_hash, git_revision, write_csv, write_json
     from yade_scripts.checks import BlowUp
-    from yade_scripts.run_case import Logger, unsafe_dt_message
-    msg = unsafe_dt_message(preset)
-    if msg and not args.allow_unsafe_dt:
-        print(f"{PROG}: error: {msg}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    from yade_scripts.run_case import Logger
+    refused = unsafe_dt_refused(PROG, preset, args.allow_unsafe_dt)
+    if refused is not None:
+        return refused
     code, lock = claim_folder(PROG, args.out, identity(args, preset), args.rerun,
                               lambda done: f"phi_i peak {done.get('phi_i_peak_deg')} deg",
                               ("summary.json", "series.csv"))

@@ -6,7 +6,7 @@ has its own flow with checkpoints (yade_scripts/run_case.py).  Their exit status
 (or the folder already holds this run), 1 unexpected error, 2 bad input (one line) or an
 ``--out`` holding another finished run, 3 blow-up (partial outputs kept), 4 ``--out`` locked.
 
-Index: EXIT_*, finish, run_main, add_run_options, parse_run, make_out, identity_differs, claim_folder.
+Index: EXIT_*, finish, run_main, unsafe_dt_refused, add_warnings, add_run_options, parse_run, make_out, identity_differs, claim_folder.
 """
 import os
 import sys
@@ -34,6 +34,29 @@ def run_main(parse, run, argv):
     except BaseException:
         traceback.print_exc()
         finish(1)
+
+
+def unsafe_dt_refused(prog, preset, allowed):
+    """EXIT_BAD_INPUT with one line when ``preset``'s time step is above the safe fraction of
+    the critical one and the run did not pass --allow-unsafe-dt (``allowed``), else None."""
+    from yade_scripts.run_case import unsafe_dt_message
+    msg = unsafe_dt_message(preset)
+    if msg and not allowed:
+        print(f"{prog}: error: {msg}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    return None
+
+
+def add_warnings(summary, inertial_number, more=()):
+    """Put a run's warnings into its summary (``warnings`` list and ``warning`` line): the
+    inertial number above 1e-3 (not quasi-static), and the texts in ``more``."""
+    warnings = []
+    if inertial_number > 1e-3:
+        warnings.append(f"inertial number {inertial_number:.2g} > 1e-3: not quasi-static")
+    warnings += [w for w in more if w]
+    if warnings:
+        summary["warnings"] = warnings
+        summary["warning"] = "; ".join(warnings)
 
 
 def add_run_options(ap, out_help, set_help):

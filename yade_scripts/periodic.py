@@ -49,9 +49,9 @@ import numpy as np  # noqa: E402
 from bagmodel import case_identity as ci  # noqa: E402
 from bagmodel import periodic as pr  # noqa: E402
 from bagmodel.cli import OneLineParser, argument_type  # noqa: E402
-from yade_scripts.one_run import (EXIT_BAD_INPUT, EXIT_BLOWUP, EXIT_OK, add_run_options,  # noqa: E402
+from yade_scripts.one_run import (EXIT_BLOWUP, EXIT_OK, add_run_options, add_warnings,  # noqa: E402
                                   claim_folder, make_out, parse_run,
-                                  run_main)
+                                  run_main, unsafe_dt_refused)
 
 KIND = "periodic"
 MIN_DISCS = 16
@@ -499,14 +499,8 @@ def summarise(test, preset, args, status, message, wall):
         s["inertial_number"] = float(R["inertial_number"].max())
         emax, emean = pr.sigma3_error_pct(R["sigma_xx_kPa"], args.sigma3, skip=SKIP_RECORDS)
         s.update(sigma3_error_max_pct=emax, sigma3_error_mean_pct=emean, sigma3_error_skip_records=SKIP_RECORDS)
-        warnings = []
-        if s["inertial_number"] > 1e-3:
-            warnings.append(f"inertial number {s['inertial_number']:.2g} > 1e-3: not quasi-static")
-        if status == "complete" and s["eps_yy_final"] < preset.numerics.eps1_max - 1e-3:
-            warnings.append(f"sheared to eps_yy {s['eps_yy_final']:.4f} only")
-        if warnings:
-            s["warnings"] = warnings
-            s["warning"] = "; ".join(warnings)
+        short = status == "complete" and s["eps_yy_final"] < preset.numerics.eps1_max - 1e-3
+        add_warnings(s, s["inertial_number"], [f"sheared to eps_yy {s['eps_yy_final']:.4f} only" if short else ""])
     if status != "complete":
         s["failure"] = "blowup"
     return s
@@ -514,11 +508,10 @@ def summarise(test, preset, args, status, message, wall):
 
 def run_periodic(args, preset):
     from bagmodel.records import code_hash, git_revision, write_csv, write_json
-    from yade_scripts.run_case import Logger, unsafe_dt_message
-    msg = unsafe_dt_message(preset)
-    if msg and not args.allow_unsafe_dt:
-        print(f"periodic.py: error: {msg}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+    from yade_scripts.run_case import Logger
+    refused = unsafe_dt_refused("periodic.py", preset, args.allow_unsafe_dt)
+    if refused is not None:
+        return refused
     code, lock = claim_folder("periodic.py", args.out, identity(args, preset), args.rerun,
                               lambda done: f"phi peak {done.get('phi_peak_deg')} deg",
                               ("summary.json", "series.csv", "contacts_final.npz"))
