@@ -156,3 +156,26 @@ def test_a_preset_prepared_with_its_own_contacts_is_not_stiffened():
     t.stiffen()
     assert t.state.stiffening is None and t.state.soft_prepared_state is None
     assert [it.phys.kn for it in O.interactions if it.isReal] == kn
+
+
+def test_touching_bag_particles_reach_the_scene_with_the_bag_of_before():
+    """geometry.bag_particle_spacing=touching, as YADE builds it: each bag has the preset's
+    count of bag particles, neighbours 5 % of a diameter apart (surface to surface, 1e-9 m),
+    and the links the scene runs keep the bag's J (k L0 = J, 1e-12)."""
+    from yade import O
+    from bagmodel.parameters import TOUCHING_PITCH
+    p = load_preset("tiny", overrides={"consolidation_max_steps": 1500, "growth_steps": 900,
+                                       "geometry.bag_particle_spacing": "touching"})
+    t = BiaxialTest(p, 0.0, 100, n_bags=3, seed=1, log=lambda m: None)
+    t.build()
+    d = p.geometry.bag_particle_diameter_m
+    for ids in t.state.bag_particle_ids:
+        assert len(ids) == p.geometry.bag_particles
+        xy = np.array([(O.bodies[i].state.pos[0], O.bodies[i].state.pos[1]) for i in ids])
+        r = np.array([O.bodies[i].shape.radius for i in ids])
+        assert np.allclose(r, d / 2, rtol=0, atol=1e-12)
+        gap = np.hypot(*(np.roll(xy, -1, axis=0) - xy).T) - d
+        assert gap.max() <= (TOUCHING_PITCH - 1) * d + 1e-9
+    links = t.links
+    J = p.bag.axial_stiffness_N_per_m * p.geometry.thickness_m
+    assert np.allclose(np.asarray(links.k, float) * links.rest, J, rtol=1e-12)
