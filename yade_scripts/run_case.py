@@ -313,6 +313,7 @@ def run_case(args, preset):
 
 
 def summarise(test, preset, args, status, message, wall):
+    from bagmodel import yade_adapter as ya
     from yade import O
     st = test.state
     R = {k: np.asarray(v, float) for k, v in st.records.items()}
@@ -336,6 +337,13 @@ def summarise(test, preset, args, status, message, wall):
              specimen=preset.geometry.specimen)
     if st.built:
         L = st.layout
+        col = ya.engine("collider")
+        runs = st.__dict__.get("phase_collider_runs") or {}
+        if col is not None:
+            # how often the collider really collides (it is called every step, but sorts and
+            # pairs only when a body has left its bounds, enlarged by the Verlet distance)
+            s["collider"] = dict(verlet_dist_m=float(col.verletDist), full_runs=dict(runs),
+                                 steps_per_full_run={ph: st.phase_steps.get(ph, 0) / n for ph, n in runs.items() if n})
         s["n_bodies"] = len(O.bodies)
         s["n_discs"] = len(st.disc_ids)
         s["n_fill_discs"] = len(st.fill_ids)

@@ -49,6 +49,7 @@ class CaseState:
     phase_steps: dict = field(default_factory=dict)  # steps run per phase
     phase_wall_s: dict = field(default_factory=dict)  # wall time (s) of the steps of each phase
     phase_engine_s: dict = field(default_factory=dict)  # phase -> engine label -> YADE execTime (s)
+    phase_collider_runs: dict = field(default_factory=dict)  # phase -> times the collider really collided
     phase_done: str | None = None                # last finished phase: "consolidation", "shear"
     # build
     dt: float | None = None                      # time step (s)
@@ -183,9 +184,14 @@ class BiaxialTest(BuildPhase, PreparePhase, ShearPhase, SceneChecks):
         step = O.step
         O.timingEnabled = True            # execTime per engine: where a case's time goes
         before = ya.engine_clock()
+        collider = ya.engine("collider")
+        sorts = collider.numAction if collider is not None else 0
         t0 = time.perf_counter()
         for _ in range(int(n)):
             step()
+        if collider is not None:
+            runs = st.__dict__.setdefault("phase_collider_runs", {})     # absent in older checkpoints
+            runs[phase] = runs.get(phase, 0) + max(collider.numAction - sorts, 0)
         st.phase_wall_s[phase] = st.phase_wall_s.get(phase, 0.0) + time.perf_counter() - t0
         per = st.phase_engine_s.setdefault(phase, {})
         for label, ns in ya.engine_clock().items():
