@@ -1,0 +1,86 @@
+"""A stop rule for the shear: end a run once its answer is fixed (issue "Precision you can order").
+
+A run shears to ε1 = eps1_max (15 %), yet its strength is often fixed long before: at δ = 0°
+the bags break at ε1 ≈ 2–5 %.  The rule, checked after every record on the records so far:
+
+    stop at record i when  ε1_i ≥ eps1_floor,
+                           ε1_i − ε1_f ≥ strain_margin,
+                           and q̄_j ≤ (1 − drop_fraction) q̄_f for every record j after f
+                           with ε1_j ≥ ε1_i − strain_margin,
+
+where f is the failure record of the records so far (bagmodel.strength.failure_state: the
+project's failure rule on the running mean q̄ of the deviator, window STRAIN_WINDOW): the
+curve has stayed a stated fraction below its failure point over the last stated strain.  The floor keeps
+what the analysis reads beyond the failure: the tension profiles up to 8 % and λ, which takes
+a run's T up to the failure strain of the δ = 0° run at the same σ3 (analysis/tension.py).
+
+This module only decides; :func:`replay` applies the rule to a finished series (the evidence
+that it changes no result: analysis/stop_rule_check.py).  Plain numpy.
+Index: StopRule, stop_index, replay.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .strength import STRAIN_WINDOW, failure_state, running_mean
+
+
+@dataclass(frozen=True)
+class StopRule:
+    """drop_fraction: how far below the failure point's q̄ the curve must stay (fraction);
+    strain_margin: over how much ε1 after it (fraction); eps1_floor: the least ε1 of a stop."""
+    drop_fraction: float = 0.25
+    strain_margin: float = 0.03
+    eps1_floor: float = 0.08
+
+    def __post_init__(self):
+        for name, lo, hi in (("drop_fraction", 0.0, 1.0), ("strain_margin", 0.0, 1.0), ("eps1_floor", 0.0, 1.0)):
+            v = getattr(self, name)
+            if not (lo < v < hi):
+                raise ValueError(f"stop_rule.{name}={v} is outside the accepted range ({lo:g}, {hi:g})")
+
+
+def _fires(e, q, f, i, rule, window):
+    if e[i] < rule.eps1_floor or e[i] - e[f] < rule.strain_margin:
+        return False
+    qs = running_mean(e[: i + 1], q[: i + 1], window)
+    last = e[: i + 1] >= e[i] - rule.strain_margin
+    last[: f + 1] = False
+    return bool(last.any() and np.all(qs[last] <= (1.0 - rule.drop_fraction) * qs[f]))
+
+
+def stop_index(series, rule=StopRule(), window=STRAIN_WINDOW):
+    """The first record at which ``rule`` stops the run, judged at each record on the records
+    up to it (as a running scene would), or None when it never fires.  ``series``: dict
+    column -> array with eps1, deviator_kPa, broken_links (as series.csv)."""
+    e = np.asarray(series["eps1"], float)
+    q = np.asarray(series["deviator_kPa"], float)
+    for i in range(len(e)):
+        if e[i] < rule.eps1_floor:
+            continue
+        part = {k: np.asarray(v)[: i + 1] for k, v in series.items() if np.ndim(v) == 1 and len(v) == len(e)}
+        f = failure_state(part, window)["failure_index"]
+        if _fires(e, q, f, i, rule, window):
+            return i
+    return None
+
+
+def replay(series, rule=StopRule(), window=STRAIN_WINDOW):
+    """The rule applied to a finished run: dict(stop_index, eps1_stop, eps1_final,
+    shear_fraction_saved (1 − ε1_stop/ε1_final; 0 when it never fires), cut (the series up to
+    and with the stop record, or the whole series), same (dict key -> bool: strength_kPa,
+    failure, eps1_at_failure, T_mid_at_failure_N_per_m, T_bags_at_failure_N_per_m equal to
+    the last bit between the cut and the whole series))."""
+    e = np.asarray(series["eps1"], float)
+    i = stop_index(series, rule, window)
+    cut = series if i is None else {k: (np.asarray(v)[: i + 1] if np.ndim(v) == 1 and len(v) == len(e) else v)
+                                    for k, v in series.items()}
+    full_f, cut_f = failure_state(series, window), failure_state(cut, window)
+    keys = ("strength_kPa", "failure", "eps1_at_failure", "T_mid_at_failure_N_per_m", "T_bags_at_failure_N_per_m")
+    same = {k: full_f.get(k) == cut_f.get(k) for k in keys}
+    stop = float(e[i]) if i is not None else float(e[-1])
+    return dict(stop_index=i, eps1_stop=stop, eps1_final=float(e[-1]),
+                shear_fraction_saved=(1.0 - stop / float(e[-1])) if i is not None and e[-1] > 0 else 0.0,
+                cut=cut, same=same)
