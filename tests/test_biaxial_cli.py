@@ -1,6 +1,6 @@
 """The biaxial driver end to end: a smoke case per the output contract, and bad input.
 
-The smoke case (δ = 0°) runs once per module (fixture, 40–80 s on this machine) in a
+The smoke case runs once per module (fixture, ~40 s on this machine) in a
 `yade -n -x` subprocess, exactly as a user would start it.
 """
 import json
@@ -35,9 +35,8 @@ def run(args, interactive_form=False, timeout=600):
 
 @pytest.fixture(scope="module")
 def smoke_case(tmp_path_factory):
-    # δ = 0: the smallest smoke specimen (the inclined ones are the stability tests', at tiny)
-    out = tmp_path_factory.mktemp("smoke") / "d0_s100"
-    p = run(["--delta", "0", "--sigma3", "100", "--preset", "smoke", "--out", str(out)])
+    out = tmp_path_factory.mktemp("smoke") / "d30_s100"
+    p = run(["--delta", "30", "--sigma3", "100", "--preset", "smoke", "--out", str(out)])
     return p, out
 
 
@@ -50,7 +49,7 @@ def test_smoke_case_exits_zero_and_writes_contract(smoke_case):
     for k in SUMMARY_KEYS:
         assert k in s, k
     assert s["status"] == "complete"
-    assert s["preset"] == "smoke" and s["delta_deg"] == 0 and s["sigma3_kPa"] == 100
+    assert s["preset"] == "smoke" and s["delta_deg"] == 30 and s["sigma3_kPa"] == 100
     assert len(s["git_rev"]) == 40
     assert s["yade_version"].startswith("2023")
     # series.csv: the header row first, exactly the schema's columns in its order
