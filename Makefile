@@ -206,7 +206,7 @@ NATIVE_PRESET ?= tiny
 # Where the cases' time went (every summary under RESULTS) and what `make paper` costs,
 # priced from them: docs/cost.md, and the study's hours in docs/benchmarks.md (make bench).
 cost: setup
-	$(PY) -m analysis.cost $(RESULTS) --study matrix --preset $(PRESET) $(SEEDING) --results $(RESULTS) \
+	$(PY) -m analysis.cost $(RESULTS) --study matrix --preset $(PRESET) $(SEEDING) $(GRID) --results $(RESULTS) \
 	  --doc docs/cost.md --json $(RESULTS)/bench/study_projection.json
 bench: setup
 	OMP_NUM_THREADS=1 $(YADE) -n -x yade_scripts/bench.py --preset fast --out $(RESULTS)/bench

@@ -244,6 +244,15 @@ def project_markdown(p, label):
     return L
 
 
+def _number_list(name, text):
+    """A list of numbers written as make writes DELTAS= ("0 45" or "0,45"); ValueError naming
+    the option otherwise."""
+    try:
+        return [float(x) for x in text.replace(",", " ").split()]
+    except ValueError:
+        raise ValueError(f"{name}={text!r} is not a list of numbers (e.g. \"0 45\")") from None
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python3 -m analysis.cost", description=__doc__.split("\n\n")[0])
     ap.add_argument("root", help="a folder holding case folders (searched recursively)")
@@ -254,6 +263,9 @@ def main(argv=None):
                     "from the measured cases (e.g. matrix)")
     ap.add_argument("--preset", default=None, help="the study's preset (default: the study's own)")
     ap.add_argument("--seeds", type=int, default=None, help="the study's seeds 1..N (default: the study's)")
+    ap.add_argument("--deltas", default=None, help="a grid study's δ list, as make DELTAS= (e.g. \"0 45\"): "
+                    "price part of it")
+    ap.add_argument("--sigma3s", default=None, help="a grid study's σ3 list (kPa), as make SIGMA3S=")
     ap.add_argument("--results", default="results", help="results folder whose finished runs the runner would "
                     "copy (default results)")
     ap.add_argument("--json", default=None, help="with --study: also write the projection as JSON here "
@@ -275,12 +287,16 @@ def main(argv=None):
         from bagmodel import studies
         try:
             st = studies.get(args.study)
-            runs = studies.expand(st, args.preset, args.results, None, None, args.seeds)
+            lists = [None if v is None else _number_list(name, v)
+                     for name, v in (("--deltas", args.deltas), ("--sigma3s", args.sigma3s))]
+            runs = studies.expand(st, args.preset, args.results, lists[0], lists[1], args.seeds)
         except ValueError as exc:
             print(f"cost.py: error: {exc}", file=sys.stderr)
             return 2
         preset = args.preset or st.preset
         seeds = f" --seeds {args.seeds}" if args.seeds else ""
+        seeds += (f" --deltas \"{args.deltas}\"" if args.deltas else "") + \
+            (f" --sigma3s \"{args.sigma3s}\"" if args.sigma3s else "")
         label = f"`study run {args.study} --preset {preset}{seeds}`"
         proj = project(cases, runs, args.inertial_max, args.cores, reuse_from=args.results)
         lines += [""] + project_markdown(proj, label)

@@ -160,3 +160,20 @@ def test_a_friction_setting_nobody_ran_is_priced_from_the_frictionless_runs_and_
     rate = studies.expand(studies.get("accuracy"), "fast", str(tmp_path / "res"), None, None, None)
     q = cost.project(cost.case_costs(str(m)), [r for r in rate if r.name.startswith("rate_x2/d0")], 1e-3, cores=1)
     assert "rate_x2/d0_s100" in q["unpriced"]
+
+
+def test_part_of_a_grid_study_is_priced_as_make_would_run_it(tmp_path, capsys):
+    """--deltas / --sigma3s price only the runs `make matrix DELTAS= SIGMA3S=` would run; a
+    list that is no list of numbers is one line naming the option, exit 2."""
+    measured(str(tmp_path / "m" / "d0_s100_seed1"), 0.0, 3, 200.0)
+    measured(str(tmp_path / "m" / "calib_s100_seed1"), 0.0, 0, 100.0)
+    out = str(tmp_path / "p.json")
+    assert cost.main([str(tmp_path / "m"), "--study", "matrix", "--preset", "tiny", "--seeds", "2",
+                      "--deltas", "0", "--sigma3s", "100,200", "--results", str(tmp_path / "none"),
+                      "--json", out]) == 0
+    p = json.load(open(out))
+    assert p["n_runs"] == 2 * (2 + 2)                 # seeds x (δ = 0° and the calibration) x 2 σ3
+    assert '--deltas "0"' in p["label"]
+    assert cost.main([str(tmp_path / "m"), "--study", "matrix", "--deltas", "0 x"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["cost.py: error: --deltas='0 x' is not a list of numbers (e.g. \"0 45\")"]
