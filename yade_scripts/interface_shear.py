@@ -51,6 +51,7 @@ import numpy as np  # noqa: E402
 from bagmodel import case_identity as ci  # noqa: E402
 from bagmodel import interface_shear as ish  # noqa: E402
 from bagmodel.cli import OneLineParser, argument_type  # noqa: E402
+from bagmodel.control import ramp_velocity  # noqa: E402
 from yade_scripts.one_run import (EXIT_BLOWUP, EXIT_OK, add_run_options, add_warnings,  # noqa: E402
                                   claim_folder, make_out, parse_run,
                                   run_main, unsafe_dt_refused)
@@ -110,7 +111,6 @@ class NormalLoad:
         self.steps = 0
 
     def step(self):
-        from bagmodel.control import ramp_velocity
         self.servo.step()
         if self.speed:
             self.steps += 1
