@@ -93,10 +93,12 @@ def _fmt(x, f="{:.1f}"):
 def fig08_stress_strain(results, path):
     """Deviator sigma1 - sigma3 (kPa) vs eps1 (%), one panel per delta, one line per sigma3.
 
-    The failure point of each run is marked: dot for a peak, cross for a bag break.
+    The failure point of each run is marked: dot for a peak, cross for a bag break; a run
+    the preset's stop rule ended (summary ``stopped_at_eps1``, docs/stop-rule.md) ends in a bar.
     """
     deltas = results.deltas
     fig, axes = _panels(len(deltas), sharey=True)
+    stopped = False
     for ax, d in zip(axes, deltas):
         cases = results.bagged(d)
         ax.set_title(f"δ = {d:g}°")
@@ -115,12 +117,17 @@ def fig08_stress_strain(results, path):
             e_f, q_f = float(c.get("eps1_at_failure")), float(c.get("strength_kPa"))
             mk = "x" if c.get("failure", "") == "bag_break" else "o"
             ax.plot(100 * e_f, q_f, mk, color=col, ms=7, mfc="none" if mk == "o" else col)
+            stop = c.get("stopped_at_eps1", None)
+            if stop is not None:
+                ax.plot(100 * float(stop), float(s["deviator_kPa"][-1]), "|", color=col, ms=14, mew=2)
+                stopped = True
         missing = [s for s in results.sigma3s if all(c.sigma3_kPa != s for c in cases)]
         if missing:
             ax.text(0.02, 0.98, "missing σ3: " + ", ".join(f"{s:g}" for s in missing) + " kPa",
                     transform=ax.transAxes, va="top", fontsize=8, color="tab:red")
         ax.legend(fontsize=8, loc="lower right")
-    fig.suptitle("Stress–strain (cf. paper Fig. 8); o peak, x bag break", fontsize=10)
+    fig.suptitle("Stress–strain (cf. paper Fig. 8); o peak, x bag break" +
+                 ("; | stopped by the stop rule" if stopped else ""), fontsize=10)
     return _save(fig, path)
 
 

@@ -57,7 +57,9 @@ NOT_PHYSICS = (("numerics", "description"),)     # keys of `parameters` that do 
 # keys added to the parameters after runs were recorded, with the value that does what the
 # code before them did: no soft preparation (prep_stiffness_scale 0, no prep_contacts)
 ADDED_KEYS = ((("numerics", "prep_stiffness_scale"), 0.0), (("prep_contacts",), None),
-              (("geometry", "bag_particle_spacing"), "paper"))
+              (("geometry", "bag_particle_spacing"), "paper"),
+              (("numerics", "stop_drop_fraction"), 0.0), (("numerics", "stop_strain_margin"), 0.03),
+              (("numerics", "stop_eps1_floor"), 0.08))
 
 
 class CaseInputError(ValueError):
@@ -193,11 +195,20 @@ class CaseRequest:
 
 # ------------------------------------------------------------------ identity
 
+# the stop rule's margin and floor mean nothing while the rule is off (stop_drop_fraction 0)
+STOP_RULE_DETAILS = ("stop_strain_margin", "stop_eps1_floor")
+
+
 def canonical_parameters(parameters):
-    """The parameters as JSON text, without the keys that do not change a run."""
+    """The parameters as JSON text, without the keys that do not change a run (the
+    description; the stop rule's margin and floor while the rule is off)."""
     p = json.loads(json.dumps(parameters, sort_keys=True, default=str))
     for section, key in NOT_PHYSICS:
         p.get(section, {}).pop(key, None)
+    num = p.get("numerics", {})
+    if isinstance(num, dict) and not num.get("stop_drop_fraction"):
+        for key in STOP_RULE_DETAILS:
+            num.pop(key, None)
     return json.dumps(p, sort_keys=True)
 
 

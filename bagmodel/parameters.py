@@ -162,6 +162,9 @@ class Numerics:
     servo_max_vel_m_per_s: float
     shear_local_damping: float
     progress_s: float
+    stop_drop_fraction: float      # the shear's stop rule (bagmodel/stop_rule.py); 0: off
+    stop_strain_margin: float
+    stop_eps1_floor: float
 
 
 @dataclass(frozen=True)
@@ -227,6 +230,9 @@ _RANGES = {
     "servo_max_vel_m_per_s": (0.0, 100.0, True, False),
     "shear_local_damping": (0.0, 0.95, False, False),
     "progress_s": (0.0, 3600.0, True, False),
+    "stop_drop_fraction": (0.0, 1.0, False, True),
+    "stop_strain_margin": (0.0, 0.5, True, False),
+    "stop_eps1_floor": (0.0, 0.5, False, False),
     "fill_area_fraction": (0.0, 0.9, False, False),
     "growth_start": (0.3, 1.0, False, False),
     "growth_stop_fraction": (0.0, 10.0, True, False),

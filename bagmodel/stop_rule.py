@@ -14,9 +14,12 @@ curve has stayed a stated fraction below its failure point over the last stated 
 what the analysis reads beyond the failure: the tension profiles up to 8 % and λ, which takes
 a run's T up to the failure strain of the δ = 0° run at the same σ3 (analysis/tension.py).
 
-This module only decides; :func:`replay` applies the rule to a finished series (the evidence
-that it changes no result: analysis/stop_rule_check.py).  Plain numpy.
-Index: StopRule, stop_index, replay.
+This module only decides.  A preset turns the rule on with its ``stop_drop_fraction`` (0: off,
+every preset file's default), ``stop_strain_margin`` and ``stop_eps1_floor``
+(:func:`from_numerics`); the shear (yade_scripts/shear.py) asks :func:`fires_at_last` after
+every record.  :func:`replay` applies the rule to a finished series (the evidence that it
+changes no result: analysis/stop_rule_check.py).  Plain numpy.
+Index: StopRule, from_numerics, fires_at_last, stop_index, replay.
 """
 from __future__ import annotations
 
@@ -42,6 +45,23 @@ class StopRule:
                 raise ValueError(f"stop_rule.{name}={v} is outside the accepted range ({lo:g}, {hi:g})")
 
 
+def from_numerics(numerics):
+    """The preset's rule (bagmodel.parameters.Numerics: stop_drop_fraction, stop_strain_margin,
+    stop_eps1_floor), or None when stop_drop_fraction is 0 (the shear runs to eps1_max)."""
+    if numerics.stop_drop_fraction <= 0.0:
+        return None
+    return StopRule(drop_fraction=numerics.stop_drop_fraction, strain_margin=numerics.stop_strain_margin,
+                    eps1_floor=numerics.stop_eps1_floor)
+
+
+def as_record(rule):
+    """The rule as the summary records it: dict(drop_fraction, strain_margin, eps1_floor), or
+    None for no rule."""
+    if rule is None:
+        return None
+    return dict(drop_fraction=rule.drop_fraction, strain_margin=rule.strain_margin, eps1_floor=rule.eps1_floor)
+
+
 def _fires(e, q, f, i, rule, window):
     if e[i] < rule.eps1_floor or e[i] - e[f] < rule.strain_margin:
         return False
@@ -49,6 +69,19 @@ def _fires(e, q, f, i, rule, window):
     last = e[: i + 1] >= e[i] - rule.strain_margin
     last[: f + 1] = False
     return bool(last.any() and np.all(qs[last] <= (1.0 - rule.drop_fraction) * qs[f]))
+
+
+def fires_at_last(series, rule, window=STRAIN_WINDOW):
+    """True when ``rule`` stops the run at the last record of ``series`` (dict column -> list
+    or array: eps1, deviator_kPa, broken_links, as the shear records them), judged on the
+    records so far; the test :func:`stop_index` applies at each record."""
+    e = np.asarray(series["eps1"], float)
+    i = len(e) - 1
+    if i < 0 or e[i] < rule.eps1_floor:
+        return False
+    part = {k: np.asarray(v, float) for k, v in series.items() if len(v) == len(e)}
+    f = failure_state(part, window)["failure_index"]
+    return _fires(e, np.asarray(series["deviator_kPa"], float), f, i, rule, window)
 
 
 def stop_index(series, rule=StopRule(), window=STRAIN_WINDOW):

@@ -1,7 +1,15 @@
-"""The stop rule (bagmodel/stop_rule.py) on synthetic series whose answer is known."""
+"""The stop rule (bagmodel/stop_rule.py) on synthetic series whose answer is known, and in a
+running tiny scene, cut and uncut."""
+import json
+import os
+import re
+import shutil
+import subprocess
+
 import numpy as np
 import pytest
 
+from bagmodel.records import read_csv
 from bagmodel.stop_rule import StopRule, replay, stop_index
 from bagmodel.strength import failure_state
 
@@ -81,3 +89,111 @@ def test_the_check_replays_every_run_of_a_study_and_says_where_results_change(tm
         cut_f, full_f = failure_state(r["cut"]), failure_state(case.series)
         assert row["same"]["strength_kPa"] == (cut_f["strength_kPa"] == full_f["strength_kPa"])
     assert stop_rule_check.main([root]) == (0 if res["all_same"] else 1)
+
+
+# ------------------------------------------------------------------ the rule in a running scene
+
+YADE = shutil.which("yade")
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SCRIPT = os.path.join(ROOT, "yade_scripts", "biaxial.py")
+# tiny, δ = 45°, σ3 = 100 kPa, seed 1: its deviator drops 10-20 % below its peak at ε1 = 7.7 %,
+# so a 10 % rule stops it at ε1 = 12 % (a 25 % rule never fires in tiny); plumbing, not physics
+CASE = ["--delta", "45", "--sigma3", "100", "--preset", "tiny", "--seed", "1"]
+
+
+@pytest.fixture(scope="module")
+def cut_and_uncut(tmp_path_factory):
+    """The same tiny case run twice side by side: as the preset has it (no rule) and with
+    ``--set stop_drop_fraction=0.1``."""
+    if YADE is None:
+        pytest.skip("yade is not installed")
+    root = tmp_path_factory.mktemp("stop_rule")
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    runs = {}
+    for name, extra in (("uncut", []), ("cut", ["--set", "stop_drop_fraction=0.1"])):
+        out = root / name
+        runs[name] = (out, subprocess.Popen([YADE, "-n", "-x", SCRIPT] + CASE + extra + ["--out", str(out)],
+                                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                            env=env, stdin=subprocess.DEVNULL))
+    done = {}
+    for name, (out, proc) in runs.items():
+        log, _ = proc.communicate(timeout=600)
+        assert proc.returncode == 0, log[-2000:]
+        with open(out / "summary.json") as fh:
+            done[name] = (json.load(fh), read_csv(out / "series.csv"), log)
+    return done
+
+
+def test_a_tiny_run_cut_by_the_rule_keeps_every_result_of_the_uncut_run(cut_and_uncut):
+    full, full_R, _ = cut_and_uncut["uncut"]
+    cut, cut_R, log = cut_and_uncut["cut"]
+    assert full["stop_rule"] is None and full["stopped_at_eps1"] is None
+    assert full["eps1_final"] == pytest.approx(0.15, abs=0.005)
+    assert cut["stop_rule"] == {"drop_fraction": 0.1, "strain_margin": 0.03, "eps1_floor": 0.08}
+    n = len(cut_R["eps1"])
+    assert 0 < n < len(full_R["eps1"])
+    assert cut["stopped_at_eps1"] == cut_R["eps1"][-1] == cut["eps1_final"]
+    assert cut["stopped_at_eps1"] >= 0.08 and cut["stopped_at_eps1"] - cut["eps1_at_failure"] >= 0.03
+    assert cut["steps"] < full["steps"]
+    assert "stop rule:" in log
+    # the records up to the stop are the uncut run's, bit for bit
+    for col, values in cut_R.items():
+        assert np.array_equal(np.asarray(full_R[col])[:n], np.asarray(values)), col
+    # and every result the analysis reads from the run is the same to the last bit
+    for key in ("strength_kPa", "failure", "eps1_at_failure", "T_mid_at_failure_N_per_m",
+                "T_bags_at_failure_N_per_m", "sigma1_at_failure_kPa", "governing_mechanism"):
+        assert cut[key] == full[key], key
+    # the rule stops where the replay of the uncut series says it would
+    i = stop_index(full_R, StopRule(drop_fraction=0.1))
+    assert i == n - 1
+
+
+def test_the_stop_rule_settings_are_checked_and_off_means_off():
+    from bagmodel.parameters import ParameterError, load_preset
+    from bagmodel.stop_rule import from_numerics
+    assert from_numerics(load_preset("fast").numerics) is None
+    rule = from_numerics(load_preset("fast", overrides={"stop_drop_fraction": 0.25}).numerics)
+    assert rule == StopRule(drop_fraction=0.25, strain_margin=0.03, eps1_floor=0.08)
+    for key, bad, needle in (("stop_drop_fraction", 1.0, "[0.0, 1.0)"), ("stop_strain_margin", 0.0, "(0.0, 0.5]"),
+                             ("stop_eps1_floor", 0.6, "[0.0, 0.5]")):
+        with pytest.raises(ParameterError, match=re.escape(f"presets.fast.{key}={bad} is outside the accepted range {needle}")):
+            load_preset("fast", overrides={key: bad})
+
+
+def test_a_run_without_the_rule_matches_one_recorded_before_it_existed():
+    """The rule's margin and floor do not make a run with the rule off a different case, and
+    a summary written before the keys existed reads as the rule off."""
+    from bagmodel import case_identity as ci
+    from bagmodel.parameters import load_preset
+    now = load_preset("fast").as_dict()
+    old = json.loads(json.dumps(now))
+    for key in ("stop_drop_fraction", "stop_strain_margin", "stop_eps1_floor"):
+        del old["numerics"][key]
+    assert ci.canonical_parameters(ci.recorded_parameters({"parameters": old, "dt_s": 1.0})) == \
+        ci.canonical_parameters(ci.recorded_parameters({"parameters": now, "dt_s": 1.0}))
+    other_margin = load_preset("fast", overrides={"stop_strain_margin": 0.05}).as_dict()
+    assert ci.canonical_parameters(other_margin) == ci.canonical_parameters(now)
+    on = load_preset("fast", overrides={"stop_drop_fraction": 0.25}).as_dict()
+    assert ci.canonical_parameters(on) != ci.canonical_parameters(now)
+
+
+def test_the_stress_strain_figure_shows_where_the_rule_stopped_a_run(cut_and_uncut, tmp_path, monkeypatch):
+    from analysis import figures
+    from analysis.load import load_results
+    cut = cut_and_uncut["cut"][0]
+    src = tmp_path / "tiny" / "d45_s100_seed1"
+    src.mkdir(parents=True)
+    (src / "summary.json").write_text(json.dumps(cut))
+    R = cut_and_uncut["cut"][1]
+    with open(src / "series.csv", "w") as fh:
+        fh.write(",".join(R) + "\n")
+        for row in zip(*R.values()):
+            fh.write(",".join(repr(float(v)) for v in row) + "\n")
+    kept = {}
+    monkeypatch.setattr(figures, "_save", lambda fig, path: kept.setdefault("fig", fig))
+    figures.fig08_stress_strain(load_results(str(tmp_path / "tiny")), str(tmp_path / "f.png"))
+    fig = kept["fig"]
+    bars = [ln for ax in fig.axes for ln in ax.get_lines() if ln.get_marker() == "|"]
+    assert len(bars) == 1
+    assert bars[0].get_xdata()[0] == pytest.approx(100 * cut["stopped_at_eps1"])
+    assert "stopped by the stop rule" in fig._suptitle.get_text()

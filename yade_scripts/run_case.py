@@ -15,6 +15,7 @@ import time
 import numpy as np
 
 from bagmodel import contacts as ct
+from bagmodel import stop_rule
 from bagmodel.case_identity import case_key, stale_reason
 from bagmodel.records import MECHANICS_SOURCES, code_hash, git_revision, write_csv, write_json
 from bagmodel import interfaces, series
@@ -334,7 +335,9 @@ def summarise(test, preset, args, status, message, wall):
              bag_tensile_strength_N_per_m=preset.bag.tensile_strength_N_per_m,
              bag_link_kn_N_per_m2=preset.bag.link_kn, bag_link_rest_length_m=preset.bag.link_rest_length_m,
              axial_strain_rate_per_s=preset.numerics.axial_strain_rate_per_s,
-             specimen=preset.geometry.specimen)
+             specimen=preset.geometry.specimen,
+             stop_rule=stop_rule.as_record(stop_rule.from_numerics(preset.numerics)),
+             stopped_at_eps1=st.stopped_at_eps1)
     if st.built:
         L = st.layout
         col = ya.engine("collider")

@@ -84,6 +84,7 @@ class CaseState:
     shear_done: int = 0
     next_profile: int = 0
     broken_at_start: int | None = None
+    stopped_at_eps1: float | None = None         # ε1 where the preset's stop rule ended the shear
 
     @property
     def built(self):

@@ -15,7 +15,7 @@ import time
 
 import numpy as np
 
-from bagmodel import control, interfaces, series
+from bagmodel import control, interfaces, series, stop_rule
 from bagmodel import yade_adapter as ya
 from bagmodel.bag_stress import bag_axis_deg, polygon_area, stress_from_branch_force_sum
 
@@ -72,8 +72,10 @@ class ShearPhase:
         self.record()
 
     def shear(self, checkpoint=None):
-        """Run (or continue) shear to ε1 = eps1_max.  checkpoint(): called between records."""
+        """Run (or continue) shear to ε1 = eps1_max, or until the preset's stop rule
+        (bagmodel/stop_rule.py) fires after a record.  checkpoint(): called between records."""
         p = self.p.numerics
+        rule = stop_rule.from_numerics(p)
         t_last = t_start = time.time()
         done0 = self.state.shear_done
         n_total = self.state.shear_total
@@ -88,8 +90,14 @@ class ShearPhase:
                 self.save_profile(PROFILE_STRAINS[self.state.next_profile])
                 self.state.next_profile += 1
             self.check_sane("shear")
+            stop = rule is not None and stop_rule.fires_at_last(self.state.records, rule)
+            if stop:
+                self.state.stopped_at_eps1 = float(eps1)
+                self.log(f"stop rule: the running mean has stayed {rule.drop_fraction:.0%} below failure "
+                         f"over {rule.strain_margin:.0%} of eps1; shear ends at eps1={eps1:.4f} "
+                         f"({self.state.shear_done}/{n_total} steps)")
             now = time.time()
-            if now - t_last >= p.progress_s or self.state.shear_done >= n_total:
+            if now - t_last >= p.progress_s or self.state.shear_done >= n_total or stop:
                 rate = (self.state.shear_done - done0) / max(now - t_start, 1e-9)
                 eta = (n_total - self.state.shear_done) / max(rate, 1e-9)
                 self.log(f"progress: eps1={eps1:.4f} deviator={self.state.records['deviator_kPa'][-1]:.1f} kPa "
@@ -97,6 +105,8 @@ class ShearPhase:
                          f"broken={self.state.records['broken_links'][-1]} "
                          f"{rate:.0f} steps/s ETA {eta:.0f} s")
                 t_last = now
+            if stop:
+                break
             if checkpoint is not None and self.state.shear_done < n_total:
                 checkpoint()
         if self.state.next_profile < len(PROFILE_STRAINS):
