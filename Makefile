@@ -33,6 +33,9 @@ RUN := OMP_NUM_THREADS=1 $(YADE) -n -x yade_scripts/biaxial.py
 STUDY := $(PY) -m yade_scripts.study
 GRID   = $(if $(strip $(DELTAS)),--deltas "$(DELTAS)") $(if $(strip $(SIGMA3S)),--sigma3s "$(SIGMA3S)")
 SEEDING = $(if $(strip $(SEEDS)),--seeds $(SEEDS))
+# make matrix/paper PRECISION=25% (or 20kPa) [BUDGET=<core-hours>]: seeds in rounds until
+# every delta's c interval meets it (yade_scripts/seeding.py, analysis/precision.py)
+PRECISE = $(if $(strip $(PRECISION)),--precision "$(PRECISION)")$(if $(strip $(BUDGET)), --budget-core-h "$(BUDGET)")
 study  = YADE=$(YADE) $(STUDY) run $(1) --preset $(2) --jobs $(JOBS) --results $(RESULTS) $(RUNFLAGS)
 
 .PHONY: help setup test demo theory-figures case matrix calibration matrix-status analysis paper cost
@@ -96,7 +99,7 @@ case: setup
 	$(RUN) --delta $(DELTA) --sigma3 $(SIGMA3) --preset $(PRESET) --bags $(BAGS) --seed $(SEED) --out $$out
 
 matrix: setup
-	@$(call study,matrix,$(PRESET)) $(GRID) $(SEEDING)
+	@$(call study,matrix,$(PRESET)) $(GRID) $(SEEDING) $(PRECISE)
 
 calibration: setup
 	@$(call study,calibration,$(PRESET)) $(if $(strip $(SIGMA3S)),--sigma3s "$(SIGMA3S)") $(SEEDING)
@@ -161,7 +164,7 @@ analysis: setup
 # matrix + calibration, then the analysis even if some cases failed (the report
 # lists them); the exit status says whether every case completed.
 paper: setup
-	@$(call study,matrix,$(PRESET)) $(GRID) $(SEEDING); status=$$?; \
+	@$(call study,matrix,$(PRESET)) $(GRID) $(SEEDING) $(PRECISE); status=$$?; \
 	$(call periodic,$(PRESET),$(if $(strip $(SEEDS)),$(SEEDS),$(if $(filter fast,$(PRESET)),3,1))) || status=$$?; \
 	$(call study,calibration-smooth,$(PRESET)) $(SEEDING) || status=$$?; \
 	$(PY) -m analysis.run $$($(STUDY) root matrix --preset $(PRESET) --results $(RESULTS)) || status=$$?; exit $$status

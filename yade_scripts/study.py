@@ -269,6 +269,13 @@ def make_parser():
     p.add_argument("--no-reuse", dest="reuse", action="store_false",
                    help="run every unfinished case, even one whose identical run is complete elsewhere "
                         "under --results (default: copy it; yade_scripts/reuse.py)")
+    p.add_argument("--precision", default=None,
+                   help="run seeds in rounds until the 95 %% interval of c at every delta meets this "
+                        "half-width: 20kPa, or a fraction of c(0 deg), 25%% or 0.25 (yade_scripts/seeding.py)")
+    p.add_argument("--budget-core-h", dest="budget_core_h", default=None,
+                   help="with --precision: core-hours the study may spend in all (default: no limit)")
+    p.add_argument("--max-seeds", dest="max_seeds", type=int, default=None,
+                   help="with --precision: the most seeds of one delta (default 60)")
     p.add_argument("--rerun-stale", dest="rerun_stale", action="store_true",
                    help="move a folder whose summary.json records another case or other parameters (a "
                         "stale run, e.g. of a preset edited since) to <its parent>/stale/ and run the case "
@@ -320,10 +327,32 @@ def main(argv=None):
             return 0
         if args.jobs < 1:
             raise ValueError(f"--jobs={args.jobs} is not accepted (accepted: an integer >= 1)")
+        target = None
+        if args.precision is not None or args.budget_core_h is not None or args.max_seeds is not None:
+            from analysis import precision as P
+            if args.precision is None:
+                raise ValueError("--budget-core-h and --max-seeds are accepted only with --precision")
+            if study.kind != "grid":
+                raise ValueError(f"study {study.name!r} is a {study.kind} study: --precision is accepted "
+                                 "only for a grid study")
+            if args.dry_run:
+                raise ValueError("--dry-run is not accepted with --precision (the rounds depend on the results)")
+            target = P.parse_precision(args.precision)
+            budget = P.check_budget(args.budget_core_h)
+            max_seeds = P.MAX_SEEDS if args.max_seeds is None else args.max_seeds
     except ValueError as exc:
         print(f"study.py: error: {exc}", file=sys.stderr)
         return 2
     reuse_from = args.results if args.reuse else None
+    if target is not None:
+        from yade_scripts.seeding import run_rounds
+        try:
+            return run_rounds(study, args.preset, args.results, args.deltas, args.sigma3s, args.seeds, target,
+                              budget_core_h=budget, max_seeds=max_seeds, run_all=run_all, jobs=args.jobs,
+                              reuse_from=reuse_from, rerun_stale=args.rerun_stale)
+        except ValueError as exc:
+            print(f"study.py: error: {exc}", file=sys.stderr)
+            return 2
     if args.dry_run:
         return plan(runs, reuse_from=reuse_from, rerun_stale=args.rerun_stale)
     return run_all(runs, jobs=args.jobs, reuse_from=reuse_from, rerun_stale=args.rerun_stale)
