@@ -38,7 +38,7 @@ SEEDING = $(if $(strip $(SEEDS)),--seeds $(SEEDS))
 PRECISE = $(if $(strip $(PRECISION)),--precision "$(PRECISION)")$(if $(strip $(BUDGET)), --budget-core-h "$(BUDGET)")
 study  = YADE=$(YADE) $(STUDY) run $(1) --preset $(2) --jobs $(JOBS) --results $(RESULTS) $(RUNFLAGS)
 
-.PHONY: help setup test demo theory-figures case matrix calibration matrix-status analysis paper cost
+.PHONY: help setup test demo theory-figures case matrix calibration matrix-status analysis paper cost study
 
 help:
 	@echo "make demo                         the main job, small: smoke-preset DEM cases at delta 0,45 x sigma3 100,200,300"
@@ -154,6 +154,17 @@ interface-shear: setup
 	  else mv $$out/.stdout.log $$out/stdout.log; \
 	    if [ $$code -eq 0 ]; then tail -1 $$out/run.log; else echo "$$out: FAILED (exit $$code), see $$out/stdout.log"; status=1; fi; fi; \
 	done; done; $(PY) -m analysis.interface_phi $(INTERFACE_DIR) || status=$$?; exit $$status
+
+# A user's study from a file outside the repository (docs/soilbag.md): its soilbag ([soilbag])
+# and its delta, sigma3, seeds, preset and results folder ([study]); a bad file exits 2 with
+# one line and writes nothing.  Then the analysis of its folder.
+study: setup
+	@if [ -z "$(FILE)" ]; then echo "make study: FILE=<path to a study file> is required" >&2; exit 2; fi
+	@$(STUDY) run-file "$(FILE)" --jobs $(JOBS) $(RUNFLAGS); status=$$?; \
+	if [ $$status -eq 2 ]; then exit 2; fi; \
+	root=$$($(STUDY) run-file "$(FILE)" --print-root) || exit 2; \
+	$(PY) -m analysis.run "$$root" --deltas present --sigma3s "$$($(STUDY) run-file "$(FILE)" --print-sigma3s)" \
+	  || status=$$?; echo "report: $$root/analysis/report.md"; exit $$status
 
 matrix-status:
 	@$(PY) -m analysis.batch_status $(RESULTS)/$(PRESET)

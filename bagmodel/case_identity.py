@@ -43,7 +43,7 @@ from .records import code_hash
 
 DELTA_RANGE_DEG = (0.0, 90.0)          # bag inclination δ to σ1
 SIGMA3_RANGE_KPA = (0.0, 10000.0)      # confining stress; 0 = unconfined (no side walls, no fill)
-BAG_COUNTS = (0, 1, 3)                 # 0 = the unbagged calibration of the fill
+BAG_COUNTS = (0, 1, 2, 3, 4, 5, 6)     # 0 = the unbagged calibration of the fill; 3 the paper's stack
 DEFAULT_PRESET = "fast"
 DEFAULT_BAGS = 3
 DEFAULT_SEED = 1
@@ -139,7 +139,7 @@ class CaseRequest:
         preset_name("--preset", self.preset)
         if self.sigma3_kPa == 0 and self.n_bags == 0:
             raise CaseInputError("--sigma3=0 with --bags=0 is an unconfined test of loose fill, which has no "
-                                 "strength; use --bags 1 or 3, or sigma3 > 0")
+                                 "strength; use --bags 1 to 6, or sigma3 > 0")
         return self
 
     def load_preset(self):

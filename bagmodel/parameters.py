@@ -321,9 +321,40 @@ def touching_bag_particles(geom):
     return int(math.ceil(per / (TOUCHING_PITCH * geom.bag_particle_diameter_m)))
 
 
+SPEC_PREFIX = "spec."
+
+
+def _apply_spec_override(raw, bag_table, key, value):
+    """A soilbag specification's value (bagmodel/soilbag.py) as the presets file would hold it,
+    before the preset coarsens and scales it: ``spec.geometry.<key>``, ``spec.bag.<key>``,
+    ``spec.contacts.density_kg_per_m3``, ``spec.contacts.<pair>.<key>``.  The file's
+    sections are edited in place (copies made by load_preset); the values are checked when
+    the sections are built."""
+    parts = key[len(SPEC_PREFIX):].split(".")
+    accepted = ("spec.geometry.<key>, spec.bag.<key>, spec.contacts.density_kg_per_m3, "
+                "spec.contacts.<pair>.<key>")
+    if len(parts) == 2 and parts[0] == "geometry":
+        if parts[1] not in raw["geometry"]:
+            raise ParameterError(f"override {key}={value!r}: {parts[1]} is not a key of [geometry]")
+        raw["geometry"][parts[1]] = float(value) if isinstance(value, int) and \
+            isinstance(raw["geometry"][parts[1]], float) else value
+    elif len(parts) == 2 and parts[0] == "bag":
+        if parts[1] not in bag_table:
+            raise ParameterError(f"override {key}={value!r}: {parts[1]} is not a key of [bag]")
+        bag_table[parts[1]] = float(value) if isinstance(value, int) else value
+    elif parts == ["contacts", "density_kg_per_m3"]:
+        raw["contacts"]["density_kg_per_m3"] = float(value) if isinstance(value, int) else value
+    elif len(parts) == 3 and parts[0] == "contacts" and parts[1] in PAIRS and parts[2] in PAIR_KEYS[parts[1]]:
+        raw["contacts"][parts[1]][parts[2]] = float(value) if isinstance(value, int) else value
+    else:
+        raise ParameterError(f"override {key}={value!r} is not accepted (accepted: {accepted})")
+
+
 def load_preset(name, path=PRESETS_FILE, overrides=None):
     """Load preset ``name``; ``overrides``: dict of Numerics keys, "bag.<key>" or
-    "geometry.<key>" (the latter applied after coarsening) to replace.
+    "geometry.<key>" (the latter applied after coarsening) to replace, or "spec.<section>..."
+    keys of a soilbag specification, which replace the presets file's own physics before the
+    preset coarsens and scales it (:func:`_apply_spec_override`).
 
     Coarsening by ``size_scale`` k: disc and bag-particle diameters x k, discs per
     bag / k², bag particles / k (the gap between bag particles keeps its ratio to
@@ -341,9 +372,14 @@ def load_preset(name, path=PRESETS_FILE, overrides=None):
         if section not in raw:
             raise ParameterError(f"[{section}] is missing from the presets file {path}")
     table = dict(presets[name])
+    raw = dict(raw, geometry=dict(raw["geometry"]),
+               contacts={k: (dict(v) if isinstance(v, dict) else v) for k, v in raw["contacts"].items()})
     bag_table = dict(raw.get("bag", {}))
     geom_overrides, contact_overrides = {}, {}
     for k, v in (overrides or {}).items():
+        if k.startswith(SPEC_PREFIX):
+            _apply_spec_override(raw, bag_table, k, v)
+            continue
         if k.startswith("contacts."):
             parts = k.split(".")
             if len(parts) != 3 or parts[1] not in PAIRS or parts[2] not in PAIR_KEYS[parts[1]]:

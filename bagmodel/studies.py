@@ -20,6 +20,7 @@ import tomllib
 from dataclasses import dataclass, field
 
 from .cases import _num, case_name
+from .case_identity import BAG_COUNTS
 
 STUDIES_FILE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "studies.toml")
 BIAXIAL = "yade_scripts/biaxial.py"
@@ -315,7 +316,7 @@ def _parse_named(where, t, base):
     for name, w, c in _tables(where, "cases", raw, _NAMED_KEYS):
         cases[name] = dict(delta=_number(w, "delta", c.get("delta"), 0, 90),
                            sigma3=_number(w, "sigma3", c.get("sigma3"), 0, 10000),
-                           bags=_int(w, "bags", c.get("bags", 3), allowed=(0, 1, 3)),
+                           bags=_int(w, "bags", c.get("bags", 3), allowed=BAG_COUNTS),
                            seed=_int(w, "seed", c.get("seed", 1), lo=0),
                            set=_sets(w, "set", c.get("set", [])),
                            must_complete=_bool(w, "must_complete", c.get("must_complete", False)))
@@ -413,7 +414,8 @@ def _grid_runs(study, preset, root, deltas, sigma3s, n_seeds=None):
         cases = [(d, s, study.bags) for d in deltas for s in sigma3s
                  if seed <= (study.seeds_at_most or {}).get(float(d), seed)]
         if study.calibration:
-            cases += [(0, s, 0) for s in sigma3s]
+            # no calibration of loose fill without confinement (σ3 = 0: an unconfined bag)
+            cases += [(0, s, 0) for s in sigma3s if s > 0]
         for d, s, bags in cases:
             if study.seeds_per_preset is not None:
                 name = case_name(d, s, bags, seed)

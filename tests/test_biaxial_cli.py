@@ -87,7 +87,7 @@ def test_smoke_case_physics(smoke_case):
     (["--delta", "abc", "--sigma3", "100"], "--delta='abc' is not a number"),
     (["--delta", "0", "--sigma3", "-5"], "--sigma3=-5 is outside the accepted range"),
     (["--delta", "0", "--sigma3", "100", "--preset", "nope"], "--preset='nope' is not defined"),
-    (["--delta", "0", "--sigma3", "100", "--bags", "2"], "--bags=2 is not accepted (accepted: 0, 1, 3)"),
+    (["--delta", "0", "--sigma3", "100", "--bags", "7"], "--bags=7 is not accepted (accepted: 0, 1, 2, 3, 4, 5, 6)"),
     (["--delta", "0", "--sigma3", "100", "--seed", "1.5"], "--seed='1.5' is not an integer"),
     (["--delta", "0", "--sigma3", "0", "--bags", "0"], "--sigma3=0 with --bags=0"),
     (["--delta", "0", "--sigma3", "100", "--out", "/proc/forbidden"], "cannot be written"),

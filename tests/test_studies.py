@@ -66,7 +66,7 @@ def bad(mutate):
      ["settings.rate_x2_seed_2", "knob = 'rate_x3'", "its own knob"]),
     (lambda d: d["accuracy"]["settings"]["seed_3"].update(seed=2),
      ["settings.seed_3", "seed = 2", "not already run for knob 'ref' (by seed_2)"]),
-    (lambda d: d["stability"]["cases"]["delta0"].update(bags=2), ["cases.delta0", "bags = 2", "one of 0, 1, 3"]),
+    (lambda d: d["stability"]["cases"]["delta0"].update(bags=7), ["cases.delta0", "bags = 7", "one of 0, 1, 2, 3, 4, 5, 6"]),
 ])
 def test_bad_entry_names_key_value_and_what_is_accepted(mutate, needles):
     msg = bad(mutate)

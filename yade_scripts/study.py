@@ -236,6 +236,44 @@ def state(case_args, out=None):
     return 0
 
 
+def user_study(us):
+    """The grid Study of a user's study (bagmodel.soilbag.UserStudy): its δ and σ3 lists, its
+    bags, seeds 1..N, the soilbag as --set overrides of every run, the calibration of the
+    fill at every σ3 > 0, into the file's results folder."""
+    from bagmodel import soilbag
+    return S.Study(name=f"file:{os.path.basename(us.path)}", kind="grid",
+                   description=f"the study of {us.path}", preset=us.preset, folder=us.results,
+                   set=tuple(soilbag.set_args(us.soilbag)), deltas=us.deltas_deg, sigma3s=us.sigma3s_kPa,
+                   calibration=True, bags=us.soilbag.bags, seeds_per_preset={"default": us.seeds})
+
+
+def run_file(args):
+    """`run-file FILE`: read and check the file (exit 2 with one line, nothing written, on a
+    bad one), then run its study with the ordinary runner."""
+    from bagmodel import soilbag
+    try:
+        if args.jobs < 1:
+            raise ValueError(f"--jobs={args.jobs} is not accepted (accepted: an integer >= 1)")
+        us = soilbag.read_study(args.file)
+        study = user_study(us)
+        runs = S.expand(study, us.preset, "/")
+    except ValueError as exc:
+        print(f"study.py: error: {exc}", file=sys.stderr)
+        return 2
+    if args.print_root:
+        print(us.results)
+        return 0
+    if args.print_sigma3s:
+        print(",".join(f"{s:g}" for s in us.sigma3s_kPa))
+        return 0
+    if args.dry_run:
+        return plan(runs, reuse_from=None)
+    print(f"study {us.path}: {len(us.deltas_deg)} deltas x {len(us.sigma3s_kPa)} sigma3 x {us.seeds} seeds, "
+          f"{us.soilbag.bags} bags of {us.soilbag.width_m:g} x {us.soilbag.height_m:g} m at {us.preset}, "
+          f"into {us.results}", flush=True)
+    return run_all(runs, jobs=args.jobs, reuse_from=None)
+
+
 def _floats(text):
     return [float(x) for x in text.replace(",", " ").split()]
 
@@ -280,6 +318,16 @@ def make_parser():
                    help="move a folder whose summary.json records another case or other parameters (a "
                         "stale run, e.g. of a preset edited since) to <its parent>/stale/ and run the case "
                         "(default: list it, keep it, run nothing there, exit 1)")
+    p = subcommand("run-file", help="run a user's study: a TOML file with [soilbag] and [study] "
+                                    "(bagmodel/soilbag.py, docs/soilbag.md)")
+    p.add_argument("file", help="the study file")
+    p.add_argument("--jobs", type=int, default=2, help="cases at a time (default 2)")
+    p.add_argument("--dry-run", dest="dry_run", action="store_true",
+                   help="print what run-file would do with each case and run nothing")
+    p.add_argument("--print-root", dest="print_root", action="store_true",
+                   help="print the study's results folder and run nothing")
+    p.add_argument("--print-sigma3s", dest="print_sigma3s", action="store_true",
+                   help="print the study's confined sigma3 list (kPa, comma-separated) and run nothing")
     common(subcommand("list", help="the study's folders, one a line"), grid=True)
     common(subcommand("root", help="the study's folder"))
     p = subcommand("table", help="the study's yade-batch table")
@@ -312,6 +360,8 @@ def main(argv=None):
         if args.command == "table":
             sys.stdout.write(S.table(args.study, args.preset, args.seeds))
             return 0
+        if args.command == "run-file":
+            return run_file(args)
         study = S.get(args.study)
         if args.preset is not None:
             from bagmodel.parameters import preset_names
