@@ -561,6 +561,7 @@ def fig15_cohesion_vs_delta(envelopes, comparison, path, intervals=None, theory_
 
 # ----------------------------------------------------------------- all of them
 
+DESIGN_CHART = "design_chart.png"     # shown in the report's own section (analysis/design_chart.py)
 FIGURES = (
     ("fig08_stress_strain.png", "Fig. 8: deviator vs ε1 per δ"),
     ("fig09_mohr_envelopes.png", "Fig. 9: Mohr circles and envelopes per δ"),
@@ -599,7 +600,9 @@ def write_figures(study, outdir):
     }
     os.makedirs(outdir, exist_ok=True)
     written, errors = {}, {}
-    for name, _ in FIGURES:
+    from . import design_chart
+    makers[DESIGN_CHART] = lambda p: design_chart.figure(design_chart.chart_rows(study), p)
+    for name in [n for n, _ in FIGURES] + [DESIGN_CHART]:
         try:
             written[name] = makers[name](os.path.join(outdir, name))
         except Exception as exc:  # a broken figure must not stop the report

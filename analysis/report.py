@@ -36,7 +36,8 @@ from bagmodel.records import atomic_write_text, write_json
 
 from .compare import PAPER_C_KPA, PAPER_LAMBDA, PAPER_TV_N, closest_prediction
 from .envelopes import PAPER_PHI_DEG, as_kPa
-from .figures import FIGURES
+from . import design_chart
+from .figures import DESIGN_CHART, FIGURES
 
 __all__ = ["envelopes_dict", "write_envelopes_json", "report_markdown", "write_report", "delta_key"]
 
@@ -620,6 +621,8 @@ def report_markdown(study, figures=None, figure_errors=None):
           f"{100 * study.settings['min_plateau']:.0f} % of the valid strain range).", ""]
     L += uncertainty_section(study)
     L += theory_inputs_section(study)
+    L += design_chart.section(design_chart.chart_rows(study), (figures or {}).get(DESIGN_CHART),
+                              design_chart.CSV_NAME)
     L += ["## What the numbers say", ""]
     L += _statements(study)
     # lambda detail
@@ -681,9 +684,11 @@ def report_markdown(study, figures=None, figure_errors=None):
 
 
 def write_report(study, outdir, figures=None, figure_errors=None):
-    """Write ``outdir``/report.md and ``outdir``/envelopes.json; returns (report_path, json_path)."""
+    """Write ``outdir``/report.md, ``outdir``/envelopes.json and the design chart's data
+    ``outdir``/design_chart.csv; returns (report_path, json_path)."""
     os.makedirs(outdir, exist_ok=True)
     jp = write_envelopes_json(study, os.path.join(outdir, "envelopes.json"))
+    design_chart.write_csv(design_chart.chart_rows(study), os.path.join(outdir, design_chart.CSV_NAME))
     rp = os.path.join(outdir, "report.md")
     rel = {k: os.path.relpath(v, outdir) for k, v in (figures or {}).items()}
     atomic_write_text(rp, report_markdown(study, rel, figure_errors))

@@ -323,7 +323,7 @@ def test_figures_without_any_data(tmp_path):
     st = study_mod.study_from_results(res)
     written, errors = figures.write_figures(st, str(tmp_path / "figs"))
     assert errors == {}
-    assert len(written) == len(figures.FIGURES)
+    assert len(written) == len(figures.FIGURES) + 1          # and the design chart
 
 
 def test_run_bad_usage():
