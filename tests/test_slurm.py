@@ -103,6 +103,51 @@ def test_task_exits_with_the_case_status_and_rejects_bad_ids(stub):
         assert p.returncode == 2 and "slurm_matrix.sh: error:" in p.stderr, (bad, p.stderr)
 
 
+# ------------------------------------------------------------ slurm_study.sh: any study, one run per task
+
+STUDY_SCRIPT = os.path.join(ROOT, "yade_scripts", "slurm_study.sh")
+
+
+def study_task(n, *args, env=None):
+    e = dict(os.environ, SLURM_ARRAY_TASK_ID=str(n), **(env or {}))
+    e.pop("SLURM_SUBMIT_DIR", None)
+    return subprocess.run(["bash", STUDY_SCRIPT, *args], capture_output=True, text=True, env=e, timeout=120)
+
+
+def test_the_study_array_lists_every_case_and_seed_once_and_a_rerun_task_skips(stub, tmp_path):
+    args = ["demo", "--preset", "tiny", "--seeds", "2", "--results", stub["res"]]
+    p = subprocess.run(["bash", STUDY_SCRIPT, "--count", *args], capture_output=True, text=True)
+    assert p.returncode == 0 and p.stdout.strip() == "18", p.stderr        # (6 bagged + 3 calib) x 2 seeds
+    listed = subprocess.run(["/usr/bin/python3", "-m", "yade_scripts.study", "list", *args], cwd=ROOT,
+                            capture_output=True, text=True).stdout.split()
+    env = dict(YADE=stub["yade"])
+    for i in range(1, 19):
+        p = study_task(i, *args, env=env)
+        assert p.returncode == 0, p.stdout + p.stderr
+        assert f"task {i} of 18: {listed[i - 1]}" in p.stdout
+    done = sorted(os.path.join(stub["res"], "tiny", n) for n in os.listdir(os.path.join(stub["res"], "tiny")))
+    assert done == sorted(listed) and len(set(listed)) == 18
+    # a requeued task: its run is finished, so it is skipped and the case is not run again
+    p = study_task(5, *args, env=dict(env, STUB_CODE="3"))
+    assert p.returncode == 0 and "finished already, skipped" in p.stdout, p.stdout + p.stderr
+
+
+def test_the_study_array_takes_a_users_file_and_refuses_a_bad_task(stub, tmp_path):
+    f = tmp_path / "mine.toml"
+    f.write_text('[soilbag.bag]\nwidth_m = 0.6\nheight_m = 0.15\n[study]\ndeltas_deg = [0]\n'
+                 'sigma3s_kPa = [100]\nseeds = 1\npreset = "tiny"\nresults = "out"\n')
+    p = subprocess.run(["bash", STUDY_SCRIPT, "--count", "--file", str(f)], capture_output=True, text=True)
+    assert p.returncode == 0 and p.stdout.strip() == "2", p.stderr                   # d0_s100, calib_s100
+    p = study_task(1, "--file", str(f), env=dict(YADE=stub["yade"]))
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert os.path.exists(tmp_path / "out" / "d0_s100_seed1" / "summary.json")
+    for bad in ("3", "0"):
+        p = study_task(bad, "--file", str(f), env=dict(YADE=stub["yade"]))
+        assert p.returncode == 2 and p.stderr.count("\n") == 1 and "--index=" in p.stderr, p.stderr
+    p = study_task("x", "--file", str(f))
+    assert p.returncode == 2 and "slurm_study.sh: error: SLURM_ARRAY_TASK_ID='x'" in p.stderr
+
+
 # ------------------------------------------------------------ a real SLURM (opt-in)
 
 slurm = pytest.mark.skipif(

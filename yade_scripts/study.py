@@ -274,6 +274,36 @@ def run_file(args):
     return run_all(runs, jobs=args.jobs, reuse_from=None)
 
 
+def task(args):
+    """`task`: the study's runs as `list` gives them; --count prints their number, --index N
+    runs the N-th (1-based) exactly as `run` would (skipped when finished, kept when stale,
+    resumed from its checkpoint), and exits with the runner's status."""
+    from bagmodel import soilbag
+    try:
+        if (args.study is None) == (args.file is None):
+            raise ValueError("give a study name or --file, not both and not neither")
+        if args.file is not None:
+            if any(v is not None for v in (args.preset, args.deltas, args.sigma3s, args.seeds)):
+                raise ValueError("--preset, --deltas, --sigma3s and --seeds are the file's own with --file")
+            us = soilbag.read_study(args.file)
+            runs = S.expand(user_study(us), us.preset, "/")
+        else:
+            study = S.get(args.study)
+            runs = S.expand(study, args.preset, args.results, args.deltas, args.sigma3s, args.seeds)
+        if args.count:
+            print(len(runs))
+            return 0
+        if args.index is None or not 1 <= args.index <= len(runs):
+            raise ValueError(f"--index={args.index} is outside the accepted range [1, {len(runs)}] "
+                             f"(the study's {len(runs)} runs)")
+    except ValueError as exc:
+        print(f"study.py: error: {exc}", file=sys.stderr)
+        return 2
+    run = runs[args.index - 1]
+    print(f"task {args.index} of {len(runs)}: {run.folder}", flush=True)
+    return run_all([run], jobs=1, reuse_from=None if args.file else args.results)
+
+
 def _floats(text):
     return [float(x) for x in text.replace(",", " ").split()]
 
@@ -328,6 +358,17 @@ def make_parser():
                    help="print the study's results folder and run nothing")
     p.add_argument("--print-sigma3s", dest="print_sigma3s", action="store_true",
                    help="print the study's confined sigma3 list (kPa, comma-separated) and run nothing")
+    p = subcommand("task", help="run one run of a study, the N-th of `list` (1-based): a SLURM array "
+                                "task (yade_scripts/slurm_study.sh); --count prints N's range")
+    p.add_argument("study", nargs="?", default=None, help="a study of bagmodel/studies.toml (or --file)")
+    p.add_argument("--file", default=None, help="a user's study file instead of a study name")
+    p.add_argument("--preset", default=None)
+    p.add_argument("--results", default="results")
+    p.add_argument("--deltas", type=_floats, default=None)
+    p.add_argument("--sigma3s", type=_floats, default=None)
+    p.add_argument("--seeds", type=int, default=None)
+    p.add_argument("--index", type=int, default=None, help="the run to do, 1-based")
+    p.add_argument("--count", action="store_true", help="print how many runs the study has and run nothing")
     common(subcommand("list", help="the study's folders, one a line"), grid=True)
     common(subcommand("root", help="the study's folder"))
     p = subcommand("table", help="the study's yade-batch table")
@@ -362,6 +403,8 @@ def main(argv=None):
             return 0
         if args.command == "run-file":
             return run_file(args)
+        if args.command == "task":
+            return task(args)
         study = S.get(args.study)
         if args.preset is not None:
             from bagmodel.parameters import preset_names
