@@ -347,12 +347,16 @@ def test_seeds_2_study_skips_what_a_seeds_1_study_finished(stub):
 
 
 def test_runner_runs_jobs_in_parallel(stub):
-    t0 = time.time()
+    """--jobs 3: the three runs are under way at once: each started (its stub.pid written)
+    before any finished (its summary.json written after a 3 s sleep).  Judged by the runs'
+    own start and end, not by a wall time, which a loaded machine stretches."""
     p = runner(stub, "calibration", "--preset", "tiny", "--sigma3s", "100 200 300", "--jobs", "3",
-               extra_env=dict(STUB_SLEEP="2"))
-    wall = time.time() - t0
+               extra_env=dict(STUB_SLEEP="3"))
     assert p.returncode == 0, p.stdout + p.stderr
-    assert wall < 5.5, wall                     # serial would take 6 s and more
+    folders = [os.path.join(stub["res"], "tiny", f"calib_s{s}_seed1") for s in (100, 200, 300)]
+    starts = [os.stat(os.path.join(f, "stub.pid")).st_mtime for f in folders]
+    ends = [os.stat(os.path.join(f, "summary.json")).st_mtime for f in folders]
+    assert max(starts) < min(ends), (starts, ends)
 
 
 def test_runner_bad_input_is_one_line_exit_2(stub):
