@@ -69,7 +69,8 @@ def slip_cohesion_kPa(delta_deg, phi_i_deg, phi_deg, sigma3s_kPa):
 
 def chart_rows(study, phi_i_deg=None):
     """One dict per δ of the study with a complete run (COLUMNS), in δ order.  ``phi_i_deg``: the interfaces'
-    φ_i, default the study's interface shear tests' (analysis.interface_phi), None for none."""
+    φ_i; when not given, the study's interface shear tests' (analysis.theory_inputs, from
+    analysis.interface_phi), and no slip limit where the study has none."""
     if phi_i_deg is None:
         phi_i_deg = (study.theory_inputs or {}).get(0.0, {}).get("phi_i_deg") if study.theory_inputs else None
         if phi_i_deg is None:

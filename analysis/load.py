@@ -44,7 +44,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from bagmodel.case_identity import stale_against_its_preset
-from bagmodel.cases import DELTAS, SIGMA3S, case_name, parse_case, parse_case_name, seed_sort_key
+from bagmodel.cases import DELTAS, SIGMA3S, bag_count_of, case_name, parse_case, parse_case_name, seed_sort_key
 from bagmodel.records import read_csv
 from bagmodel.strength import STRAIN_WINDOW, failure_summary
 
@@ -162,6 +162,7 @@ class ResultSet:
     sigma3s: tuple
     ignored: tuple = ()
     seeds: tuple = (None,)
+    bags: int = 3             # the stack's bag count (3: the paper's; a user's study may differ)
 
     def bagged(self, delta_deg, complete_only=True):
         """Bagged cases at ``delta_deg`` of every seed, sorted by sigma3, then seed."""
@@ -174,9 +175,11 @@ class ResultSet:
         out = [c for c in self.cases.values() if c.kind == "calib" and (c.ok or not complete_only)]
         return sorted(out, key=lambda c: (c.sigma3_kPa, seed_sort_key(c.seed)))
 
-    def case(self, delta_deg, sigma3_kPa, bags=3, seed=None):
+    def case(self, delta_deg, sigma3_kPa, bags=None, seed=None):
         """The Case of (delta, sigma3) at ``seed``, or None if it is not an expected case.
-        seed None: the folder without a seed if there is one, else the lowest seed's."""
+        seed None: the folder without a seed if there is one, else the lowest seed's;
+        bags None: the study's own bag count."""
+        bags = self.bags if bags is None else bags
         if seed is not None or None in self.seeds:
             return self.cases.get(case_name(delta_deg, sigma3_kPa, bags, seed))
         return self.cases.get(case_name(delta_deg, sigma3_kPa, bags, min(self.seeds)))
@@ -192,11 +195,11 @@ class ResultSet:
         """Cases that are not complete: list of (name, status, message, log_path)."""
         out = [(c.name, c.status, c.message, c.log_path)
                for c in self.cases.values() if not c.ok]
-        return sorted(out, key=lambda t: _sort_key(t[0]))
+        return sorted(out, key=lambda t: _sort_key(t[0], self.bags))
 
 
-def _sort_key(name):
-    p = parse_case(name)
+def _sort_key(name, bags=3):
+    p = parse_case(name, bags)
     if p is None:
         return (2, 0.0, 0.0, -1, name)
     kind, d, s, seed = p
@@ -264,25 +267,36 @@ def _read_case(root, name, kind, delta, sigma3, seed=None):
     return case
 
 
-def load_results(root, deltas=None, sigma3s=None, include_present=True):
+def study_bag_count(names):
+    """The stack's bag count of a results folder from its case folder names: 3 (the paper's)
+    where any three-bag folder is present or none is, else the one other count present (a
+    user's study of 1, 2, 4, 5 or 6 bags); 3 when several other counts are present."""
+    counts = {bag_count_of(n) for n in names} - {None, 0}
+    if not counts or 3 in counts or len(counts) > 1:
+        return 3
+    return counts.pop()
+
+
+def load_results(root, deltas=None, sigma3s=None, include_present=True, bags=None):
     """Read every expected case of the results folder ``root`` (``results/<preset>``).
 
     deltas, sigma3s : expected inclinations (deg) and confining stresses (kPa);
         default the paper's matrix (0, 5, 15, 30, 45 deg; 100, 200, 300 kPa).
         ``deltas="present"`` expects only the inclinations found on disk.
     include_present : also expect any other delta / sigma3 found on disk.
+    bags : the stack's bag count; default :func:`study_bag_count` of the folders.
 
-    Every combination delta x sigma3 and every calib_s<sigma3> is returned as a
-    :class:`Case`, whatever became of it.  Raises FileNotFoundError if ``root``
-    is not a folder.
+    Every combination delta x sigma3 and every calib_s<sigma3> (σ3 > 0: an unconfined
+    stack has no calibration) is returned as a :class:`Case`, whatever became of it.
+    Raises FileNotFoundError if ``root`` is not a folder.
     """
     if not os.path.isdir(root):
         raise FileNotFoundError(f"results folder {root!r} does not exist")
     found, ignored = [], []
-    for name in sorted(os.listdir(root)):
-        if not os.path.isdir(os.path.join(root, name)):
-            continue
-        p = parse_case(name)
+    names = sorted(n for n in os.listdir(root) if os.path.isdir(os.path.join(root, n)))
+    bags = study_bag_count(names) if bags is None else int(bags)
+    for name in names:
+        p = parse_case(name, bags)
         if p is None:
             if name not in ("analysis", "stale") and not name.startswith(".") and not name.startswith("periodic_"):
                 ignored.append(name)      # periodic cells are read by analysis.calibration_phi
@@ -310,13 +324,13 @@ def load_results(root, deltas=None, sigma3s=None, include_present=True):
     for seed in seeds:
         for d in sorted(exp_d):
             for s in sorted(exp_s):
-                name = case_name(d, s, seed=seed)
+                name = case_name(d, s, bags=bags, seed=seed)
                 cases[name] = _read_case(root, name, "bagged", d, s, seed)
-        for s in sorted(exp_s):
+        for s in sorted(x for x in exp_s if x > 0):
             name = case_name(0, s, bags=0, seed=seed)
             cases[name] = _read_case(root, name, "calib", None, s, seed)
     presets = {c.summary.get("preset") for c in cases.values() if c.summary and c.summary.get("preset")}
     preset = presets.pop() if len(presets) == 1 else (
         "+".join(sorted(presets)) if presets else os.path.basename(os.path.normpath(root)))
     return ResultSet(root=root, preset=preset, cases=cases, deltas=tuple(sorted(exp_d)),
-                     sigma3s=tuple(sorted(exp_s)), ignored=tuple(ignored), seeds=seeds)
+                     sigma3s=tuple(sorted(exp_s)), ignored=tuple(ignored), seeds=seeds, bags=bags)

@@ -117,7 +117,8 @@ def check_budget(text):
 class Decision:
     """What the rule decided after a round: ``seeds`` δ -> seeds to have after the next round;
     ``status`` δ -> "met" | "more" | "budget" | "max_seeds" | "no_target" (c(0°) ≤ 0 or
-    unknown, so a fraction of it means nothing) | "no_interval" (fewer than 2 seeds with a c);
+    unknown, so a fraction of it means nothing) | "no_interval" (fewer than 2 seeds with a c) |
+    "no_progress" (set by the runner: a round gave that δ no complete seed);
     ``half_width_kPa`` δ -> today's half-width (None without an interval); ``target_kPa``: h*;
     ``price_core_h``: the price of the next round's runs; ``spent_core_h``."""
     seeds: dict
@@ -206,7 +207,7 @@ def next_round(intervals, seeds_now, target, max_seeds=MAX_SEEDS, budget_core_h=
 
 def intervals_by_delta(root, deltas, sigma3s):
     """δ -> c_interval of the finished runs under ``root`` (the report's rule,
-    analysis.study.seed_uncertainty), and δ -> the seeds with a complete run at every σ3."""
+    analysis.study.seed_uncertainty); its ``n_seeds`` counts the seeds with a c."""
     from . import envelopes as _env
     from .load import load_results
     from .study import seed_uncertainty
@@ -260,7 +261,8 @@ def write_record(path, target, budget_core_h, rounds, decision, finished, interv
 REASONS = {"met": "interval met the target", "more": "more seeds",
            "budget": "budget spent", "max_seeds": "seed cap reached",
            "no_target": "c(0°) is not positive: a fraction of it gives no target",
-           "no_interval": "no interval from the seeds so far"}
+           "no_interval": "no interval from the seeds so far",
+           "no_progress": "its last round gave no complete seed (failed runs: see their run.log)"}
 
 
 def c_of(interval):

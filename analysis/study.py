@@ -33,7 +33,7 @@ from .interface_phi import phi_i_of_study
 from . import tension as _tension
 from . import uncertainty as _unc
 from .load import ResultSet, load_results
-from bagmodel.cases import parse_case
+from bagmodel.cases import bag_count_of, parse_case
 
 __all__ = ["Study", "analyse", "study_from_results"]
 
@@ -100,7 +100,7 @@ def _seed_points(states):
     names (None for a folder without one: all such cases form one packing group)."""
     out = []
     for name, s3, s1 in zip(states.names, states.sigma3_Pa, states.sigma1_Pa):
-        p = parse_case(name)
+        p = parse_case(name, bag_count_of(name) or 3)
         out.append((p[3] if p else None, float(s3) / 1e3, float(s1) / 1e3))
     return out
 

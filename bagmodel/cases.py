@@ -14,7 +14,7 @@ from .records import REPO
 DELTAS = (0, 5, 15, 30, 45)
 SIGMA3S = (100, 200, 300)
 
-BAGGED_RE = re.compile(r"^d(\d+(?:\.\d+)?)_s(\d+(?:\.\d+)?)(?:_seed(\d+))?$")
+BAGGED_RE = re.compile(r"^d(\d+(?:\.\d+)?)_s(\d+(?:\.\d+)?)(?:_bags(\d+))?(?:_seed(\d+))?$")
 CALIB_RE = re.compile(r"^calib_s(\d+(?:\.\d+)?)(?:_seed(\d+))?$")
 
 
@@ -44,18 +44,30 @@ def seed_sort_key(seed):
     return (2, 0.0, str(seed))
 
 
-def parse_case(name):
+def parse_case(name, bags=3):
     """(kind, delta_deg, sigma3_kPa, seed) of a case folder name made by :func:`case_name`:
-    kind 'bagged' for d<δ>_s<σ3>[_seed<N>] (three bags), 'calib' for calib_s<σ3>[_seed<N>]
-    (delta None); seed None when the name has none.  None for any other name
-    (``d30_s100_bags1``, ``analysis``, ...)."""
+    kind 'bagged' for d<δ>_s<σ3>[_bags<n>][_seed<N>] of ``bags`` bags (3, the paper's stack,
+    has no _bags part), 'calib' for calib_s<σ3>[_seed<N>] (delta None); seed None when the
+    name has none.  None for any other name, a stack of another bag count included
+    (``d30_s100_bags1`` with bags=3, ``analysis``, ...)."""
     m = BAGGED_RE.match(name)
     if m:
-        return "bagged", float(m.group(1)), float(m.group(2)), (int(m.group(3)) if m.group(3) else None)
+        if (int(m.group(3)) if m.group(3) else 3) != int(bags):
+            return None
+        return "bagged", float(m.group(1)), float(m.group(2)), (int(m.group(4)) if m.group(4) else None)
     m = CALIB_RE.match(name)
     if m:
         return "calib", None, float(m.group(1)), (int(m.group(2)) if m.group(2) else None)
     return None
+
+
+def bag_count_of(name):
+    """The bag count a case folder name stands for: 0 for calib_s<σ3>, n for _bags<n>, 3
+    without; None for a name that is not a case's."""
+    m = BAGGED_RE.match(name)
+    if m:
+        return int(m.group(3)) if m.group(3) else 3
+    return 0 if CALIB_RE.match(name) else None
 
 
 def parse_case_name(name):

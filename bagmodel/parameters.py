@@ -457,9 +457,12 @@ def load_preset(name, path=PRESETS_FILE, overrides=None):
     bag = bag_law(material, geom, num)
     preset = Preset(name=name, geometry=geom, contacts=contacts, bag=bag, numerics=num, table1=table1,
                     bag_material=material, prep_contacts=prep)
-    # the step budgets are counted at the preparation's time step of the preset as written
+    # the step budgets are counted at the preparation's time step of the preset as written,
+    # for the soilbag as specified: a specification (spec. keys) is a material, so the preset's
+    # budgets keep their steps at its own time step, while a numerical knob keeps the time
     from .contacts import time_step
-    written = preset if not overrides else load_preset(name, path)
+    spec = {k: v for k, v in (overrides or {}).items() if k.startswith(SPEC_PREFIX)}
+    written = preset if len(spec) == len(overrides or {}) else load_preset(name, path, overrides=spec)
     return dataclasses.replace(preset, budget_dt_s=time_step(written.preparation()))
 
 

@@ -182,6 +182,9 @@ def soilbag_from_table(t, where="soilbag"):
         for k, v in sub.items():
             lo, hi, lo_open = CONTACT_RANGE[k]
             replaced.append((pair, k, _number(f"{where}.contacts.{pair}.{k}", v, lo, hi, lo_open)))
+    if "mu" in t.get("fill", {}) and "mu" in ct.get("particle_particle", {}):
+        raise SpecError(f"{where}.contacts.particle_particle.mu and {where}.fill.mu are the same value, given "
+                        "twice (accepted: one of the two)")
     # stack
     st = _table(f"{where}.stack", t.get("stack", {}))
     _unknown(f"{where}.stack", st, STACK_KEYS)

@@ -11,8 +11,10 @@ the bags break at ε1 ≈ 2–5 %.  The rule, checked after every record on the 
 where f is the failure record of the records so far (bagmodel.strength.failure_state: the
 project's failure rule on the running mean q̄ of the deviator, window STRAIN_WINDOW): the
 curve has stayed a stated fraction below its failure point over the last stated strain.  The floor keeps
-what the analysis reads beyond the failure: the tension profiles up to 8 % and λ, which takes
-a run's T up to the failure strain of the δ = 0° run at the same σ3 (analysis/tension.py).
+the tension profiles up to 8 %.  λ takes a run's T up to the failure strain of the δ = 0° run at
+the same σ3 (analysis/tension.py), which may lie past the floor (9.8 % in one `fast` run): that
+is why a rule is certified per preset by replaying its runs, λ included
+(analysis/stop_rule_check.py), before it is used.
 
 This module only decides.  A preset turns the rule on with its ``stop_drop_fraction`` (0: off,
 every preset file's default), ``stop_strain_margin`` and ``stop_eps1_floor``
@@ -39,10 +41,12 @@ class StopRule:
     eps1_floor: float = 0.08
 
     def __post_init__(self):
-        for name, lo, hi in (("drop_fraction", 0.0, 1.0), ("strain_margin", 0.0, 1.0), ("eps1_floor", 0.0, 1.0)):
+        for name, lo, hi, lo_open in (("drop_fraction", 0.0, 1.0, True), ("strain_margin", 0.0, 1.0, True),
+                                      ("eps1_floor", 0.0, 1.0, False)):
             v = getattr(self, name)
-            if not (lo < v < hi):
-                raise ValueError(f"stop_rule.{name}={v} is outside the accepted range ({lo:g}, {hi:g})")
+            if not ((lo < v if lo_open else lo <= v) and v < hi):
+                raise ValueError(f"stop_rule.{name}={v} is outside the accepted range "
+                                 f"{'(' if lo_open else '['}{lo:g}, {hi:g})")
 
 
 def from_numerics(numerics):

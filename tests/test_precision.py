@@ -212,3 +212,31 @@ def test_bad_precision_input_exits_2_in_one_line_and_runs_nothing(stub, args, ne
     lines = p.stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0], p.stderr
     assert not os.path.exists(stub["res"])
+
+
+def test_a_budget_below_the_first_round_is_refused_before_anything_runs(stub):
+    # a first call measures the runs (0.1 core-h each): 2 seeds, 12 runs, 1.2 core-h
+    assert study(stub, "--seeds", "2").returncode == 0
+    before = open(os.path.join(stub["res"], "stub_runs.log")).read().split()
+    p = study(stub, "--seeds", "4", "--precision", "25%", "--budget-core-h", "1.5")
+    assert p.returncode == 2, p.stdout + p.stderr
+    assert p.stderr.count("\n") == 1 and "--budget-core-h=1.5 is below the first round: 1.20 core-h spent " \
+        "and 1.20 to go for its 12 unfinished runs" in p.stderr
+    assert open(os.path.join(stub["res"], "stub_runs.log")).read().split() == before
+
+
+def test_a_delta_whose_runs_fail_stops_with_no_progress_and_no_run_starts_twice(stub, tmp_path):
+    """The stub fails every δ = 45° run past seed 2: that δ's next round gives no complete
+    seed, so it stops ("no_progress"), and no failed run is started again."""
+    text = open(stub["env"]["YADE"]).read().replace(
+        "req = CaseRequest.from_args(a)[0]\n",
+        "req = CaseRequest.from_args(a)[0]\n"
+        "open(os.path.join(os.path.dirname(os.path.dirname(out)), 'started.log'), 'a').write(os.path.basename(out) + '\\n')\n"
+        "if req.delta_deg == 45.0 and req.n_bags and req.seed > 2: sys.exit(3)\n")
+    open(stub["env"]["YADE"], "w").write(text)
+    p = study(stub, "--seeds", "2", "--precision", "25%")
+    assert p.returncode == 1, p.stdout + p.stderr                       # failed runs are reported
+    rec = json.load(open(os.path.join(stub["res"], "tiny", "precision.json")))
+    assert rec["status"]["45"] == "no_progress", rec
+    started = open(os.path.join(stub["res"], "started.log")).read().split()
+    assert len(started) == len(set(started))

@@ -56,8 +56,10 @@ def paper_spec_written_out():
                     "filling_pressure_Pa": b["filling_pressure_Pa"], "particle_spacing": "paper"},
             "fill": {"d_min_m": g["d_min_m"], "d_max_m": g["d_max_m"], "size_exponent": g["size_exponent"],
                      "density_kg_per_m3": c["density_kg_per_m3"], "mu": c["particle_particle"]["mu"]},
-            "contacts": {p: dict(c[p]) for p in ("particle_particle", "bag_bag", "particle_bag",
-                                                 "particle_wall", "bag_wall", "bag_interface")},
+            "contacts": {**{p: dict(c[p]) for p in ("bag_bag", "particle_bag", "particle_wall", "bag_wall",
+                                                    "bag_interface")},
+                         # its mu is fill.mu
+                         "particle_particle": {k: v for k, v in c["particle_particle"].items() if k != "mu"}},
             "stack": {"bags": 3, "arrangement": "column"}}
 
 
@@ -112,6 +114,18 @@ def test_contact_and_fill_values_are_material_values_the_preset_scales(tmp_path)
     assert p.geometry.d_min_m == pytest.approx(0.005 * 1.5, rel=1e-12)              # x size_scale
 
 
+def test_a_specification_keeps_the_presets_step_budgets_at_its_own_time_step(tmp_path):
+    """A soilbag is a material: the growth and consolidation budgets stay the presets file's
+    step counts at the specification's own time step (a lighter fill has a longer dt), while
+    a numerical knob on top of it keeps the physical time (half dt_safety: twice the steps)."""
+    us = sb.read_study(write(tmp_path, {"fill": {"density_kg_per_m3": 1000.0, "d_min_m": 0.006}}))
+    o = sb.overrides(us.soilbag)
+    base = load_preset("fast").preparation_budgets()
+    assert load_preset("fast", overrides=o).preparation_budgets() == base
+    g, c = load_preset("fast", overrides=dict(o, dt_safety=0.25)).preparation_budgets()
+    assert (g, c) == (2 * base[0], 2 * base[1])
+
+
 def test_the_set_texts_read_back_as_the_same_values(tmp_path):
     us = sb.read_study(write(tmp_path, {"bag": {"width_m": 0.6, "height_m": 0.15, "particle_spacing": "touching"},
                                         "fill": {"mu": 0.35}, "stack": {"bags": 4}}))
@@ -155,6 +169,8 @@ BAD = [
     ({"bag": {"corner_radius_m": 0.05}}, "soilbag.bag.corner_radius_m=0.05 is not below half the bag's height"),
     ({"fill": {"d_min_m": 0.02}}, "soilbag.fill.d_min_m=0.02 is not below soilbag.fill.d_max_m=0.016"),
     ({"fill": {"d_min_m": 0.001}}, "soilbag.fill.d_min_m=0.001 does not exceed the gap between bag particles (0.00115 m)"),
+    ({"fill": {"mu": 0.4}, "contacts": {"particle_particle": {"mu": 0.29}}},
+     "soilbag.contacts.particle_particle.mu and soilbag.fill.mu are the same value, given twice"),
 ]
 
 
@@ -254,3 +270,35 @@ def test_a_user_bag_reaches_yade_as_specified(tmp_path):
         w, h = xy.max(axis=0) - xy.min(axis=0)
         assert w == pytest.approx(0.6, rel=1e-3) and h == pytest.approx(0.15, rel=1e-3)   # centres on B x H
     assert sum(len(ids) for ids in t.state.bag_disc_ids) == 4 * p.geometry.discs_per_bag
+
+
+def test_a_four_bag_file_study_runs_and_is_analysed_end_to_end(tmp_path):
+    """With a stub yade whose runs follow a known envelope (tests/test_precision.py): run-file
+    runs every case of a four-bag study into the file's folder, a second call runs nothing,
+    and the analysis reads the four-bag cases (d<δ>_s<σ3>_bags4_seed<N>) with their
+    calibration, none missing."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("stub_source", os.path.join(ROOT, "tests", "test_precision.py"))
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    STUB = mod.STUB
+    stub = tmp_path / "fake-yade"
+    stub.write_text(STUB)
+    stub.chmod(0o755)
+    path = write(tmp_path, {"bag": {"width_m": 0.6, "height_m": 0.15}, "stack": {"bags": 4}},
+                 dict(STUDY, deltas_deg=[0, 45], sigma3s_kPa=[100, 200], seeds=2, preset="tiny"))
+    env = dict(os.environ, YADE=str(stub))
+    p = run_file(path, "--jobs", "2", env=env)
+    assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
+    assert "12 cases: 12 complete, 0 failed" in p.stdout
+    p = run_file(path, env=env)
+    assert p.returncode == 0 and "12 of 12 finished already, skipped" in p.stdout, p.stdout
+    root = str(tmp_path / "out")
+    from analysis.load import load_results
+    res = load_results(root, deltas="present", sigma3s=[100, 200])
+    assert res.bags == 4 and res.deltas == (0.0, 45.0) and not res.problems()
+    assert len(res.complete()) == 12
+    a = subprocess.run([PY, "-m", "analysis.run", root, "--deltas", "present", "--sigma3s", "100,200",
+                        "--no-figures"], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert a.returncode == 0, a.stderr[-2000:]
+    assert "12 of 12 expected cases complete" in a.stdout

@@ -64,9 +64,9 @@ def test_a_hardening_run_is_never_stopped():
 
 @pytest.mark.parametrize("kw, needle", [({"drop_fraction": 0.0}, "stop_rule.drop_fraction=0.0 is outside"),
                                         ({"strain_margin": 1.5}, "stop_rule.strain_margin=1.5 is outside"),
-                                        ({"eps1_floor": -0.1}, "stop_rule.eps1_floor=-0.1 is outside")])
+                                        ({"eps1_floor": -0.1}, "stop_rule.eps1_floor=-0.1 is outside the accepted range [0, 1)")])
 def test_bad_rule_is_refused_with_its_range(kw, needle):
-    with pytest.raises(ValueError, match=needle):
+    with pytest.raises(ValueError, match=re.escape(needle)):
         StopRule(**kw)
 
 
@@ -154,6 +154,11 @@ def test_the_stop_rule_settings_are_checked_and_off_means_off():
     assert from_numerics(load_preset("fast").numerics) is None
     rule = from_numerics(load_preset("fast", overrides={"stop_drop_fraction": 0.25}).numerics)
     assert rule == StopRule(drop_fraction=0.25, strain_margin=0.03, eps1_floor=0.08)
+    # every value the preset accepts makes a rule (a floor of 0 included)
+    for floor in (0.0, 0.5):
+        n = load_preset("fast", overrides={"stop_drop_fraction": 0.99, "stop_strain_margin": 0.5,
+                                           "stop_eps1_floor": floor}).numerics
+        assert from_numerics(n).eps1_floor == floor
     for key, bad, needle in (("stop_drop_fraction", 1.0, "[0.0, 1.0)"), ("stop_strain_margin", 0.0, "(0.0, 0.5]"),
                              ("stop_eps1_floor", 0.6, "[0.0, 0.5]")):
         with pytest.raises(ParameterError, match=re.escape(f"presets.fast.{key}={bad} is outside the accepted range {needle}")):

@@ -92,7 +92,7 @@ class CaseState:
 
 
 class BiaxialTest(BuildPhase, PreparePhase, ShearPhase, SceneChecks):
-    """One case: δ (degrees), σ3 (kPa; 0 = unconfined), n_bags (3, 1, or 0 for the
+    """One case: δ (degrees), σ3 (kPa; 0 = unconfined), n_bags (3, the paper's stack; 1 to 6; or 0 for the
     unbagged calibration), the packing seed.  ``log`` takes one line of text;
     ``vtk_dir`` turns on legacy VTK output at records."""
 

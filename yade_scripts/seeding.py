@@ -30,6 +30,41 @@ def runs_for(study, preset, results, sigma3s, seeds):
     return out
 
 
+def _kind(run):
+    a = dict(zip(run.args[::2], run.args[1::2]))
+    if a.get("--bags") == "0":
+        return "calibration"
+    return 0.0 if float(a.get("--delta", 0)) == 0.0 else "bagged"
+
+
+def check_first_round(runs, budget_core_h, say=print):
+    """Price the first round before it starts: the core-hours its finished runs spent plus its
+    unfinished runs at the mean measured run of their kind.  ValueError (one line) when that
+    is over the budget; a note when no run of some kind is measured yet (then the budget
+    governs the later rounds only)."""
+    done = [s for s in _summaries(runs) if s.get("status") == "complete"]
+    spent, prices = P.measured_core_hours(done)
+    finished = {r.folder for r in runs if _finished(r)}
+    todo = [r for r in runs if r.folder not in finished]
+    unpriced = sorted({str(_kind(r)) for r in todo if _kind(r) not in prices})
+    price = sum(prices.get(_kind(r), 0.0) for r in todo)
+    if unpriced:
+        say(f"note: the first round's {len(todo)} unfinished runs cannot all be priced (no finished run of kind "
+            f"{', '.join(unpriced)} yet): the budget governs the rounds after it")
+    elif spent + price > budget_core_h + 1e-12:
+        raise ValueError(f"--budget-core-h={budget_core_h:g} is below the first round: {spent:.2f} core-h spent and "
+                         f"{price:.2f} to go for its {len(todo)} unfinished runs (accepted: at least "
+                         f"{spent + price:.2f}, or fewer --seeds)")
+
+
+def _finished(run):
+    try:
+        with open(os.path.join(run.folder, "summary.json")) as fh:
+            return json.load(fh).get("status") == "complete"
+    except (OSError, ValueError):
+        return False
+
+
 def _summaries(runs):
     for r in runs:
         try:
@@ -67,17 +102,25 @@ def run_rounds(study, preset, results, deltas, sigma3s, n_seeds, target, budget_
     rounds, worst = [], 0
     say(f"precision {target.text()}" + (f", budget {budget_core_h:g} core-h" if budget_core_h else "") +
         f": round 1 with {n0} seeds per delta")
+    runs = runs_for(study, preset, results, sigma3s, seeds)
+    if budget_core_h is not None:
+        check_first_round(runs, budget_core_h, say)
+    attempted, prev_complete = set(), {}
     while True:
         runs = runs_for(study, preset, results, sigma3s, seeds)
         folders = {r.folder for r in runs}
-        code = run_all(runs, **run_kw)
+        # a run this command started once (finished, or failed without a summary) is not
+        # started again in a later round
+        code = run_all([r for r in runs if r.folder not in attempted], **run_kw)
+        attempted |= folders
         if code not in (0, 1):
             return code
         worst = max(worst, code)
         intervals = P.intervals_by_delta(root, deltas, sigma3s)
+        complete = {d: int((intervals.get(d) or {}).get("n_seeds") or 0) for d in seeds}
         # seeds finished beyond today's (an earlier round or study) count: none is discarded
         for d in seeds:
-            seeds[d] = max(seeds[d], int((intervals.get(d) or {}).get("n_seeds") or 0))
+            seeds[d] = max(seeds[d], complete[d])
         rounds.append(dict(seeds))
         spent, prices = P.measured_core_hours(_summaries(runs))
         dec = P.next_round(intervals, seeds, target, max_seeds=max_seeds, budget_core_h=budget_core_h,
@@ -91,6 +134,11 @@ def run_rounds(study, preset, results, deltas, sigma3s, n_seeds, target, budget_
                 if dec.status[d] == "more":
                     dec.status[d] = "max_seeds"
             dec.notes.append("the study's seeds_at_most caps the seeds: a next round would add no run")
+        for d in dec.status:
+            if dec.status[d] == "more" and d in prev_complete and complete[d] <= prev_complete[d]:
+                dec.status[d] = "no_progress"        # its last round gave no complete seed
+                dec.seeds[d] = seeds[d]
+        prev_complete = complete
         for line in P.describe(dec, seeds, intervals):
             say(line)
         say(f"round {len(rounds)}: {spent:.2f} core-h spent by the study's finished runs" +

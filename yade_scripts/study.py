@@ -267,11 +267,11 @@ def run_file(args):
         print(",".join(f"{s:g}" for s in us.sigma3s_kPa))
         return 0
     if args.dry_run:
-        return plan(runs, reuse_from=None)
+        return plan(runs, reuse_from=None, rerun_stale=args.rerun_stale)
     print(f"study {us.path}: {len(us.deltas_deg)} deltas x {len(us.sigma3s_kPa)} sigma3 x {us.seeds} seeds, "
           f"{us.soilbag.bags} bags of {us.soilbag.width_m:g} x {us.soilbag.height_m:g} m at {us.preset}, "
           f"into {us.results}", flush=True)
-    return run_all(runs, jobs=args.jobs, reuse_from=None)
+    return run_all(runs, jobs=args.jobs, reuse_from=None, rerun_stale=args.rerun_stale)
 
 
 def task(args):
@@ -289,6 +289,10 @@ def task(args):
             runs = S.expand(user_study(us), us.preset, "/")
         else:
             study = S.get(args.study)
+            if args.preset is not None:
+                from bagmodel.parameters import preset_names
+                if args.preset not in preset_names():
+                    raise ValueError(f"--preset={args.preset!r} is not defined (accepted: {', '.join(preset_names())})")
             runs = S.expand(study, args.preset, args.results, args.deltas, args.sigma3s, args.seeds)
         if args.count:
             print(len(runs))
@@ -357,7 +361,10 @@ def make_parser():
     p.add_argument("--print-root", dest="print_root", action="store_true",
                    help="print the study's results folder and run nothing")
     p.add_argument("--print-sigma3s", dest="print_sigma3s", action="store_true",
-                   help="print the study's confined sigma3 list (kPa, comma-separated) and run nothing")
+                   help="print the study's sigma3 list (kPa, comma-separated) and run nothing")
+    p.add_argument("--rerun-stale", dest="rerun_stale", action="store_true",
+                   help="move a folder holding a stale run to <its parent>/stale/ and run the case "
+                        "(default: list it, keep it, run nothing there, exit 1)")
     p = subcommand("task", help="run one run of a study, the N-th of `list` (1-based): a SLURM array "
                                 "task (yade_scripts/slurm_study.sh); --count prints N's range")
     p.add_argument("study", nargs="?", default=None, help="a study of bagmodel/studies.toml (or --file)")
