@@ -164,7 +164,7 @@ study: setup
 	if [ $$status -eq 2 ]; then exit 2; fi; \
 	root=$$($(STUDY) run-file "$(FILE)" --print-root) || exit 2; \
 	$(PY) -m analysis.run "$$root" --deltas present --sigma3s "$$($(STUDY) run-file "$(FILE)" --print-sigma3s)" \
-	  || status=$$?; echo "report: $$root/analysis/report.md"; exit $$status
+	  || status=$$?; exit $$status
 
 matrix-status:
 	@$(PY) -m analysis.batch_status $(RESULTS)/$(PRESET)
