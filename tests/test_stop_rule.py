@@ -96,9 +96,11 @@ def test_the_check_replays_every_run_of_a_study_and_says_where_results_change(tm
 YADE = shutil.which("yade")
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCRIPT = os.path.join(ROOT, "yade_scripts", "biaxial.py")
-# tiny, δ = 45°, σ3 = 100 kPa, seed 1: its deviator drops 10-20 % below its peak at ε1 = 7.7 %,
-# so a 10 % rule stops it at ε1 = 12 % (a 25 % rule never fires in tiny); plumbing, not physics
-CASE = ["--delta", "45", "--sigma3", "100", "--preset", "tiny", "--seed", "1"]
+# tiny, δ = 45°, σ3 = 200 kPa, seed 1, its preparation cut short (plumbing, not physics: the
+# rule is asked of the records, whatever made them): its deviator falls more than 10 % below its
+# failure point, so a 10 % rule stops it at ε1 = 10.8 % (a 25 % rule never fires in tiny)
+CASE = ["--delta", "45", "--sigma3", "200", "--preset", "tiny", "--seed", "1",
+        "--set", "consolidation_max_steps=1500", "--set", "growth_steps=900"]
 
 
 @pytest.fixture(scope="module")
@@ -186,7 +188,7 @@ def test_the_stress_strain_figure_shows_where_the_rule_stopped_a_run(cut_and_unc
     from analysis import figures
     from analysis.load import load_results
     cut = cut_and_uncut["cut"][0]
-    src = tmp_path / "tiny" / "d45_s100_seed1"
+    src = tmp_path / "tiny" / "d45_s200_seed1"
     src.mkdir(parents=True)
     (src / "summary.json").write_text(json.dumps(cut))
     R = cut_and_uncut["cut"][1]
