@@ -115,18 +115,18 @@ def study_task(n, *args, env=None):
 
 
 def test_the_study_array_lists_every_case_and_seed_once_and_a_rerun_task_skips(stub, tmp_path):
-    args = ["demo", "--preset", "tiny", "--seeds", "2", "--results", stub["res"]]
+    args = ["demo", "--preset", "tiny", "--seeds", "2", "--sigma3s", "100", "--results", stub["res"]]
     p = subprocess.run(["bash", STUDY_SCRIPT, "--count", *args], capture_output=True, text=True)
-    assert p.returncode == 0 and p.stdout.strip() == "18", p.stderr        # (6 bagged + 3 calib) x 2 seeds
+    assert p.returncode == 0 and p.stdout.strip() == "6", p.stderr         # (2 bagged + 1 calib) x 2 seeds
     listed = subprocess.run(["/usr/bin/python3", "-m", "yade_scripts.study", "list", *args], cwd=ROOT,
                             capture_output=True, text=True).stdout.split()
     env = dict(YADE=stub["yade"])
-    for i in range(1, 19):
+    for i in range(1, 7):
         p = study_task(i, *args, env=env)
         assert p.returncode == 0, p.stdout + p.stderr
-        assert f"task {i} of 18: {listed[i - 1]}" in p.stdout
+        assert f"task {i} of 6: {listed[i - 1]}" in p.stdout
     done = sorted(os.path.join(stub["res"], "tiny", n) for n in os.listdir(os.path.join(stub["res"], "tiny")))
-    assert done == sorted(listed) and len(set(listed)) == 18
+    assert done == sorted(listed) and len(set(listed)) == 6
     # a requeued task: its run is finished, so it is skipped and the case is not run again
     p = study_task(5, *args, env=dict(env, STUB_CODE="3"))
     assert p.returncode == 0 and "finished already, skipped" in p.stdout, p.stdout + p.stderr

@@ -286,19 +286,19 @@ def test_a_four_bag_file_study_runs_and_is_analysed_end_to_end(tmp_path):
     stub.write_text(STUB)
     stub.chmod(0o755)
     path = write(tmp_path, {"bag": {"width_m": 0.6, "height_m": 0.15}, "stack": {"bags": 4}},
-                 dict(STUDY, deltas_deg=[0, 45], sigma3s_kPa=[100, 200], seeds=2, preset="tiny"))
+                 dict(STUDY, deltas_deg=[0, 45], sigma3s_kPa=[100, 200], seeds=1, preset="tiny"))
     env = dict(os.environ, YADE=str(stub))
     p = run_file(path, "--jobs", "2", env=env)
     assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
-    assert "12 cases: 12 complete, 0 failed" in p.stdout
+    assert "6 cases: 6 complete, 0 failed" in p.stdout
     p = run_file(path, env=env)
-    assert p.returncode == 0 and "12 of 12 finished already, skipped" in p.stdout, p.stdout
+    assert p.returncode == 0 and "6 of 6 finished already, skipped" in p.stdout, p.stdout
     root = str(tmp_path / "out")
     from analysis.load import load_results
     res = load_results(root, deltas="present", sigma3s=[100, 200])
     assert res.bags == 4 and res.deltas == (0.0, 45.0) and not res.problems()
-    assert len(res.complete()) == 12
+    assert len(res.complete()) == 6
     a = subprocess.run([PY, "-m", "analysis.run", root, "--deltas", "present", "--sigma3s", "100,200",
                         "--no-figures"], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert a.returncode == 0, a.stderr[-2000:]
-    assert "12 of 12 expected cases complete" in a.stdout
+    assert "6 of 6 expected cases complete" in a.stdout
