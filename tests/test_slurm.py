@@ -302,3 +302,35 @@ def test_job_array_runs_the_table_and_resubmission_skips(cluster, tmp_path):
     assert p.returncode == 2, p.stdout + p.stderr
     with open(os.path.join(res, "nosuch", "d0_s100_seed1", "stdout.log")) as fh:
         assert "--preset='nosuch' is not defined" in fh.read()
+
+
+@slurm
+def test_study_array_runs_a_users_file_on_slurm_and_resubmission_skips(cluster, tmp_path):
+    """slurm_study.sh on the real one-node SLURM: a user's study file (a 0.6 x 0.15 m bag at
+    tiny, δ = 0, σ3 = 100 kPa, one seed: the stack and its calibration) as a two-task array;
+    both runs complete with the soilbag in their overrides, and a resubmission skips both."""
+    f = tmp_path / "mine.toml"
+    f.write_text('[soilbag.bag]\nwidth_m = 0.6\nheight_m = 0.15\n[study]\ndeltas_deg = [0]\n'
+                 'sigma3s_kPa = [100]\nseeds = 1\npreset = "tiny"\nresults = "out"\n')
+    res = tmp_path / "out"
+    script = os.path.join(ROOT, "yade_scripts", "slurm_study.sh")
+    n = subprocess.run(["bash", script, "--count", "--file", str(f)], capture_output=True, text=True).stdout.strip()
+    assert n == "2"
+
+    def submit():
+        cmd = ["sbatch", "--wait", f"--array=1-{n}", f"--output={tmp_path}/slurm-%A_%a.log", script, "--file", str(f)]
+        return subprocess.run(cmd, capture_output=True, text=True, env=cluster["env"], cwd=ROOT, timeout=600)
+    p = submit()
+    assert p.returncode == 0, p.stdout + p.stderr + open(cluster["dir"] / "slurmctld.log").read()[-2000:]
+    for case in ("d0_s100_seed1", "calib_s100_seed1"):
+        with open(res / case / "summary.json") as fh:
+            s = json.load(fh)
+        assert s["status"] == "complete" and s["parameters"]["geometry"]["bag_width_m"] == 0.6, case
+        assert s["overrides"]["spec.geometry.bag_width_m"] == 0.6
+    mtimes = {c: os.stat(res / c / "summary.json").st_mtime_ns for c in ("d0_s100_seed1", "calib_s100_seed1")}
+    p = submit()
+    assert p.returncode == 0, p.stdout + p.stderr
+    job = p.stdout.split()[-1]
+    for i in (1, 2):
+        assert "finished already, skipped" in open(tmp_path / f"slurm-{job}_{i}.log").read()
+    assert mtimes == {c: os.stat(res / c / "summary.json").st_mtime_ns for c in mtimes}
