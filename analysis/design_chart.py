@@ -72,10 +72,8 @@ def chart_rows(study, phi_i_deg=None):
     φ_i; when not given, the study's interface shear tests' (analysis.theory_inputs, from
     analysis.interface_phi), and no slip limit where the study has none."""
     if phi_i_deg is None:
-        phi_i_deg = (study.theory_inputs or {}).get(0.0, {}).get("phi_i_deg") if study.theory_inputs else None
-        if phi_i_deg is None:
-            phi_i_deg = next((x.get("phi_i_deg") for x in (study.theory_inputs or {}).values()
-                              if x.get("phi_i_deg") is not None), None)
+        phi_i_deg = next((x.get("phi_i_deg") for x in (study.theory_inputs or {}).values()
+                          if x.get("phi_i_deg") is not None), None)
     sigma3s = list(study.results.sigma3s)
     rows = []
     for d in study.results.deltas:

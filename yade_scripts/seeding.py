@@ -11,11 +11,11 @@ rounds go on.  Plain Python: it never imports yade.
 """
 from __future__ import annotations
 
-import json
 import os
 
 from analysis import precision as P
 from bagmodel import studies as S
+from yade_scripts.study import _summary     # the runner's own reading of a run's summary.json
 
 
 def runs_for(study, preset, results, sigma3s, seeds):
@@ -58,20 +58,11 @@ def check_first_round(runs, budget_core_h, say=print):
 
 
 def _finished(run):
-    try:
-        with open(os.path.join(run.folder, "summary.json")) as fh:
-            return json.load(fh).get("status") == "complete"
-    except (OSError, ValueError):
-        return False
+    return (_summary(run) or {}).get("status") == "complete"
 
 
 def _summaries(runs):
-    for r in runs:
-        try:
-            with open(os.path.join(r.folder, "summary.json")) as fh:
-                yield json.load(fh)
-        except (OSError, ValueError):
-            continue
+    return [s for s in (_summary(r) for r in runs) if s is not None]
 
 
 def run_rounds(study, preset, results, deltas, sigma3s, n_seeds, target, budget_core_h=None,
