@@ -126,3 +126,87 @@ def wrapped_soil_at(records, index, n_bags, B, H):
     eq9 = eq9_comparison((sxx * 1e3, syy * 1e3, sxy * 1e3), float(records["sigma1_kPa"][index]) * 1e3,
                          float(records["sigma3_kPa"][index]) * 1e3, axis, bags[mid]["T_N_per_m"], B, H)
     return dict(bags=bags, eq9=eq9)
+
+
+# ---------------------------------------------------------------- why Eq. (9) departs
+
+def membrane_stress(ring_xy, tension, area, thickness=1.0):
+    """Stress (2x2, Pa, compression positive) that a bag's fabric exerts on what it wraps.
+
+    ring_xy: (n, 2) bag-particle centres in ring order (m); tension: (n,) force of link i,
+    which joins particle i and i+1 (the last joins n−1 and 0), N over the thickness t;
+    area: the ring polygon's area (m²).  With L_i the link's length and n_i its unit vector,
+
+        σ_T = Σ_i T_i L_i n_i ⊗ n_i / (A t).
+
+    Each link pulls its two particles together, so the ring squeezes what is inside.  A B × H
+    rectangle with uniform tension T per metre gives σ_T = diag(2T/H, 2T/B) on its own axes,
+    the paper's Eq. (7).  An outline sheared into a parallelogram, or a tension that varies
+    along the outline, adds a shear on the bag's axes that Eq. (7) does not have.
+    """
+    p = np.asarray(ring_xy, float)
+    d = np.roll(p, -1, axis=0) - p
+    length = np.hypot(d[:, 0], d[:, 1])
+    w = np.asarray(tension, float) / np.where(length > 0, length, np.inf)
+    s = np.einsum("n,ni,nj->ij", w, d, d) / (area * thickness)
+    return 0.5 * (s + s.T)
+
+
+def on_bag_axes(sxx, syy, sxy, axis_deg):
+    """(σ_ξξ, σ_ηη, σ_ξη) of a 2D stress (any unit) on the axes of a bag whose long axis ξ lies
+    at ``axis_deg`` from x (η at axis_deg + 90°): the tensor rotation
+    σ_ξξ = σxx c² + σyy s² + 2σxy s c,  σ_ηη = σxx s² + σyy c² − 2σxy s c,
+    σ_ξη = (σyy − σxx) s c + σxy (c² − s²),  c = cos, s = sin of the axis angle."""
+    a = math.radians(axis_deg)
+    c, s = math.cos(a), math.sin(a)
+    return (sxx * c * c + syy * s * s + 2 * sxy * s * c, sxx * s * s + syy * c * c - 2 * sxy * s * c,
+            (syy - sxx) * s * c + sxy * (c * c - s * s))
+
+
+def _frob(t):
+    return math.sqrt(t[0] * t[0] + t[1] * t[1] + 2 * t[2] * t[2])
+
+
+def eq9_decomposition(soil, external, membrane, ring, sigma1, sigma3, axis_deg, T, B, H):
+    """Eq. (9)'s residual split into what the bag is given and what its fabric adds.
+
+    Each stress is (σ_xx, σ_yy, σ_xy) in Pa, compression positive, over the bag's ring area:
+    soil, the Love–Weber stress of the discs it wraps; external, the stress of the whole bag
+    (soil and fabric) from the contacts it has with everything outside it, −Σ x_c ⊗ f_c /(A t);
+    membrane, :func:`membrane_stress` of its links; ring, the Love–Weber stress of its bag
+    particles' own contacts.  In equilibrium the whole bag's stress is both external and
+    soil + ring − membrane, so
+
+        soil − Eq. (9) = (external − applied) + (membrane − Eq. (7)) − ring − closure,
+
+    with applied = diag(σ3, σ1) (walls, σ1 along y; Pa), Eq. (7) = diag(2T/H, 2T/B) on the
+    bag's axes at ``axis_deg`` (T in N/m, B and H in m) and closure = external + membrane −
+    ring − soil (zero up to inertia).  Returns dict of each term on the bag's axes
+    (``*_axes``: (σ_ξξ, σ_ηη, σ_ξη) in Pa) and as a fraction |·|_F / |Eq. (9)|_F
+    (``*_relative``), for the terms ``residual`` (soil − Eq. 9), ``load`` (external − applied),
+    ``fabric`` (membrane − Eq. 7), ``ring`` and ``closure``; and the bag-axis shear each part
+    carries against Eq. (9)'s: ``shear_given`` = external_ξη / applied_ξη and ``shear_soil`` =
+    soil_ξη / Eq. (9)_ξη (NaN where the applied shear on the axes is zero)."""
+    from .theory import wrapped_soil_stress
+    axis = ((axis_deg + 180.0) % 360.0) - 180.0
+    eq9 = wrapped_soil_stress(sigma1, sigma3, axis, max(T, 0.0), B, H)
+    eq7 = tuple(e - a for e, a in zip(eq9, (sigma3, sigma1, 0.0)))
+    applied = (sigma3, sigma1, 0.0)
+    terms = dict(residual=tuple(s - e for s, e in zip(soil, eq9)),
+                 load=tuple(x - a for x, a in zip(external, applied)),
+                 fabric=tuple(m - e for m, e in zip(membrane, eq7)),
+                 ring=tuple(ring),
+                 closure=tuple(x + m - r - s for x, m, r, s in zip(external, membrane, ring, soil)))
+    norm = _frob(eq9)
+    out = {}
+    for k, t in terms.items():
+        out[k + "_axes"] = on_bag_axes(*t, axis)
+        out[k + "_relative"] = _frob(t) / norm if norm > 0 else math.nan
+    applied_xe = on_bag_axes(*applied, axis)[2]
+    eq9_xe = on_bag_axes(*eq9, axis)[2]
+    out["shear_given"] = on_bag_axes(*external, axis)[2] / applied_xe if applied_xe else math.nan
+    out["shear_soil"] = on_bag_axes(*soil, axis)[2] / eq9_xe if eq9_xe else math.nan
+    for name, t in (("soil", soil), ("external", external), ("membrane", membrane), ("eq9", eq9),
+                    ("applied", applied)):
+        out[name + "_axes"] = on_bag_axes(*t, axis)
+    return out

@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 from bagmodel import interfaces
-from bagmodel.bag_stress import (bag_axis_deg, eq9_comparison, love_weber_stress, state_of_bag,
+from bagmodel.bag_stress import (bag_axis_deg, eq9_comparison, eq9_decomposition, love_weber_stress,
+                                 membrane_stress, on_bag_axes, polygon_area, state_of_bag,
                                  stress_from_branch_force_sum)
 from bagmodel.geometry import rotation
 from bagmodel.theory import wrapped_soil_stress
@@ -54,6 +55,84 @@ def test_eq9_comparison_is_zero_on_the_theory_and_sees_a_turned_tensor():
     assert c["relative_residual"] > 0.01
     s1s, s3s, ang, phi = state_of_bag(*pred)
     assert math.sin(math.radians(phi)) == pytest.approx((s1s - s3s) / (s1s + s3s), rel=1e-12)
+
+
+def _outline(corners, per_side):
+    """Points along a closed polygon through ``corners``, ``per_side`` links a side."""
+    pts = []
+    for a, b in zip(corners, corners[1:] + corners[:1]):
+        a, b = np.asarray(a, float), np.asarray(b, float)
+        pts += [a + (b - a) * i / per_side for i in range(per_side)]
+    return np.array(pts)
+
+
+@pytest.mark.parametrize("axis", [0.0, 30.0, -45.0])
+def test_membrane_stress_of_a_rectangle_is_eq7(axis):
+    """A B × H ring under uniform tension T gives diag(2T/H, 2T/B) on its own axes (Eq. 7),
+    whatever its inclination and however finely its outline is divided."""
+    B, H, T = 0.4, 0.1, 7000.0
+    R = rotation(axis)
+    for per_side in (1, 7):
+        xy = _outline([(-B / 2, -H / 2), (B / 2, -H / 2), (B / 2, H / 2), (-B / 2, H / 2)], per_side) @ R.T
+        s = membrane_stress(xy, np.full(len(xy), T), polygon_area(xy))
+        xi, eta, xe = on_bag_axes(s[0, 0], s[1, 1], s[0, 1], axis)
+        assert xi == pytest.approx(2 * T / H, rel=1e-12)
+        assert eta == pytest.approx(2 * T / B, rel=1e-12)
+        assert xe == pytest.approx(0.0, abs=1e-9 * T / H)
+
+
+def test_membrane_stress_of_a_sheared_bag_has_a_bag_axis_shear():
+    """A B × H bag sheared into a parallelogram (short sides tilted by γ), tension T: its long
+    sides give 2T/H along ξ as before; each short side, of length H/cos γ along (sin γ, cos γ),
+    adds T (H/cos γ) t ⊗ t / (B H): σ_ξη = 2T sin γ / B, σ_ηη = 2T cos γ / B,
+    σ_ξξ = 2T/H + 2T sin² γ / (B cos γ)."""
+    B, H, T, g = 0.4, 0.1, 5000.0, math.radians(20.0)
+    sh = H * math.tan(g)
+    xy = _outline([(0, 0), (B, 0), (B + sh, H), (sh, H)], 5)
+    s = membrane_stress(xy, np.full(len(xy), T), polygon_area(xy))
+    assert s[0, 1] == pytest.approx(2 * T * math.sin(g) / B, rel=1e-12)
+    assert s[1, 1] == pytest.approx(2 * T * math.cos(g) / B, rel=1e-12)
+    assert s[0, 0] == pytest.approx(2 * T / H + 2 * T * math.sin(g) ** 2 / (B * math.cos(g)), rel=1e-12)
+
+
+def test_on_bag_axes_is_the_tensor_rotation():
+    S = np.array([[120.0, -35.0], [-35.0, 260.0]])
+    for a in (0.0, 28.0, 90.0, -61.0):
+        R = rotation(a)                    # columns: the bag's ξ and η in (x, y)
+        ref = R.T @ S @ R
+        np.testing.assert_allclose(on_bag_axes(S[0, 0], S[1, 1], S[0, 1], a),
+                                   (ref[0, 0], ref[1, 1], ref[0, 1]), rtol=1e-13, atol=1e-12)
+    assert on_bag_axes(S[0, 0], S[1, 1], S[0, 1], 90.0)[:2] == pytest.approx((260.0, 120.0))
+
+
+def test_eq9_decomposition_adds_up_and_names_its_parts():
+    T, B, H, s1, s3, axis = 6000.0, 0.4, 0.1, 320e3, 100e3, 28.0
+    eq9 = wrapped_soil_stress(s1, s3, axis, T, B, H)
+    eq7 = tuple(e - a for e, a in zip(eq9, (s3, s1, 0.0)))
+    zero = (0.0, 0.0, 0.0)
+    # a bag loaded as the specimen, with the rectangle's membrane, is Eq. (9)
+    d = eq9_decomposition(eq9, (s3, s1, 0.0), eq7, zero, s1, s3, axis, T, B, H)
+    for k in ("residual", "load", "fabric", "ring", "closure"):
+        assert d[k + "_relative"] == pytest.approx(0.0, abs=1e-14)
+    assert d["shear_given"] == pytest.approx(1.0) and d["shear_soil"] == pytest.approx(1.0)
+    # a bag given half the specimen's bag-axis shear: the residual is all "load", on ξη
+    xi, eta, xe = on_bag_axes(s3, s1, 0.0, axis)
+    R = rotation(axis)
+    half = R @ np.array([[xi, xe / 2], [xe / 2, eta]]) @ R.T
+    ext = (half[0, 0], half[1, 1], half[0, 1])
+    soil = tuple(x + m for x, m in zip(ext, eq7))
+    d = eq9_decomposition(soil, ext, eq7, zero, s1, s3, axis, T, B, H)
+    assert d["shear_given"] == pytest.approx(0.5, rel=1e-12)
+    np.testing.assert_allclose(d["residual_axes"], (0.0, 0.0, -xe / 2), atol=1e-6)
+    assert d["residual_relative"] == pytest.approx(d["load_relative"], rel=1e-12)
+    assert d["closure_relative"] == pytest.approx(0.0, abs=1e-14)
+    # any four tensors: residual = load + fabric − ring − closure, component by component
+    rng = np.random.default_rng(3)
+    parts = [tuple(rng.normal(2e5, 5e4, 3)) for _ in range(4)]
+    d = eq9_decomposition(*parts, s1, s3, axis, T, B, H)
+    np.testing.assert_allclose(np.array(d["residual_axes"]),
+                               np.array(d["load_axes"]) + np.array(d["fabric_axes"])
+                               - np.array(d["ring_axes"]) - np.array(d["closure_axes"]), rtol=1e-12)
 
 
 def test_interface_resolution_and_slip():
@@ -263,3 +342,27 @@ def test_recording_does_not_change_the_run(scene, tmp_path):
         return np.array([tuple(b.state.pos) + tuple(b.state.vel) for b in O.bodies])
     a, b = branch(True), branch(False)
     assert np.array_equal(a, b)
+
+
+def test_a_bag_balances_its_boundary_its_fabric_and_its_soil(scene):
+    """The identity under the Eq. (9) decomposition (bagmodel.bag_stress.eq9_decomposition):
+    the whole bag's stress from its contacts with the outside, plus its links' membrane
+    stress, minus its bag particles' own contact stress, is its soil's Love–Weber stress.
+    The bag particles vibrate, so one step does not balance; averaged over 50 samples 10
+    steps apart (as yade_scripts/bag_stress.py --live does per record) it closes within
+    5 % of |σ_soil| for each of the three bags of the sheared δ = 30° scene (measured: at most
+    3.7 %; the rest is the discs' and bag particles' inertia, `tiny` being far from
+    quasi-static; a step-by-step sum does not close: 28 % for bag 1)."""
+    from yade_scripts.bag_stress import decomposition_terms
+    th = scene.p.geometry.thickness_m
+    acc = [[np.zeros((2, 2)) for _ in range(4)] for _ in range(3)]
+    for _ in range(50):
+        scene.run(10, "shear")
+        for k in range(3):
+            for a, v in zip(acc[k], decomposition_terms(scene, k, th)):
+                a += v / 50
+    for k in range(3):
+        soil, ext, ring, mem = acc[k]
+        assert np.linalg.norm(mem) > 0.01 * np.linalg.norm(soil)       # the links do pull
+        closure = ext + mem - ring - soil
+        assert np.linalg.norm(closure) < 0.05 * np.linalg.norm(soil), (k, closure, soil)
