@@ -352,8 +352,9 @@ def theory_inputs_section(study):
           "and tension; the angle is between the measured and predicted major principal directions.", "",
           "| δ (°) | runs | φ_w (°) per bag | T (N/m) | c_sim(φ_w) (kPa) | Eq. 14 (T, φ_w) | ratio [95 % over seeds] "
           "| Eq. 14 at periodic / smooth / frictional φ | Eq. 9 residual median (max) | angle median (max) (°) "
-          "| governing: soil / slip / break | interface τ/σn, fabric share |",
-          "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+          "| governing: soil / slip / break | failure path: through bags / bed joints / head joints / stepped "
+          "| interface τ/σn, fabric share |",
+          "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for d in sorted(ti):
         x = ti[d]
         ci = x.get("ratio_ci95")
@@ -368,7 +369,10 @@ def theory_inputs_section(study):
                  f"| {ratio} | " + " / ".join(_f(cal.get(k)) for k in ("periodic", "smooth_box", "frictional_box"))
                  + f" | {_f(x['eq9_residual_median'], '{:.2f}')} ({_f(x['eq9_residual_max'], '{:.2f}')}) "
                  f"| {_f(x['eq9_angle_median_deg'], '{:.0f}')} ({_f(x['eq9_angle_max_deg'], '{:.0f}')}) "
-                 f"| {m['wrapped_soil']} / {m['interface_slip']} / {m['bag_break']} | {inter} |")
+                 f"| {m['wrapped_soil']} / {m['interface_slip']} / {m['bag_break']} | "
+                 + " / ".join(str((x.get("failure_paths") or {}).get(k, "–"))
+                              for k in ("through_bags", "bed_joints", "head_joints", "stepped"))
+                 + f" | {inter} |")
     rows = [(d, ti[d]) for d in sorted(ti) if ti[d].get("c_sim_at_calibration_phi_kPa")]
     if rows:
         L += ["", "**c_sim / Eq. (14) at each φ** (both at the same φ and the runs' own T): how much of the "
@@ -393,7 +397,10 @@ def theory_inputs_section(study):
                      f"| {_f(x['tension_uniformity'], '{:.2f}')} |")
     L += ["", "Governing mechanism (`bagmodel.interfaces.governing_mechanism`): bag break where the failure rule "
           "found one; interface slip where an interface slipped more than 0.5 m per metre of axial shortening "
-          "over the 1 % of ε1 before failure; else the wrapped soil. Fabric share: the part of an interface's "
+          "over the 1 % of ε1 before failure; else the wrapped soil. Failure path "
+          "(`bagmodel.interfaces.failure_path`): through the bags where no joint slipped so; along the bed "
+          "joints where only bed joints did; stepped where head joints (between bags side by side in a "
+          "running-bond course) and bed joints both did. Fabric share: the part of an interface's "
           "normal force carried by bag particle on bag particle (the rest goes through discs on the other "
           "bag's fabric).", ""]
     named = [(d, ti[d]) for d in sorted(ti) if ti[d].get("mechanism_agreement") is not None]

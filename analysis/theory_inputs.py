@@ -25,8 +25,8 @@ import numpy as np
 
 from bagmodel import theory
 from bagmodel.bag_stress import eq9_comparison, wrapped_soil_at
-from bagmodel.interfaces import governing_mechanism
-from bagmodel.series import bag_columns, bag_tension_column, interface_columns
+from bagmodel.interfaces import FAILURE_PATHS, failure_path, governing_mechanism, slip_rate
+from bagmodel.series import bag_columns, bag_tension_column, interface_columns, interface_count
 from bagmodel.strength import failure_summary
 
 from . import envelopes as _env
@@ -51,19 +51,26 @@ def case_inputs(case, B, H):
     i = _failure_index(case)
     ws = wrapped_soil_at(R, i, n_bags, B, H)
     mid = n_bags // 2
-    slips = [R[interface_columns(j)[2]] for j in range(n_bags - 1) if interface_columns(j)[2] in R]
+    n_joints = interface_count(R)
+    slips = [R[interface_columns(j)[2]] for j in range(n_joints)]
     h0 = case.get("specimen_height_at_shear_m", case.get("specimen_height_m", math.nan))
     failure = case.get("failure")
     mech = case.get("governing_mechanism", None)
     if mech is None:
         mech = governing_mechanism(failure, R["eps1"], slips, i, float(h0)) if slips and math.isfinite(h0) \
             else ("bag_break" if failure == "bag_break" else "wrapped_soil")
+    joints = [x.get("joint", "bed") for x in case.get("interfaces_at_failure", [])][:n_joints]
+    joints += ["bed"] * (n_joints - len(joints))          # a column's, as runs before running bond
+    path = case.get("failure_path", None)
+    if path is None:
+        path = failure_path(joints, [slip_rate(R["eps1"], sl, i, float(h0)) for sl in slips]) \
+            if slips and math.isfinite(h0) else "through_bags"
     inter = []
-    for j in range(n_bags - 1):
+    for j in range(n_joints):
         cols = interface_columns(j)
         if cols[0] in R:
             n, s, sl, fab = (float(R[c][i]) for c in cols)
-            inter.append(dict(normal_kN_per_m=n, shear_kN_per_m=s, slip_m=sl,
+            inter.append(dict(joint=joints[j], normal_kN_per_m=n, shear_kN_per_m=s, slip_m=sl,
                               tau_over_sigma_n=s / n if n > 0 else math.nan,
                               fabric_share=fab / n if n > 0 else math.nan))
     t_max = float(R["T_link_max_N_per_m"][i]) if "T_link_max_N_per_m" in R else math.nan
@@ -71,7 +78,8 @@ def case_inputs(case, B, H):
                 phi_wrapped_deg=ws["bags"][mid]["phi_mobilised_deg"], T_N_per_m=ws["bags"][mid]["T_N_per_m"],
                 axis_deg=ws["bags"][mid]["axis_deg"], eq9_residual=ws["eq9"]["relative_residual"],
                 eq9_angle_deg=ws["eq9"]["principal_angle_deg"],
-                eq9_residual_kPa=[x / 1e3 for x in ws["eq9"]["residual_Pa"]], mechanism=mech, interfaces=inter)
+                eq9_residual_kPa=[x / 1e3 for x in ws["eq9"]["residual_Pa"]], mechanism=mech,
+                failure_path=path, interfaces=inter)
 
 
 def closed_form_mechanism(case, inputs, B, H, phi_i_deg):
@@ -196,6 +204,7 @@ def by_delta(results, calibration_phis=None, phi_i_deg=None):
             eq9_angle_median_deg=float(np.nanmedian(ang)), eq9_angle_max_deg=float(np.nanmax(ang)),
             eq9_residual_kPa_mean=[float(np.nanmean([r["eq9_residual_kPa"][k] for _, r in rows])) for k in range(3)],
             mechanisms=mech,
+            failure_paths={fp: sum(r["failure_path"] == fp for _, r in rows) for fp in FAILURE_PATHS},
             phi_i_deg=phi_i_deg,
             mechanisms_predicted=({m: sum(x["predicted"] == m for x in closed) for m in MECHANISMS[:2]}
                                   if closed else None),

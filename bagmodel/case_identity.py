@@ -59,7 +59,7 @@ NOT_PHYSICS = (("numerics", "description"),)     # keys of `parameters` that do 
 ADDED_KEYS = ((("numerics", "prep_stiffness_scale"), 0.0), (("prep_contacts",), None),
               (("geometry", "bag_particle_spacing"), "paper"),
               (("numerics", "stop_drop_fraction"), 0.0), (("numerics", "stop_strain_margin"), 0.03),
-              (("numerics", "stop_eps1_floor"), 0.08))
+              (("numerics", "stop_eps1_floor"), 0.08), (("geometry", "stack_columns"), 1))
 
 
 class CaseInputError(ValueError):

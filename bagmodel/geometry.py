@@ -9,6 +9,7 @@ fixed (see :mod:`bagmodel.yade_adapter`).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -218,33 +219,133 @@ class SpecimenLayout:
     bag_area_fraction_of_specimen: float = 0.0   # area enclosed by the outlines / W H
 
 
-def stack_centres(n_bags, pitch):
-    """Centres (stack frame, m) of n_bags bags stacked along y with a given pitch."""
-    return np.array([[0.0, (k - (n_bags - 1) / 2.0) * pitch] for k in range(n_bags)]).reshape(-1, 2)
+def stack_centres(n_bags, pitch, columns=1, pitch_x=0.0):
+    """Centres (stack frame, m) of the stack's n_bags bags, bag k in course k // columns.
+
+    columns = 1: one column along y with centre distance ``pitch`` (the paper's Fig. 7).
+    columns >= 2: running bond, a section of a soilbag wall: courses of ``columns`` bags side
+    by side, ``pitch_x`` apart, the courses ``pitch`` apart along y and each course shifted by
+    half a bag against the one below (every other course by −pitch_x/4, the others by
+    +pitch_x/4), so the head joints of one course sit at the middle of the bags of the next.
+    The stack is centred on the origin (the mean of the course shifts aside)."""
+    if columns <= 1:
+        return np.array([[0.0, (k - (n_bags - 1) / 2.0) * pitch] for k in range(n_bags)]).reshape(-1, 2)
+    courses = n_bags // columns
+    out = []
+    for k in range(n_bags):
+        r, c = divmod(k, columns)
+        shift = (-0.25 if r % 2 == 0 else 0.25) * pitch_x
+        out.append([(c - (columns - 1) / 2.0) * pitch_x + shift, (r - (courses - 1) / 2.0) * pitch])
+    return np.array(out, float).reshape(-1, 2)
 
 
 STACK_BAGS = 3       # the paper's specimen: three bags (Fig. 7)
+ARRANGEMENT_COLUMN = 1   # geometry.stack_columns of the paper's single column
 
 
 def stack_pitch(geom):
-    """Distance (m) between the centres of neighbouring bags of the stack."""
+    """Distance (m) between the centres of neighbouring bags of the stack (one above another)."""
     return geom.bag_height + geom.bag_particle_diameter * 1.05
 
 
+def stack_pitch_x(geom):
+    """Distance (m) between the centres of neighbouring bags of one course (running bond):
+    the bags' width and the same clearance as between courses."""
+    return geom.bag_width + geom.bag_particle_diameter * 1.05
+
+
+def check_stack(n_bags, columns):
+    """Refuse a stack that cannot be laid: ValueError with one line naming the value.
+    columns = 1 takes any n_bags >= 0; running bond (columns >= 2) needs whole courses of
+    ``columns`` bags and at least two courses (one course has no joint to stagger)."""
+    if columns < 1:
+        raise ValueError(f"geometry.stack_columns={columns} is not accepted (accepted: 1 for a column, "
+                         ">= 2 for running bond)")
+    if columns > 1 and n_bags and (n_bags % columns or n_bags // columns < 2):
+        raise ValueError(f"bags={n_bags} does not make whole courses of {columns} bags, two or more "
+                         f"(accepted for geometry.stack_columns={columns}: "
+                         f"{', '.join(str(columns * c) for c in range(2, 6) if columns * c <= 12)})")
+
+
+def stack_columns_of(geom, n_bags):
+    """The columns the stack of ``n_bags`` bags is laid in: geom.stack_columns (1 where the
+    preset has none), 1 for no bags (the unbagged calibration is tested in the column's box)."""
+    return int(getattr(geom, "stack_columns", 1)) if n_bags else ARRANGEMENT_COLUMN
+
+
+def stack_centres_of(geom, n_bags):
+    """:func:`stack_centres` of the preset's stack (stack frame, m)."""
+    cols = stack_columns_of(geom, n_bags)
+    check_stack(n_bags, cols)
+    return stack_centres(n_bags, stack_pitch(geom), cols, stack_pitch_x(geom))
+
+
+def placed_centres(geom, n_bags, delta_deg):
+    """Centres (m) of the stack's bags in the specimen, rotated by delta about the origin.
+    A column is symmetric about its centre at every delta; running bond is not (its courses
+    shift alternately), so it is moved to put the bounding box of its rotated bag particles
+    on the origin, where the fitted box is centred."""
+    R = rotation(delta_deg)
+    centres = stack_centres_of(geom, n_bags) @ R.T
+    if stack_columns_of(geom, n_bags) > 1:
+        local, _ = bag_outline(geom.bag_particles, geom.bag_width, geom.bag_height, geom.corner_radius)
+        pts = np.concatenate([local @ R.T + c for c in centres])
+        centres = centres - 0.5 * (pts.min(axis=0) + pts.max(axis=0))
+    return centres
+
+
 def stack_outlines(geom, n_bags, delta_deg):
-    """Bag-particle centres (list of (n_bp, 2) arrays, m) of n_bags bags rotated by delta."""
+    """Bag-particle centres (list of (n_bp, 2) arrays, m) of n_bags bags rotated by delta,
+    as placed in the specimen (:func:`placed_centres`)."""
     R = rotation(delta_deg)
     local, _ = bag_outline(geom.bag_particles, geom.bag_width, geom.bag_height, geom.corner_radius)
-    return [local @ R.T + c for c in stack_centres(n_bags, stack_pitch(geom)) @ R.T]
+    return [local @ R.T + c for c in placed_centres(geom, n_bags, delta_deg)]
+
+
+def interface_pairs(geom, n_bags):
+    """The stack's bag-to-bag interfaces, in series.csv order: tuples (a, b, joint) with bag
+    a below or left of bag b, joint "bed" (between courses: the interface plane along the
+    bags' long axis) or "head" (between neighbours in one course: the plane along their short
+    axis).  A column has the bed joints (j, j + 1), as every run has recorded them; running
+    bond lists each course's head joints, then the bed joints to the next course between bags
+    whose extents along the course overlap."""
+    cols = stack_columns_of(geom, n_bags)
+    if cols <= 1:
+        return [(j, j + 1, "bed") for j in range(max(n_bags - 1, 0))]
+    centres = stack_centres_of(geom, n_bags)
+    courses = n_bags // cols
+    out = []
+    for r in range(courses):
+        out += [(r * cols + c, r * cols + c + 1, "head") for c in range(cols - 1)]
+        if r + 1 < courses:
+            for a in range(r * cols, (r + 1) * cols):
+                for b in range((r + 1) * cols, (r + 2) * cols):
+                    if abs(centres[a, 0] - centres[b, 0]) < geom.bag_width:
+                        out.append((a, b, "bed"))
+    return out
+
+
+def min_outline_gap(outlines):
+    """The least distance (m) between the bag-particle centres of two different bags, and the
+    pair (a, b) where it is; (inf, None) for fewer than two bags.  Two bags clear each other
+    when it is at least one bag-particle diameter."""
+    best, where = math.inf, None
+    for a in range(len(outlines)):
+        for b in range(a + 1, len(outlines)):
+            d = np.hypot(*(outlines[a][:, None, :] - outlines[b][None, :, :]).transpose(2, 0, 1)).min()
+            if d < best:
+                best, where = float(d), (a, b)
+    return best, where
 
 
 def fitted_box(geom, delta_deg, n_bags=STACK_BAGS):
     """(width, height) in m of the specimen of paper Fig. 7 at inclination delta.
 
-    The walls stand at the bounding box of the rotated stack of three bags (the
-    outer edges of its bag particles) plus ``geom.wall_clearance_m`` on every side.
-    The unbagged calibration (n_bags = 0) uses the box of the three-bag stack, so
-    fill and soilbags are tested in the same box.
+    The walls stand at the bounding box of the rotated stack (the outer edges of its bag
+    particles) plus ``geom.wall_clearance_m`` on every side; the stack is a column or, with
+    geometry.stack_columns >= 2, running bond (:func:`stack_centres`).  The unbagged
+    calibration (n_bags = 0) uses the box of the three-bag column, so fill and soilbags are
+    tested in the same box.
     """
     pts = np.concatenate(stack_outlines(geom, n_bags or STACK_BAGS, delta_deg))
     ext = np.abs(pts).max(axis=0) + geom.bag_particle_diameter / 2.0 + geom.wall_clearance
@@ -273,8 +374,7 @@ def build_specimen(geom, n_bags, delta_deg, seed, with_fill=True):
     rb = geom.bag_particle_diameter / 2.0
     s = geom.growth_start
     R = rotation(delta_deg)
-    pitch = stack_pitch(geom)
-    centres = stack_centres(n_bags, pitch) @ R.T
+    centres = placed_centres(geom, n_bags, delta_deg)
     local_outline, _ = bag_outline(geom.bag_particles, geom.bag_width, geom.bag_height,
                                    geom.corner_radius)
     enclosed = geom.bag_width * geom.bag_height - (4 - np.pi) * geom.corner_radius ** 2

@@ -61,6 +61,20 @@ def mean_axis_deg(a_deg, b_deg):
     return 90.0 if m <= -90.0 else m
 
 
+def joint_axis_deg(axis_a_deg, axis_b_deg, joint="bed"):
+    """The plane of the joint between bags a and b (degrees from x, for :func:`frame`) from
+    their long axes: a bed joint (one bag on the other) lies along their mean long axis, its
+    normal from a to b along their short axis; a head joint (side by side in a course, b
+    beyond a along the long axis) lies along their short axis, at the mean axis − 90°, so
+    that its normal points from a to b along the long axis."""
+    m = mean_axis_deg(axis_a_deg, axis_b_deg)
+    if joint == "bed":
+        return m
+    if joint == "head":
+        return m - 90.0
+    raise ValueError(f"joint={joint!r} is not accepted (accepted: bed, head)")
+
+
 # the slip rate along an interface, per unit of axial shortening, above which the failure is
 # taken to be interface slip: pure sliding of the upper block along a plane at δ gives
 # |d slip / d shortening| = 1 / cos δ >= 1; a stack failing through its wrapped soil slips little
@@ -91,3 +105,25 @@ def governing_mechanism(failure, eps1, slips, index, height_m):
     if any(r > SLIP_GOVERNS_RATE for r in rates if math.isfinite(r)):
         return "interface_slip"
     return "wrapped_soil"
+
+
+FAILURE_PATHS = ("through_bags", "bed_joints", "head_joints", "stepped")
+
+
+def failure_path(joints, slip_rates, threshold=SLIP_GOVERNS_RATE):
+    """Where a stack failed, from its joints' slip rates over the SLIP_WINDOW_EPS1 before
+    failure (:func:`slip_rate`, per metre of axial shortening): "through_bags" when no joint
+    slipped faster than ``threshold`` (the wrapped soil or a bag gave way), "bed_joints" when
+    only bed joints did (sliding along the courses), "head_joints" when only head joints did,
+    "stepped" when head and bed joints both did (a path that steps through the head joints
+    and along the bed joints of a running-bond wall).  ``joints``: "bed" or "head" per
+    interface (bagmodel.geometry.interface_pairs)."""
+    kinds = {j for j, r in zip(joints, slip_rates)
+             if r is not None and math.isfinite(r) and r > threshold}
+    if not kinds:
+        return "through_bags"
+    if kinds == {"bed"}:
+        return "bed_joints"
+    if kinds == {"head"}:
+        return "head_joints"
+    return "stepped"

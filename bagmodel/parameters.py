@@ -30,6 +30,9 @@ PAIR_KEYS = {**{pair: ("kn", "ks", "eta_n", "eta_s", "mu") for pair in TABLE1_PA
              "bag_interface": ("ks", "eta_s", "mu")}
 
 
+MAX_STACK_COLUMNS = 3        # running bond: at most 3 bags per course (6 bags in 2 courses)
+
+
 class ParameterError(ValueError):
     """Bad parameter: the message is one line, fit to print as it is."""
 
@@ -54,6 +57,7 @@ class Geometry:
     fill_area_fraction: float
     growth_start: float
     thickness_m: float
+    stack_columns: int = 1        # 1: the paper's column; >= 2: running bond (bagmodel.geometry)
 
     # short names used by bagmodel.geometry
     bag_width = property(lambda s: s.bag_width_m)
@@ -439,6 +443,13 @@ def load_preset(name, path=PRESETS_FILE, overrides=None):
             raise ParameterError("geometry.bag_particles cannot be set with geometry.bag_particle_spacing=touching "
                                  "(which gives the count; accepted: one of the two)")
         geom = dataclasses.replace(geom, bag_particles=touching_bag_particles(geom))
+    if isinstance(geom.stack_columns, bool) or not isinstance(geom.stack_columns, int) or \
+            not 1 <= geom.stack_columns <= MAX_STACK_COLUMNS:
+        raise ParameterError(f"geometry.stack_columns={geom.stack_columns!r} is not accepted (accepted: an "
+                             f"integer in [1, {MAX_STACK_COLUMNS}]: 1 a column, 2 or more running bond)")
+    if geom.stack_columns > 1 and geom.specimen != "fitted":
+        raise ParameterError(f"geometry.stack_columns={geom.stack_columns} needs geometry.specimen='fitted' "
+                             f"(accepted: running bond in the fitted box; the square fits a column only)")
     if geom.specimen not in SPECIMENS:
         raise ParameterError(f"geometry.specimen={geom.specimen!r} is not accepted "
                              f"(accepted: {', '.join(SPECIMENS)})")

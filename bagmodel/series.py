@@ -6,8 +6,8 @@ analysis and the tests read the same names.  series.csv begins with its header r
 ``numpy.genfromtxt(names=True, delimiter=",")`` read it as it is written.
 
 Index: COLUMNS, BAG_COLUMNS, INTERFACE_COLUMNS, columns(n_bags), bag_tension_column(k),
-bag_columns(k), interface_columns(j), unit(name), empty_records(n_bags), shear_strains(...),
-check_row(row, n_bags).
+bag_columns(k), interface_columns(j), unit(name), empty_records(n_bags, n_interfaces),
+interface_count(records), shear_strains(...), check_row(row, n_bags, n_interfaces).
 """
 from __future__ import annotations
 
@@ -58,8 +58,8 @@ BAG_COLUMNS = (
 # per interface j between bags j and j+1 (bagmodel/interfaces.py), at the end of the interval
 INTERFACE_COLUMNS = (
     Column("interface_normal_kN_per_m_{j}", "kN/m", "normal force across interface j, compression positive"),
-    Column("interface_shear_kN_per_m_{j}", "kN/m", "shear force along interface j (on the upper bag, along +t)"),
-    Column("interface_slip_m_{j}", "m", "slip of bag j+1 relative to bag j along the interface since the start of shear"),
+    Column("interface_shear_kN_per_m_{j}", "kN/m", "shear force along interface j (on its second bag, along +t)"),
+    Column("interface_slip_m_{j}", "m", "slip of interface j's second bag relative to its first along the interface since the start of shear"),
     Column("interface_normal_fabric_kN_per_m_{j}", "kN/m",
            "the part of the normal force carried by bag particle on bag particle (the rest: discs on the other bag's particles)"),
 )
@@ -86,17 +86,29 @@ def unit(name):
     return "N/m" if name.startswith("T_bag") else None
 
 
-def columns(n_bags):
-    """Column names of series.csv for a scene with n_bags bags, in file order."""
+def columns(n_bags, n_interfaces=None):
+    """Column names of series.csv for a scene with n_bags bags and n_interfaces bag-to-bag
+    interfaces (default n_bags − 1, a column's; running bond has more:
+    bagmodel.geometry.interface_pairs), in file order."""
     n = int(n_bags)
+    m = max(n - 1, 0) if n_interfaces is None else int(n_interfaces)
     return ([c.name for c in COLUMNS] + [bag_tension_column(k) for k in range(n)]
             + [name for k in range(n) for name in bag_columns(k)]
-            + [name for j in range(max(n - 1, 0)) for name in interface_columns(j)])
+            + [name for j in range(m) for name in interface_columns(j)])
 
 
-def empty_records(n_bags):
+def empty_records(n_bags, n_interfaces=None):
     """dict column -> [] in file order: the records of a run before its first row."""
-    return {name: [] for name in columns(n_bags)}
+    return {name: [] for name in columns(n_bags, n_interfaces)}
+
+
+def interface_count(records):
+    """How many interfaces a run's records (dict of columns) hold: interface 0, 1, ... while
+    its columns are there (0 for a run recorded before them)."""
+    j = 0
+    while interface_columns(j)[0] in records:
+        j += 1
+    return j
 
 
 def shear_strains(width, height, width0, height0):
@@ -106,9 +118,10 @@ def shear_strains(width, height, width0, height0):
     return (height0 - height) / height0, (area0 - width * height) / area0
 
 
-def check_row(row, n_bags):
-    """Raise ValueError unless ``row`` (dict) has exactly the columns of a run with n_bags bags."""
-    want = columns(n_bags)
+def check_row(row, n_bags, n_interfaces=None):
+    """Raise ValueError unless ``row`` (dict) has exactly the columns of a run with n_bags bags
+    (and n_interfaces interfaces, default n_bags − 1)."""
+    want = columns(n_bags, n_interfaces)
     if list(row) != want:
         missing = [c for c in want if c not in row]
         extra = [c for c in row if c not in want]

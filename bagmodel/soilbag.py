@@ -7,7 +7,8 @@
     [soilbag.contacts]   <pair> = {kn, ks, eta_n, eta_s, mu}: Table 1 values replaced, at full
                          scale (pairs: particle_particle, bag_bag, particle_bag, particle_wall,
                          bag_wall; bag_interface = {ks, eta_s, mu})
-    [soilbag.stack]      bags (1-6), arrangement ("column")
+    [soilbag.stack]      bags (1-6), arrangement ("column" | "running-bond"), columns (running bond:
+                         bags per course, 2 or 3; default 2)
     [study]              deltas_deg, sigma3s_kPa, seeds, preset, results (a folder, relative to the file)
 
 Every [soilbag] key is optional: a missing one is the paper's (the presets file's [geometry],
@@ -35,8 +36,8 @@ from dataclasses import dataclass
 from . import geometry as geo
 from .parameters import PAIR_KEYS, PAIRS, ParameterError, preset_names, read_presets
 
-ARRANGEMENTS = ("column",)
-PLANNED_ARRANGEMENTS = ("running-bond",)
+ARRANGEMENTS = ("column", "running-bond")
+PLANNED_ARRANGEMENTS = ()
 SPACINGS = ("paper", "touching")
 MAX_BAGS = 6
 
@@ -59,7 +60,7 @@ FILL_KEYS = {
 }
 CONTACT_RANGE = {"kn": (0.0, 1e13, True), "ks": (0.0, 1e13, False), "eta_n": (0.0, 1e9, False),
                  "eta_s": (0.0, 1e9, False), "mu": (0.0, 10.0, False)}
-STACK_KEYS = ("bags", "arrangement")
+STACK_KEYS = ("bags", "arrangement", "columns")
 STUDY_KEYS = ("deltas_deg", "sigma3s_kPa", "seeds", "preset", "results")
 REQUIRED_STUDY_KEYS = ("deltas_deg", "sigma3s_kPa", "preset", "results")
 
@@ -90,6 +91,7 @@ class Soilbag:
     arrangement: str
     bag_particles: int       # full scale, derived
     discs_per_bag: int       # full scale, derived
+    columns: int = 1         # bags per course: 1 for a column, 2 or 3 for running bond
 
 
 @dataclass(frozen=True)
@@ -196,6 +198,21 @@ def soilbag_from_table(t, where="soilbag"):
         raise SpecError(f"{where}.stack.arrangement={arr!r} is not built yet (accepted: {', '.join(ARRANGEMENTS)})")
     if arr not in ARRANGEMENTS:
         raise SpecError(f"{where}.stack.arrangement={arr!r} is not accepted (accepted: {', '.join(ARRANGEMENTS)})")
+    if arr == "column":
+        if "columns" in st:
+            raise SpecError(f"{where}.stack.columns is for running bond only (accepted: with "
+                            f"{where}.stack.arrangement='running-bond')")
+        columns = 1
+    else:
+        from .parameters import MAX_STACK_COLUMNS
+        columns = st.get("columns", 2)
+        if isinstance(columns, bool) or not isinstance(columns, int) or not 2 <= columns <= MAX_STACK_COLUMNS:
+            raise SpecError(f"{where}.stack.columns={columns!r} is not accepted (accepted: an integer in "
+                            f"[2, {MAX_STACK_COLUMNS}], the bags of one course)")
+        if bags % columns or bags // columns < 2:
+            ok = [columns * c for c in range(2, MAX_BAGS + 1) if columns * c <= MAX_BAGS]
+            raise SpecError(f"{where}.stack.bags={bags} does not make two or more whole courses of "
+                            f"{columns} bags (accepted with columns={columns}: {', '.join(map(str, ok))})")
     # counts at full scale: the paper's spacing and area fraction carried to this bag
     d_bp = float(geom0["bag_particle_diameter_m"])
     per0 = geo.outline_perimeter(geom0["bag_width_m"], geom0["bag_height_m"], geom0["corner_radius_m"])
@@ -216,8 +233,25 @@ def soilbag_from_table(t, where="soilbag"):
     if n_discs < 10:
         raise SpecError(f"{where}: the bag holds {n_discs} discs of the fill (accepted: at least 10; "
                         "a smaller d_max_m or a larger bag)")
-    return Soilbag(particle_spacing=spacing, contacts=tuple(replaced), bags=bags, arrangement=arr,
-                   bag_particles=n_bp, discs_per_bag=n_discs, **vals)
+    bag = Soilbag(particle_spacing=spacing, contacts=tuple(replaced), bags=bags, arrangement=arr,
+                  bag_particles=n_bp, discs_per_bag=n_discs, columns=columns, **vals)
+    if columns > 1:
+        _check_no_overlap(bag, where)
+    return bag
+
+
+def _check_no_overlap(bag, where):
+    """A running-bond stack whose bags come closer than one bag-particle diameter at any of
+    0°, 30°, 45°, 90° cannot be built: SpecError (bagmodel.geometry.min_outline_gap)."""
+    import dataclasses
+    from .parameters import load_preset
+    g = dataclasses.replace(load_preset("paper", overrides=overrides(bag)).geometry)
+    for d in (0.0, 30.0, 45.0, 90.0):
+        gap, pair = geo.min_outline_gap(geo.stack_outlines(g, bag.bags, d))
+        if gap < g.bag_particle_diameter * (1 - 1e-9):
+            raise SpecError(f"{where}.stack: bags {pair[0]} and {pair[1]} overlap at delta={d:g} "
+                            f"(gap {gap:.3g} m between bag-particle centres; accepted: at least one "
+                            f"bag-particle diameter, {g.bag_particle_diameter:.3g} m)")
 
 
 def overrides(bag):
@@ -238,6 +272,7 @@ def overrides(bag):
     if bag.particle_spacing == "paper":
         put("geometry", "bag_particles", bag.bag_particles)
     put("geometry", "discs_per_bag", bag.discs_per_bag)
+    put("geometry", "stack_columns", bag.columns)
     for pair, k, v in bag.contacts:
         if contacts0[pair][k] != v:
             out[f"spec.contacts.{pair}.{k}"] = v

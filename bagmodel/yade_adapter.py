@@ -622,14 +622,21 @@ def branch_force_sums(groups):
     return out
 
 
-def forces_between_bags(owner, particle_ids, n_bags):
-    """Per interface j (bags j, j+1): the resultant force (N, x–y) that bag j exerts on bag j+1
-    through every contact between one of its bodies and one of bag j+1's, and the part of it
-    carried by bag particle on bag particle.  ``owner``: array body id -> bag (−1 for none),
-    covering bag particles and the discs each bag wraps; ``particle_ids``: every bag particle.
-    Contacts between two discs of different bags (possible only through an opened bag) are not
-    counted: every contact seen has a bag particle on one side."""
-    total = np.zeros((max(n_bags - 1, 0), 2))
+def forces_between_bags(owner, particle_ids, pairs):
+    """Per interface (a, b) of ``pairs`` (bagmodel.geometry.interface_pairs; an int n gives a
+    column's pairs (j, j + 1) of n bags): the resultant force (N, x–y) that bag a exerts on
+    bag b through every contact between one of its bodies and one of bag b's, and the part of
+    it carried by bag particle on bag particle.  ``owner``: array body id -> bag (−1 for
+    none), covering bag particles and the discs each bag wraps; ``particle_ids``: every bag
+    particle.  Contacts between two discs of different bags (possible only through an opened
+    bag) are not counted: every contact seen has a bag particle on one side."""
+    if isinstance(pairs, (int, np.integer)):
+        pairs = [(j, j + 1) for j in range(max(int(pairs) - 1, 0))]
+    index = {}
+    for j, pr in enumerate(pairs):
+        index[(int(pr[0]), int(pr[1]))] = (j, 1.0)       # force on b (the second)
+        index[(int(pr[1]), int(pr[0]))] = (j, -1.0)
+    total = np.zeros((len(pairs), 2))
     fabric = np.zeros_like(total)
     is_particle = np.zeros(len(owner), bool)
     is_particle[np.asarray(particle_ids, int)] = True
@@ -641,15 +648,19 @@ def forces_between_bags(owner, particle_ids, n_bags):
                 continue
             other = it.id2 if it.id1 == b else it.id1
             oo = owner[other] if 0 <= other < len(owner) else -1
-            if oo < 0 or abs(oo - ob) != 1:
+            if oo < 0 or oo == ob:
+                continue
+            hit = index.get((int(ob), int(oo)))
+            if hit is None:
                 continue
             both = is_particle[other]
             if both and other < b:
                 continue                                     # counted from the other particle
+            j, to_second = hit
             f = it.phys.normalForce + it.phys.shearForce     # YADE's force on id2 (id1 gets −f)
-            upper = b if ob > oo else other
-            sign = 1.0 if upper == it.id2 else -1.0
-            j = min(ob, oo)
+            # the force on b's side of the pair: on ``other`` when other is bag pairs[j][1]
+            on = other if to_second > 0 else b
+            sign = 1.0 if on == it.id2 else -1.0
             total[j] += (sign * f[0], sign * f[1])
             if both:
                 fabric[j] += (sign * f[0], sign * f[1])

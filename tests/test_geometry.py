@@ -6,6 +6,7 @@ shoelace formula for orientation and area, and direct pairwise distances for the
 packing.  Tolerances are stated per assertion.
 """
 
+import dataclasses
 import math
 
 import numpy as np
@@ -339,3 +340,76 @@ def test_bags_fit_can_say_no():
     assert not G.bags_fit(small, N_BAGS, 45)
     narrow = dataclasses.replace(SMOKE, specimen_width_m=0.44)   # 0.22 < 0.221 at delta = 0
     assert not G.bags_fit(narrow, N_BAGS, 0)
+
+
+# ---------------------------------------------------------------- running bond (a wall section)
+
+def _running_bond(name, columns):
+    return dataclasses.replace(GEOMS[name], stack_columns=columns)
+
+
+@pytest.mark.parametrize("columns,bags", [(2, 6), (2, 4), (3, 6)])
+@pytest.mark.parametrize("delta", [0, 30, 45, 90])
+def test_running_bond_has_no_overlapping_bags_and_a_fitted_box(columns, bags, delta):
+    """Every pair of bags keeps at least one bag-particle diameter between bag-particle
+    centres (1.05 of it, the stack's clearance, along the joints), and every wall stands
+    exactly wall_clearance_m from the outermost bag-particle edge (1e-12 m): the stack is
+    centred in its box although running bond is not symmetric."""
+    g = _running_bond("fast", columns)
+    outlines = G.stack_outlines(g, bags, delta)
+    gap, _ = G.min_outline_gap(outlines)
+    assert gap >= g.bag_particle_diameter
+    assert gap == pytest.approx(1.05 * g.bag_particle_diameter, rel=1e-6)
+    W, H = G.fitted_box(g, delta, bags)
+    pts = np.vstack(outlines)
+    rb = g.bag_particle_diameter / 2
+    gaps = [W / 2 - (pts[:, 0].max() + rb), W / 2 + (pts[:, 0].min() - rb),
+            H / 2 - (pts[:, 1].max() + rb), H / 2 + (pts[:, 1].min() - rb)]
+    np.testing.assert_allclose(gaps, g.wall_clearance, atol=1e-12)
+
+
+def test_a_running_bond_specimen_is_built_as_laid_out():
+    """build_specimen places the bags of running bond where stack_outlines lays them, in the
+    fitted box, with their discs inside their own outline."""
+    g = _running_bond("tiny", 2)
+    sp = G.build_specimen(g, 4, 30.0, seed=1, with_fill=False)
+    assert (sp.width, sp.height) == G.fitted_box(g, 30.0, 4)
+    for b, ref in zip(sp.bags, G.stack_outlines(g, 4, 30.0)):
+        np.testing.assert_array_equal(b.outline, ref)
+        loc = (b.discs - b.centre) @ G.rotation(30.0)
+        assert np.all(G.rounded_box_sdf(loc, g.bag_width / 2, g.bag_height / 2, g.corner_radius) < 0)
+
+
+def test_running_bond_courses_are_staggered_by_half_a_bag():
+    """Two columns of three bags: each course's head joint sits over the middle of a bag of
+    the course below (B/2 staggering), the courses are one stack pitch apart, and the
+    interfaces are the 3 head joints and the 6 bed joints between overlapping bags."""
+    g = _running_bond("paper", 2)
+    c = G.stack_centres_of(g, 6)
+    px, py = G.stack_pitch_x(g), G.stack_pitch(g)
+    head = [0.5 * (c[2 * r, 0] + c[2 * r + 1, 0]) for r in range(3)]
+    assert head[1] - head[0] == pytest.approx(px / 2, abs=1e-12)
+    assert head[2] == pytest.approx(head[0], abs=1e-12)
+    assert head[0] == pytest.approx(c[2, 0], abs=1e-12)      # course 0's joint: under bag 2's middle
+    assert head[1] == pytest.approx(c[1, 0], abs=1e-12)      # course 1's: over bag 1's middle
+    np.testing.assert_allclose(np.diff(c[::2, 1]), py, atol=1e-12)
+    pairs = G.interface_pairs(g, 6)
+    assert [p for p in pairs if p[2] == "head"] == [(0, 1, "head"), (2, 3, "head"), (4, 5, "head")]
+    assert sorted(p[:2] for p in pairs if p[2] == "bed") == [(0, 2), (1, 2), (1, 3), (2, 4), (2, 5), (3, 5)]
+    # a column keeps the interfaces every run has recorded
+    assert G.interface_pairs(GEOMS["paper"], 3) == [(0, 1, "bed"), (1, 2, "bed")]
+
+
+def test_min_outline_gap_finds_the_closest_pair():
+    a = np.array([[0.0, 0.0], [1.0, 0.0]])
+    b = a + [0.0, 0.3]
+    c = a + [5.0, 0.0]
+    assert G.min_outline_gap([a, c, b]) == (pytest.approx(0.3), (0, 2))
+    assert G.min_outline_gap([a]) == (math.inf, None)
+
+
+def test_a_stack_that_makes_no_whole_courses_is_refused():
+    with pytest.raises(ValueError, match=r"bags=5 does not make whole courses of 2 bags"):
+        G.stack_centres_of(_running_bond("fast", 2), 5)
+    with pytest.raises(ValueError, match=r"bags=2 does not make whole courses of 2 bags"):
+        G.stack_centres_of(_running_bond("fast", 2), 2)

@@ -159,8 +159,15 @@ BAD = [
     ({"contacts": {"particle_particle": {"kn": 0}}}, "soilbag.contacts.particle_particle.kn=0 is outside"),
     ({"stack": {"bags": 7}}, "soilbag.stack.bags=7 is not accepted (accepted: an integer in [1, 6])"),
     ({"stack": {"bags": 2.5}}, "soilbag.stack.bags=2.5 is not accepted"),
-    ({"stack": {"arrangement": "running-bond"}}, "soilbag.stack.arrangement='running-bond' is not built yet"),
-    ({"stack": {"arrangement": "pyramid"}}, "soilbag.stack.arrangement='pyramid' is not accepted (accepted: column)"),
+    ({"stack": {"arrangement": "running-bond"}},
+     "soilbag.stack.bags=3 does not make two or more whole courses of 2 bags (accepted with columns=2: 4, 6)"),
+    ({"stack": {"arrangement": "running-bond", "bags": 6, "columns": 4}},
+     "soilbag.stack.columns=4 is not accepted (accepted: an integer in [2, 3]"),
+    ({"stack": {"arrangement": "running-bond", "bags": 4, "columns": 3}},
+     "soilbag.stack.bags=4 does not make two or more whole courses of 3 bags (accepted with columns=3: 6)"),
+    ({"stack": {"bags": 4, "columns": 2}}, "soilbag.stack.columns is for running bond only"),
+    ({"stack": {"arrangement": "pyramid"}},
+     "soilbag.stack.arrangement='pyramid' is not accepted (accepted: column, running-bond)"),
     ({"stack": {"delta_deg": 30}}, "soilbag.stack.delta_deg: unknown key"),
     ({"wall": {}}, "soilbag.wall: unknown key"),
     # parts that do not fit
@@ -302,3 +309,15 @@ def test_a_four_bag_file_study_runs_and_is_analysed_end_to_end(tmp_path):
                         "--no-figures"], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert a.returncode == 0, a.stderr[-2000:]
     assert "6 of 6 expected cases complete" in a.stdout
+
+
+def test_running_bond_is_a_stack_of_whole_courses_that_reaches_the_geometry(tmp_path):
+    """Two columns of three bags: the specification gives geometry.stack_columns = 2 and
+    nothing else beyond the paper's bag, and the preset's stack is laid in three courses."""
+    from bagmodel import geometry as geo
+    study = sb.read_study(write(tmp_path, {"stack": {"bags": 6, "arrangement": "running-bond"}}))
+    assert (study.soilbag.bags, study.soilbag.columns) == (6, 2)
+    assert sb.overrides(study.soilbag) == {"spec.geometry.stack_columns": 2}
+    g = load_preset("fast", overrides=sb.overrides(study.soilbag)).geometry
+    assert g.stack_columns == 2
+    assert [j for *_, j in geo.interface_pairs(g, 6)].count("head") == 3

@@ -88,6 +88,9 @@ def test_the_wrapped_soil_of_the_theory_is_read_back_as_such(synthetic):
     # the mechanisms: slipping interfaces at 45°, the wrapped soil elsewhere
     assert ti[45.0]["mechanisms"] == {"wrapped_soil": 0, "interface_slip": 6, "bag_break": 0}
     assert ti[30.0]["mechanisms"]["wrapped_soil"] == 6
+    # the failure path of a column: along its bed joints where they slip, else through the bags
+    assert ti[45.0]["failure_paths"] == {"through_bags": 0, "bed_joints": 6, "head_joints": 0, "stepped": 0}
+    assert ti[0.0]["failure_paths"]["through_bags"] == 6
     assert ti[30.0]["interface_fabric_share_mean"] == pytest.approx(0.1)
 
 

@@ -320,6 +320,13 @@ def test_two_bag_particles_and_a_disc_hand_built():
     normal, shear = interfaces.resolve(total[0], 0.0, th)
     assert normal == pytest.approx((kAP + kDP / math.sqrt(2)) * ov / th, rel=1e-6)
     assert shear == pytest.approx(-kDP * ov / math.sqrt(2) / th, rel=1e-6)
+    # the same contacts as a running bond's joint between bags that are not neighbours in
+    # number: A and D in bag 2, P in bag 0, asked for pairs (0, 2) and one that is not there;
+    # the force is the one bag 0 exerts on bag 2
+    t2, f2 = ya.forces_between_bags(np.array([2, 0, 2]), [A, P], [(0, 2), (0, 1)])
+    np.testing.assert_allclose(t2[0], -(push_AP + push_DP), rtol=1e-6)
+    np.testing.assert_allclose(f2[0], -push_AP, rtol=1e-6)
+    np.testing.assert_array_equal(t2[1], [0.0, 0.0])
     O.reset()
 
 
@@ -366,3 +373,30 @@ def test_a_bag_balances_its_boundary_its_fabric_and_its_soil(scene):
         assert np.linalg.norm(mem) > 0.01 * np.linalg.norm(soil)       # the links do pull
         closure = ext + mem - ring - soil
         assert np.linalg.norm(closure) < 0.05 * np.linalg.norm(soil), (k, closure, soil)
+
+
+def test_a_head_joint_has_its_normal_along_the_bags_long_axis():
+    """Bags side by side (a head joint, bag b beyond bag a along the long axis at 30°): a force
+    from a on b along the long axis is all normal; along the short axis all shear.  A bed
+    joint of the same bags has them the other way round."""
+    axis = 30.0
+    xi = np.array([math.cos(math.radians(axis)), math.sin(math.radians(axis))])
+    eta = np.array([-xi[1], xi[0]])
+    head = interfaces.joint_axis_deg(axis, axis, "head")
+    assert interfaces.resolve(1000 * xi, head) == pytest.approx((1000.0, 0.0), abs=1e-9)
+    assert abs(interfaces.resolve(1000 * eta, head)[1]) == pytest.approx(1000.0)
+    bed = interfaces.joint_axis_deg(axis, axis, "bed")
+    assert interfaces.resolve(1000 * eta, bed) == pytest.approx((1000.0, 0.0), abs=1e-9)
+    with pytest.raises(ValueError, match="joint='diagonal' is not accepted"):
+        interfaces.joint_axis_deg(axis, axis, "diagonal")
+
+
+@pytest.mark.parametrize("joints, rates, path", [
+    (["bed", "bed"], [0.1, 0.2], "through_bags"),
+    (["bed", "bed"], [0.1, 1.2], "bed_joints"),
+    (["head", "bed", "head"], [0.9, 0.1, 0.2], "head_joints"),
+    (["head", "bed", "bed"], [0.9, 1.1, 0.0], "stepped"),
+    (["head", "bed"], [float("nan"), None], "through_bags"),
+])
+def test_the_failure_path_names_the_joints_that_slipped(joints, rates, path):
+    assert interfaces.failure_path(joints, rates) == path

@@ -431,17 +431,20 @@ def theory_inputs_at_failure(R, index, failure, n_bags, preset, h0):
         out["eq9_principal_angle_at_failure_deg"] = ws["eq9"]["principal_angle_deg"]
         out["eq9_at_failure"] = {k: (list(v) if isinstance(v, tuple) else v) for k, v in ws["eq9"].items()}
     if n_bags > 1 and series.interface_columns(0)[0] in R:
-        per = []
-        for j in range(n_bags - 1):
+        from bagmodel.geometry import interface_pairs
+        pairs = interface_pairs(preset.geometry, n_bags)[:series.interface_count(R)]
+        per, slips = [], []
+        for j, (a, b, joint) in enumerate(pairs):
             normal, shear, slip, fabric = (float(R[c][index]) for c in series.interface_columns(j))
-            per.append(dict(normal_kN_per_m=normal, shear_kN_per_m=shear, slip_m=slip,
+            slips.append(R[series.interface_columns(j)[2]])
+            per.append(dict(bags=[a, b], joint=joint, normal_kN_per_m=normal, shear_kN_per_m=shear, slip_m=slip,
                             mobilised_tau_over_sigma_n=shear / normal if normal > 0 else None,
                             fabric_share_of_normal=fabric / normal if normal > 0 else None,
-                            slip_rate_per_m_shortening=interfaces.slip_rate(
-                                R["eps1"], R[series.interface_columns(j)[2]], index, h0)))
+                            slip_rate_per_m_shortening=interfaces.slip_rate(R["eps1"], slips[-1], index, h0)))
         out["interfaces_at_failure"] = per
-        out["governing_mechanism"] = interfaces.governing_mechanism(
-            failure, R["eps1"], [R[series.interface_columns(j)[2]] for j in range(n_bags - 1)], index, h0)
+        out["governing_mechanism"] = interfaces.governing_mechanism(failure, R["eps1"], slips, index, h0)
+        out["failure_path"] = interfaces.failure_path(
+            [p["joint"] for p in per], [p["slip_rate_per_m_shortening"] for p in per])
     elif failure == "bag_break":
         out["governing_mechanism"] = "bag_break"
     c = preset.contacts

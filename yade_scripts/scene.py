@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from bagmodel import control, series
+from bagmodel.geometry import interface_pairs
 from bagmodel import yade_adapter as ya
 from bagmodel.strength import failure_state
 
@@ -105,7 +106,10 @@ class BiaxialTest(BuildPhase, PreparePhase, ShearPhase, SceneChecks):
         self.log = log
         self.vtk_dir = vtk_dir
         self.unconfined = self.sigma3 == 0.0
-        self.state = CaseState(records=series.empty_records(self.n_bags))
+        # the bag-to-bag interfaces (a, b, "bed" | "head"): a column's (j, j + 1), running bond's
+        # by course (bagmodel.geometry.interface_pairs); series.csv has one set of columns each
+        self.interface_pairs = interface_pairs(preset.geometry, self.n_bags) if self.n_bags > 1 else []
+        self.state = CaseState(records=series.empty_records(self.n_bags, len(self.interface_pairs)))
         self.wall_start = time.time()
 
     # ------------------------------------------------------------------ checkpoints

@@ -144,7 +144,7 @@ class ShearPhase:
             row.update(self.wrapped_soil_row())
         R = st.records
         if not R["step"]:
-            series.check_row(row, self.n_bags)
+            series.check_row(row, self.n_bags, len(self.interface_pairs))
         for name, value in row.items():
             R[name].append(value)
         if self.vtk_dir and (len(R["step"]) - 1) % VTK_EVERY_RECORDS == 0:
@@ -175,14 +175,17 @@ class ShearPhase:
                     owner[np.asarray(st.bag_disc_ids[k], int)] = k
                 st.bag_owner = owner
             particles = [i for ids in st.bag_particle_ids for i in ids]
-            total, fabric = ya.forces_between_bags(st.bag_owner, particles, self.n_bags)
+            pairs = self.interface_pairs
+            total, fabric = ya.forces_between_bags(st.bag_owner, particles, [(a, b) for a, b, _ in pairs])
             c = [p.mean(axis=0) for p in xy]
             c0 = st.bag_centroids0 or c
-            for j in range(self.n_bags - 1):
-                a = interfaces.mean_axis_deg(axes[j], axes[j + 1])
-                normal, shear = interfaces.resolve(total[j], a, t)
-                normal_fabric, _ = interfaces.resolve(fabric[j], a, t)
-                values = (normal / 1e3, shear / 1e3, interfaces.slip(c[j], c[j + 1], c0[j], c0[j + 1], a),
+            for j, (a, b, joint) in enumerate(pairs):
+                # a bed joint lies along the bags' long axis; a head joint along their short
+                # axis, its normal along the long axis from bag a to bag b
+                ax = interfaces.joint_axis_deg(axes[a], axes[b], joint)
+                normal, shear = interfaces.resolve(total[j], ax, t)
+                normal_fabric, _ = interfaces.resolve(fabric[j], ax, t)
+                values = (normal / 1e3, shear / 1e3, interfaces.slip(c[a], c[b], c0[a], c0[b], ax),
                           normal_fabric / 1e3)
                 for name, v in zip(series.interface_columns(j), values):
                     row[name] = v
