@@ -395,6 +395,16 @@ def theory_inputs_section(study):
             L.append(f"| {d:g} | {_f(x['ratio_frictional'], '{:.2f}')} | {_f(x['walls'], '{:.2f}')} "
                      f"| {_f(x['wrapped_layer'], '{:.2f}')} | {_f(x['ratio_wrapped'], '{:.2f}')} "
                      f"| {_f(x['tension_uniformity'], '{:.2f}')} |")
+    axes = [(d, ti[d]["eq9_on_bag_axes_median"]) for d in sorted(ti) if ti[d].get("eq9_on_bag_axes_median")]
+    if axes:
+        L += ["", "**Eq. (9) on the bag's own axes**: the middle bag's wrapped soil over Eq. (9), per component "
+              "on its long axis ξ and short axis η, median over the δ's runs at failure (– where Eq. (9)'s "
+              "component is under 5 % of its largest, as σ_ξη at δ = 0°). Where the fabric's stress is Eq. (7)'s (the live "
+              "probe, `yade_scripts/bag_stress.py --live`, measures it), a ratio off 1 is the bag carrying "
+              "another stress than the specimen's mean (`docs/model.md`, \"Why Eq. (9) departs\").", "",
+              "| δ (°) | σ_ξξ / Eq. 9 | σ_ηη / Eq. 9 | σ_ξη / Eq. 9 |", "|---|---|---|---|"]
+        for d, v in axes:
+            L.append(f"| {d:g} | " + " | ".join(_f(x, "{:.2f}") for x in v) + " |")
     L += ["", "Governing mechanism (`bagmodel.interfaces.governing_mechanism`): bag break where the failure rule "
           "found one; interface slip where an interface slipped more than 0.5 m per metre of axial shortening "
           "over the 1 % of ε1 before failure; else the wrapped soil. Failure path "

@@ -24,7 +24,7 @@ import math
 import numpy as np
 
 from bagmodel import theory
-from bagmodel.bag_stress import eq9_comparison, wrapped_soil_at
+from bagmodel.bag_stress import eq9_comparison, on_bag_axes, wrapped_soil_at
 from bagmodel.interfaces import FAILURE_PATHS, failure_path, governing_mechanism, slip_rate
 from bagmodel.series import bag_columns, bag_tension_column, interface_columns, interface_count
 from bagmodel.strength import failure_summary
@@ -74,7 +74,15 @@ def case_inputs(case, B, H):
                               tau_over_sigma_n=s / n if n > 0 else math.nan,
                               fabric_share=fab / n if n > 0 else math.nan))
     t_max = float(R["T_link_max_N_per_m"][i]) if "T_link_max_N_per_m" in R else math.nan
-    return dict(phi_bags_deg=[b["phi_mobilised_deg"] for b in ws["bags"]], T_link_max_N_per_m=t_max,
+    # the middle bag's wrapped soil against Eq. (9) on the bag's own axes (ξ long, η short):
+    # measured / predicted per component (NaN where Eq. (9)'s component is under 5 % of its
+    # largest: σ_ξη of a bag at δ = 0°)
+    axis = ws["bags"][mid]["axis_deg"]
+    pred = on_bag_axes(*ws["eq9"]["predicted_Pa"], axis)
+    meas = on_bag_axes(*(p + r for p, r in zip(ws["eq9"]["predicted_Pa"], ws["eq9"]["residual_Pa"])), axis)
+    big = max(abs(q) for q in pred)
+    on_axes = [m / q if abs(q) >= 0.05 * big else math.nan for m, q in zip(meas, pred)]
+    return dict(eq9_on_bag_axes=on_axes, phi_bags_deg=[b["phi_mobilised_deg"] for b in ws["bags"]], T_link_max_N_per_m=t_max,
                 phi_wrapped_deg=ws["bags"][mid]["phi_mobilised_deg"], T_N_per_m=ws["bags"][mid]["T_N_per_m"],
                 axis_deg=ws["bags"][mid]["axis_deg"], eq9_residual=ws["eq9"]["relative_residual"],
                 eq9_angle_deg=ws["eq9"]["principal_angle_deg"],
@@ -202,6 +210,9 @@ def by_delta(results, calibration_phis=None, phi_i_deg=None):
             ratio_ci95=(seed_t_ci(ratios)["ci95"] if len(ratios) >= 2 else None), per_seed=per_seed,
             eq9_residual_median=float(np.nanmedian(res)), eq9_residual_max=float(np.nanmax(res)),
             eq9_angle_median_deg=float(np.nanmedian(ang)), eq9_angle_max_deg=float(np.nanmax(ang)),
+            eq9_on_bag_axes_median=[float(np.nanmedian([r["eq9_on_bag_axes"][k] for _, r in rows]))
+                                    if any(math.isfinite(r["eq9_on_bag_axes"][k]) for _, r in rows) else math.nan
+                                    for k in range(3)],
             eq9_residual_kPa_mean=[float(np.nanmean([r["eq9_residual_kPa"][k] for _, r in rows])) for k in range(3)],
             mechanisms=mech,
             failure_paths={fp: sum(r["failure_path"] == fp for _, r in rows) for fp in FAILURE_PATHS},

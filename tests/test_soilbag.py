@@ -321,3 +321,15 @@ def test_running_bond_is_a_stack_of_whole_courses_that_reaches_the_geometry(tmp_
     g = load_preset("fast", overrides=sb.overrides(study.soilbag)).geometry
     assert g.stack_columns == 2
     assert [j for *_, j in geo.interface_pairs(g, 6)].count("head") == 3
+
+
+@pytest.mark.parametrize("name", sorted(os.listdir(os.path.join(ROOT, "docs", "examples"))))
+def test_the_worked_examples_are_valid_studies(name):
+    """Every file under docs/examples reads as a study; the running-bond one is two columns of
+    three bags, the 60 x 15 cm one a column of three."""
+    study = sb.read_study(os.path.join(ROOT, "docs", "examples", name))
+    assert study.preset == "fast" and study.deltas_deg == (0.0, 30.0, 45.0) and study.seeds == 3
+    if "running-bond" in name:
+        assert (study.soilbag.bags, study.soilbag.arrangement, study.soilbag.columns) == (6, "running-bond", 2)
+    else:
+        assert (study.soilbag.width_m, study.soilbag.height_m, study.soilbag.columns) == (0.6, 0.15, 1)

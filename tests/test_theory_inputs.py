@@ -7,6 +7,7 @@ wrapped soil mobilising exactly φ_s, and at δ = 0 (where Eq. 14 is exact) c_si
 equal to Eq. (14) at the runs' T and φ_w.  No YADE.
 """
 import json
+import math
 import os
 
 import numpy as np
@@ -180,3 +181,12 @@ def test_the_shortfall_decomposes_into_its_measured_factors(synthetic):
     assert x["walls"] == pytest.approx((cs["frictional_box"] / ce["frictional_box"]) / (cs["periodic"] / ce["periodic"]))
     assert x["ratio_wrapped"] == pytest.approx(ti[0.0]["ratio_sim_to_eq14"])
     assert theory_inputs.decomposition({})["walls"] is None             # no calibration φ: no factors
+
+
+def test_eq9_on_the_bags_axes_is_one_where_the_soil_is_eq9(synthetic):
+    """The synthetic runs' wrapped soil is Eq. (9) itself: every component on the bag's axes
+    is 1 to round-off, and σ_ξη is not asked at δ = 0° (Eq. (9) has none there)."""
+    ti = theory_inputs.by_delta(load.load_results(synthetic))
+    assert math.isnan(ti[0.0]["eq9_on_bag_axes_median"][2])
+    assert ti[0.0]["eq9_on_bag_axes_median"][:2] == pytest.approx([1.0, 1.0], rel=1e-9)
+    assert ti[30.0]["eq9_on_bag_axes_median"] == pytest.approx([1.0, 1.0, 1.0], rel=1e-9)
