@@ -17,13 +17,18 @@ Per δ, side by side (kPa; N/m per metre of thickness):
   (least squares, as c_sim is): c_slip = mean over σ3 of (σ1_slip − K_p σ3) / (2√K_p).
   No limit where δ ≤ φ_i.
 
+Beside them, the paper's bag: c(δ) with its 95 % interval from the study of record
+(analysis/reference, three bags in a column at `fast`, φ = 23.94°), so a user's bag is read
+against the paper's (:func:`paper_bag_rows`).
+
 A closed form is *unsafe* at δ where the simulated c's interval lies wholly below it
 (c_ci95_high < closed form); the chart marks the first such δ, the inclination beyond which
 that closed form overstates this soilbag's strength (:func:`unsafe_from_deg`).
 
 Writes design_chart.png and design_chart.csv (its data); plain numpy/matplotlib, reads only
 the Study the analysis built.
-Index: chart_rows, slip_cohesion_kPa, unsafe_from_deg, write_csv, figure, section, COLUMNS.
+Index: chart_rows, paper_bag_rows, slip_cohesion_kPa, unsafe_from_deg, write_csv, figure, section,
+COLUMNS.
 """
 from __future__ import annotations
 
@@ -38,7 +43,8 @@ from bagmodel import theory
 COLUMNS = ("delta_deg", "n_seeds", "c_sim_kPa", "c_ci95_low_kPa", "c_ci95_high_kPa", "phi_deg",
            "T_N_per_m", "cT_eq14_kPa", "phi_wrapped_deg", "c_sim_phi_wrapped_kPa", "cT_eq14_phi_wrapped_kPa", "T_v_N_per_m",
            "cT_eq19_kPa", "lambda_sim", "cT_eq16_lambda_kPa", "phi_i_deg", "c_slip_kPa",
-           "eq19_unsafe", "eq14_unsafe")
+           "eq19_unsafe", "eq14_unsafe", "c_paper_bag_kPa", "c_paper_bag_ci95_low_kPa",
+           "c_paper_bag_ci95_high_kPa")
 CSV_NAME = "design_chart.csv"
 CLOSED_FORMS = {"cT_eq19_kPa": "Eq. (19), measured T_v", "cT_eq14_kPa": "Eq. (14), measured T(δ)"}
 
@@ -108,7 +114,7 @@ def chart_rows(study, phi_i_deg=None):
         for r in rows:
             r[flag] = bool(math.isfinite(r["c_ci95_high_kPa"]) and math.isfinite(r[key])
                            and r["c_ci95_high_kPa"] < r[key])
-    return rows
+    return _with_paper_bag(rows)
 
 
 def unsafe_from_deg(rows, key="cT_eq19_kPa"):
@@ -132,6 +138,26 @@ def write_csv(rows, path):
                         (repr(r[k]) if isinstance(r[k], float) else r[k]) for k in COLUMNS])
     os.replace(tmp, path)
     return path
+
+
+def paper_bag_rows():
+    """{δ (deg): (c, ci95_low, ci95_high)} in kPa of the paper's bag, the study of record
+    (analysis.reference.read_reference, quantity "c"); {} if the file cannot be read."""
+    from .reference import read_reference
+    try:
+        ref, _ = read_reference()
+    except (OSError, ValueError):
+        return {}
+    return {r["delta_deg"]: (r["value"], r["ci95_low"], r["ci95_high"]) for r in ref
+            if r["quantity"] == "c" and r["delta_deg"] is not None}
+
+
+def _with_paper_bag(rows):
+    ref = paper_bag_rows()
+    for r in rows:
+        v = ref.get(float(r["delta_deg"]), (math.nan,) * 3)
+        r["c_paper_bag_kPa"], r["c_paper_bag_ci95_low_kPa"], r["c_paper_bag_ci95_high_kPa"] = v
+    return rows
 
 
 def figure(rows, path, title=None):
@@ -159,6 +185,13 @@ def figure(rows, path, title=None):
                     elinewidth=6, alpha=0.3, capsize=0,
                     label=f"simulated c, 95 % interval over {'/'.join(str(n) for n in seeds)} seeds")
     ax.plot(d, c, "o-", color="tab:red", lw=1.5, label=f"simulated c (φ = {rows[0]['phi_deg']:.1f}°)")
+    ref = paper_bag_rows()
+    if ref:
+        rd = np.array(sorted(ref))
+        rc, rlo, rhi = (np.array([ref[x][k] for x in rd]) for k in range(3))
+        ax.fill_between(rd, rlo, rhi, color="0.5", alpha=0.15, lw=0)
+        ax.plot(rd, rc, "o--", color="0.45", mfc="none", lw=1.0,
+                label="the paper's bag (3 in a column, fast, 3 seeds, φ = 23.9°) and its 95 % interval")
     for key, style, colour, label in (
             ("cT_eq19_kPa", "-", "k", "Eq. (19), measured T_v"),
             ("cT_eq16_lambda_kPa", "--", "0.35", "Eq. (16), measured λ(δ) T_v"),
@@ -212,20 +245,25 @@ def section(rows, figure_rel=None, csv_rel=None):
          "limit (Jaeger's plane of weakness at the measured φ_i, as a c of the same envelope) where the "
          "study has interface tests; all at the envelope's φ. A closed form is unsafe at δ where the "
          "interval of c lies wholly below it (`analysis/design_chart.py`). The last three columns are the "
-         "theory's own test, c_sim and Eq. (14) both at the wrapped soil's φ_w.", ""]
+         "theory's own test, c_sim and Eq. (14) both at the wrapped soil's φ_w; the last, the paper's bag "
+         "(three in a column at `fast`, the study of record, `analysis/reference`) for comparison.", ""]
     for key, label in CLOSED_FORMS.items():
         u = unsafe_from_deg(rows, key)
         L.append(f"- {label}: " + (f"**unsafe from δ = {u:g}°** (the simulated c's interval lies below it)"
                                    if u is not None else "not unsafe at any δ of the study (or no interval)"))
     L += ["", "| δ (°) | seeds | c_sim (kPa) | 95 % interval | Eq. 14 | Eq. 19 | Eq. 16 (λ) | slip limit "
-          "| Eq. 19 unsafe | φ_w (°) | c_sim at φ_w | Eq. 14 at φ_w |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+          "| Eq. 19 unsafe | φ_w (°) | c_sim at φ_w | Eq. 14 at φ_w | the paper's bag: c [95 %] |",
+          "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         iv = (f"[{_f(r['c_ci95_low_kPa'])}, {_f(r['c_ci95_high_kPa'])}]"
               if math.isfinite(r["c_ci95_low_kPa"]) else "–")
         L.append(f"| {r['delta_deg']:g} | {r['n_seeds']} | {_f(r['c_sim_kPa'])} | {iv} | {_f(r['cT_eq14_kPa'])} "
                  f"| {_f(r['cT_eq19_kPa'])} | {_f(r['cT_eq16_lambda_kPa'])} | {_f(r['c_slip_kPa'])} "
                  f"| {'yes' if r['eq19_unsafe'] else 'no'} | {_f(r['phi_wrapped_deg'])} "
-                 f"| {_f(r['c_sim_phi_wrapped_kPa'])} | {_f(r['cT_eq14_phi_wrapped_kPa'])} |")
+                 f"| {_f(r['c_sim_phi_wrapped_kPa'])} | {_f(r['cT_eq14_phi_wrapped_kPa'])} "
+                 f"| {_f(r['c_paper_bag_kPa'])}" + (f" [{_f(r['c_paper_bag_ci95_low_kPa'])}, "
+                                                    f"{_f(r['c_paper_bag_ci95_high_kPa'])}]"
+                                                    if math.isfinite(r["c_paper_bag_kPa"]) else "") + " |")
     L.append("")
     if figure_rel:
         L += [f"![Design chart]({figure_rel})", ""]

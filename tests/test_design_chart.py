@@ -68,3 +68,11 @@ def test_the_chart_of_a_study_is_in_its_report_inline_with_its_data(tmp_path):
     # one seed: no interval, so no verdict of 'unsafe'
     assert r0["c_ci95_low_kPa"] == "" and r0["eq19_unsafe"] == "False"
     assert "not unsafe at any δ of the study (or no interval)" in sec
+    # the paper's bag beside it, from the study of record as shipped
+    from analysis.reference import read_reference
+    ref = {r["delta_deg"]: r for r in read_reference()[0] if r["quantity"] == "c"}
+    for r in rows:
+        want = ref[float(r["delta_deg"])]
+        assert (float(r["c_paper_bag_kPa"]), float(r["c_paper_bag_ci95_low_kPa"]),
+                float(r["c_paper_bag_ci95_high_kPa"])) == (want["value"], want["ci95_low"], want["ci95_high"])
+    assert f"| {ref[0.0]['value']:.1f} [{ref[0.0]['ci95_low']:.1f}, {ref[0.0]['ci95_high']:.1f}] |" in sec
