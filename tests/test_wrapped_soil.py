@@ -400,3 +400,26 @@ def test_a_head_joint_has_its_normal_along_the_bags_long_axis():
 ])
 def test_the_failure_path_names_the_joints_that_slipped(joints, rates, path):
     assert interfaces.failure_path(joints, rates) == path
+
+
+def test_a_running_bond_scene_records_every_joint():
+    """Two columns of two bags (`tiny`, δ = 30°): the scene's bags stand where the layout puts
+    them, its records have the 5 joints of bagmodel.geometry.interface_pairs (2 head, 3 bed),
+    and a record row fills exactly those columns."""
+    import dataclasses
+    from bagmodel import series
+    from bagmodel.geometry import interface_pairs, stack_outlines
+    from yade import O
+    p = dataclasses.replace(TINY, geometry=dataclasses.replace(TINY.geometry, stack_columns=2))
+    t = BiaxialTest(p, 30.0, 100, n_bags=4, seed=1, log=lambda m: None)
+    assert t.interface_pairs == interface_pairs(p.geometry, 4)
+    assert [j for *_, j in t.interface_pairs] == ["head", "bed", "bed", "bed", "head"]
+    t.build()
+    t.run(200, "growth")
+    assert list(t.state.records) == series.columns(4, 5)
+    for ids, outline in zip(t.state.bag_particle_ids, stack_outlines(p.geometry, 4, 30.0)):
+        xy = np.array([(O.bodies[i].state.pos[0], O.bodies[i].state.pos[1]) for i in ids])
+        assert np.abs(xy - outline).max() < 0.05 * p.geometry.bag_height_m
+    row = t.wrapped_soil_row()
+    assert sorted(k for k in row if k.startswith("interface_")) == sorted(
+        c for j in range(5) for c in series.interface_columns(j))
