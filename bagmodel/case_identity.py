@@ -144,8 +144,15 @@ class CaseRequest:
 
     def load_preset(self):
         """The preset with the overrides applied (bagmodel.parameters.Preset; ParameterError
-        on a bad override)."""
-        return load_preset(self.preset, overrides=self.override_dict)
+        on a bad override, or on a bag count its stack cannot lay out: running bond needs whole
+        courses, bagmodel.geometry.check_stack)."""
+        p = load_preset(self.preset, overrides=self.override_dict)
+        from .geometry import check_stack
+        try:
+            check_stack(self.n_bags, p.geometry.stack_columns, name="--bags")
+        except ValueError as exc:
+            raise ParameterError(str(exc)) from None
+        return p
 
     def key(self, preset=None):
         """:func:`case_key` of this case; ``preset``: its loaded Preset, if at hand."""

@@ -254,7 +254,7 @@ def stack_pitch_x(geom):
     return geom.bag_width + geom.bag_particle_diameter * 1.05
 
 
-def check_stack(n_bags, columns):
+def check_stack(n_bags, columns, name="bags"):
     """Refuse a stack that cannot be laid: ValueError with one line naming the value.
     columns = 1 takes any n_bags >= 0; running bond (columns >= 2) needs whole courses of
     ``columns`` bags and at least two courses (one course has no joint to stagger)."""
@@ -262,9 +262,9 @@ def check_stack(n_bags, columns):
         raise ValueError(f"geometry.stack_columns={columns} is not accepted (accepted: 1 for a column, "
                          ">= 2 for running bond)")
     if columns > 1 and n_bags and (n_bags % columns or n_bags // columns < 2):
-        raise ValueError(f"bags={n_bags} does not make whole courses of {columns} bags, two or more "
+        raise ValueError(f"{name}={n_bags} does not make whole courses of {columns} bags, two or more "
                          f"(accepted for geometry.stack_columns={columns}: "
-                         f"{', '.join(str(columns * c) for c in range(2, 6) if columns * c <= 12)})")
+                         f"{', '.join(str(columns * c) for c in range(2, 4) if columns * c <= 6)})")
 
 
 def stack_columns_of(geom, n_bags):

@@ -93,6 +93,10 @@ def test_smoke_case_physics(smoke_case):
     (["--delta", "0", "--sigma3", "100", "--out", "/proc/forbidden"], "cannot be written"),
     (["--delta", "0", "--sigma3", "100", "--set", "dt_safety=7"], "dt_safety=7.0 is outside"),
     (["--delta", "0", "--sigma3", "100", "--set", "colour=1"], "colour is not a preset key"),
+    (["--delta", "0", "--sigma3", "100", "--bags", "5", "--set", "spec.geometry.stack_columns=2"],
+     "--bags=5 does not make whole courses of 2 bags, two or more (accepted for geometry.stack_columns=2: 4, 6)"),
+    (["--delta", "0", "--sigma3", "100", "--set", "spec.geometry.stack_columns=4"],
+     "geometry.stack_columns=4 is not accepted (accepted: an integer in [1, 3]"),
 ])
 def test_bad_input_one_line_exit_2(args, needle, tmp_path):
     check_bad_input(args, needle, tmp_path, interactive_form=False)
