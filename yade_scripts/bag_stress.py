@@ -48,7 +48,7 @@ def bag_soil_stress(ring, inner, thickness):
     bag particles ``ring`` (ids), from the live YADE scene."""
     from yade import O
     inner = set(int(i) for i in inner)
-    poly = np.array([(O.bodies[int(i)].state.pos[0], O.bodies[int(i)].state.pos[1]) for i in ring])
+    poly = yade_adapter.positions_xy([int(i) for i in ring])
     branch, force = [], []
     for it in O.interactions:
         if not it.isReal or (it.id1 not in inner and it.id2 not in inner):
@@ -73,7 +73,7 @@ def bag_boundary_stresses(ring, inner, thickness):
     ring_ids = [int(i) for i in ring]
     members = set(ring_ids) | set(int(i) for i in inner)
     ring_set = set(ring_ids)
-    poly = np.array([(O.bodies[i].state.pos[0], O.bodies[i].state.pos[1]) for i in ring_ids])
+    poly = yade_adapter.positions_xy(ring_ids)
     area = polygon_area(poly)
     centre = poly.mean(axis=0)
     ext_b, ext_f, ring_b, ring_f = [], [], [], []
@@ -104,10 +104,9 @@ def bag_boundary_stresses(ring, inner, thickness):
 def bag_membrane_stress(links, k, ring, thickness):
     """:func:`bagmodel.bag_stress.membrane_stress` of bag ``k`` of the live scene from the link
     engine's tensions of the last step (N over the thickness)."""
-    from yade import O
     off = int(sum(links.n_per_bag[:k]))
     n = links.n_per_bag[k]
-    poly = np.array([(O.bodies[int(i)].state.pos[0], O.bodies[int(i)].state.pos[1]) for i in ring])
+    poly = yade_adapter.positions_xy([int(i) for i in ring])
     return membrane_stress(poly, links.tension[off:off + n], polygon_area(poly), thickness)
 
 
