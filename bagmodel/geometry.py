@@ -268,9 +268,9 @@ def check_stack(n_bags, columns, name="bags"):
 
 
 def stack_columns_of(geom, n_bags):
-    """The columns the stack of ``n_bags`` bags is laid in: geom.stack_columns (1 where the
-    preset has none), 1 for no bags (the unbagged calibration is tested in the column's box)."""
-    return int(getattr(geom, "stack_columns", 1)) if n_bags else ARRANGEMENT_COLUMN
+    """The columns the stack of ``n_bags`` bags is laid in: geom.stack_columns, 1 for no bags
+    (the unbagged calibration is tested in the column's box)."""
+    return geom.stack_columns if n_bags else ARRANGEMENT_COLUMN
 
 
 def stack_centres_of(geom, n_bags):

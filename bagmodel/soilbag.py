@@ -243,9 +243,8 @@ def soilbag_from_table(t, where="soilbag"):
 def _check_no_overlap(bag, where):
     """A running-bond stack whose bags come closer than one bag-particle diameter at any of
     0°, 30°, 45°, 90° cannot be built: SpecError (bagmodel.geometry.min_outline_gap)."""
-    import dataclasses
     from .parameters import load_preset
-    g = dataclasses.replace(load_preset("paper", overrides=overrides(bag)).geometry)
+    g = load_preset("paper", overrides=overrides(bag)).geometry
     for d in (0.0, 30.0, 45.0, 90.0):
         gap, pair = geo.min_outline_gap(geo.stack_outlines(g, bag.bags, d))
         if gap < g.bag_particle_diameter * (1 - 1e-9):
