@@ -38,12 +38,13 @@ SEEDING = $(if $(strip $(SEEDS)),--seeds $(SEEDS))
 PRECISE = $(if $(strip $(PRECISION)),--precision "$(PRECISION)")$(if $(strip $(BUDGET)), --budget-core-h "$(BUDGET)")
 study  = YADE=$(YADE) $(STUDY) run $(1) --preset $(2) --jobs $(JOBS) --results $(RESULTS) $(RUNFLAGS)
 
-.PHONY: help setup test demo theory-figures case matrix calibration matrix-status analysis paper cost study
+.PHONY: help setup test stability demo theory-figures case matrix calibration matrix-status analysis paper cost study
 
 help:
 	@echo "make demo                         the main job, small: smoke-preset DEM cases at delta 0,45 x sigma3 100,200,300"
 	@echo "                                  + calibration, the analysis and report, the closed-form figures (a few minutes on 2 cores)"
 	@echo "make test                         install what is missing, run the test suite"
+	@echo "make stability                    every case of the stability study, inner points included"
 	@echo "make case DELTA=0 SIGMA3=100 PRESET=fast [BAGS=3] [SEED=1]"
 	@echo "make matrix PRESET=fast [SEEDS=3] delta 0,5,15,30,45 x sigma3 100,200,300 + calibration, each case SEEDS times"
 	@echo "                                  (default 3 for fast, 1 for smoke), JOBS=2 at a time; finished runs are skipped"
@@ -75,6 +76,11 @@ setup:
 
 test: setup
 	$(PY) -m pytest -q -n 2 --dist loadfile tests
+
+# Every case of the `stability` study, the inner points (in_suite = false) included, at
+# tiny, one after another (about 4 min); `make test` runs only the extremes.
+stability: setup
+	STABILITY_ALL=1 $(PY) -m pytest -q tests/test_stability.py
 
 theory-figures: setup
 	$(PY) -m analysis.theory_figures --out $(RESULTS)/theory

@@ -35,7 +35,7 @@ _KEYS = {
 }
 _SETTING_KEYS = ("knob", "seed", "set", "cases", "borrow_calibration")
 _COMPARISON_KEYS = ("script", "args", "done")
-_NAMED_KEYS = ("delta", "sigma3", "bags", "seed", "set", "must_complete")
+_NAMED_KEYS = ("delta", "sigma3", "bags", "seed", "set", "must_complete", "in_suite")
 _CASE_RE = re.compile(r"^d(\d+(?:\.\d+)?)$")
 _SET_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_.]*=\S+$")
 
@@ -104,7 +104,7 @@ class Study:
     order: tuple = ()
     settings: dict = field(default_factory=dict)
     comparisons: dict = field(default_factory=dict)
-    # named: name -> dict(delta, sigma3, bags, seed, set, must_complete)
+    # named: name -> dict(delta, sigma3, bags, seed, set, must_complete, in_suite)
     cases: dict = field(default_factory=dict)
 
     def root(self, preset=None, results="results"):
@@ -319,7 +319,8 @@ def _parse_named(where, t, base):
                            bags=_int(w, "bags", c.get("bags", 3), allowed=BAG_COUNTS),
                            seed=_int(w, "seed", c.get("seed", 1), lo=0),
                            set=_sets(w, "set", c.get("set", [])),
-                           must_complete=_bool(w, "must_complete", c.get("must_complete", False)))
+                           must_complete=_bool(w, "must_complete", c.get("must_complete", False)),
+                           in_suite=_bool(w, "in_suite", c.get("in_suite", True)))
     return Study(cases=cases, **base)
 
 

@@ -16,9 +16,10 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 # (`--dist loadfile`), so a long file collected last (test_stability.py, alphabetically
 # near the end) left one worker idle for minutes; started first, the short files fill in
 # around them.
-LONGEST_FIRST = ("test_stability.py", "test_biaxial_cli.py", "test_batch.py", "test_interface_shear.py",
-                 "test_preparation.py", "test_yade_batch.py", "test_analysis.py", "test_bench.py",
-                 "test_periodic.py", "test_uncertainty.py", "test_pair_contacts.py")
+LONGEST_FIRST = ("test_stability.py", "test_biaxial_cli.py", "test_precision.py", "test_preparation.py",
+                 "test_batch.py", "test_stop_rule.py", "test_interface_shear.py", "test_yade_batch.py",
+                 "test_bench.py", "test_analysis.py", "test_periodic.py", "test_wrapped_soil.py",
+                 "test_uncertainty.py", "test_pair_contacts.py")
 
 
 def pytest_collection_modifyitems(session, config, items):

@@ -2,8 +2,8 @@
 results, finished cases are skipped, unfinished ones rerun, and a failing case neither stops
 the others nor goes unreported.
 
-Uses the `tiny` preset on one δ and one σ3 (two cases: d0_s100_seed1 and calib_s100_seed1),
-each into its own results folder; about 80 s on this machine's 2 cores.
+Uses the `plumbing` preset (the tiny scene, prepared short) on one δ and one σ3 (two cases: d0_s100_seed1 and calib_s100_seed1),
+each into its own results folder; about 25 s on this machine's 2 cores.
 """
 import json
 import os
@@ -26,7 +26,7 @@ pytestmark = pytest.mark.skipif(shutil.which("yade") is None or shutil.which("ma
 def make(results, *extra, deltas="0", jobs=1, timeout=600):
     # JOBS runs cases side by side; make's own -j is passed too, and must change nothing
     cmd = ["make", "-C", ROOT, "--no-print-directory"] + (["-j%d" % jobs] if jobs > 1 else []) + \
-          ["matrix", "PRESET=tiny", f"DELTAS={deltas}", "SIGMA3S=100", f"RESULTS={results}", f"JOBS={jobs}"] \
+          ["matrix", "PRESET=plumbing", f"DELTAS={deltas}", "SIGMA3S=100", f"RESULTS={results}", f"JOBS={jobs}"] \
         + list(extra)
     t0 = time.time()
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, stdin=subprocess.DEVNULL)
@@ -35,19 +35,19 @@ def make(results, *extra, deltas="0", jobs=1, timeout=600):
 
 
 def summary(results, case):
-    with open(os.path.join(results, "tiny", case, "summary.json")) as fh:
+    with open(os.path.join(results, "plumbing", case, "summary.json")) as fh:
         return json.load(fh)
 
 
 def series_body(results, case):
     """series.csv without its provenance line (which holds the git revision)."""
-    with open(os.path.join(results, "tiny", case, "series.csv")) as fh:
+    with open(os.path.join(results, "plumbing", case, "series.csv")) as fh:
         return fh.readlines()[1:]
 
 
 def stamp(results, case):
     """(summary mtime, run.log size) of a case: both change whenever the case runs."""
-    d = os.path.join(results, "tiny", case)
+    d = os.path.join(results, "plumbing", case)
     return os.stat(os.path.join(d, "summary.json")).st_mtime_ns, os.path.getsize(os.path.join(d, "run.log"))
 
 
@@ -100,13 +100,13 @@ def test_unfinished_case_reruns_and_failure_is_isolated(batches):
     (d) a failing case (δ = 999°, rejected as bad input) comes first, yet the
     others still run, the status lists it with its log and the batch exits non-zero."""
     res = batches["parallel"]
-    os.unlink(os.path.join(res, "tiny", "d0_s100_seed1", "summary.json"))
-    log0 = os.path.getsize(os.path.join(res, "tiny", "d0_s100_seed1", "run.log"))
+    os.unlink(os.path.join(res, "plumbing", "d0_s100_seed1", "summary.json"))
+    log0 = os.path.getsize(os.path.join(res, "plumbing", "d0_s100_seed1", "run.log"))
     calib0 = stamp(res, "calib_s100_seed1")
     p = make(res, deltas="999 0")
     assert p.returncode != 0, out(p)
     # (d) the failure is reported in its line, with its logs, and in the summary
-    bad = os.path.join(res, "tiny", "d999_s100_seed1")
+    bad = os.path.join(res, "plumbing", "d999_s100_seed1")
     fail = line("d999_s100_seed1", r"failed \(exit 2\)")
     assert fail.search(p.stdout), out(p)
     assert f"see {bad}/run.log and stdout.log" in p.stdout, out(p)
@@ -117,7 +117,7 @@ def test_unfinished_case_reruns_and_failure_is_isolated(batches):
     assert fail.search(p.stdout).start() < line("d0_s100_seed1", "complete").search(p.stdout).start(), out(p)
     s = summary(res, "d0_s100_seed1")
     assert s["status"] == "complete"
-    assert os.path.getsize(os.path.join(res, "tiny", "d0_s100_seed1", "run.log")) > log0
+    assert os.path.getsize(os.path.join(res, "plumbing", "d0_s100_seed1", "run.log")) > log0
     ref = summary(batches["serial"], "d0_s100_seed1")
     for k in SAME:
         assert s.get(k) == ref.get(k), (k, s.get(k), ref.get(k))

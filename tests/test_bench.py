@@ -19,7 +19,8 @@ KEYS = ("ms_per_step", "ratio_python_vs_native", "ratio_python_vs_nolinks", "bre
 
 def test_bench_tiny_writes_contract(tmp_path):
     cmd = [YADE, "-n", "-x", os.path.join(ROOT, "yade_scripts", "bench.py"), "--preset", "tiny",
-           "--chunk", "20", "--rounds", "2", "--warmup", "5", "--out", str(tmp_path), "--no-docs"]
+           "--chunk", "20", "--rounds", "2", "--warmup", "5", "--out", str(tmp_path), "--no-docs",
+           "--set", "consolidation_max_steps=1500", "--set", "growth_steps=900"]   # a prepared scene, not a converged one
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=600, stdin=subprocess.DEVNULL,
                        env=dict(os.environ, OMP_NUM_THREADS="1"))
     assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]

@@ -1,6 +1,6 @@
-"""The biaxial driver end to end: a smoke case per the output contract, and bad input.
+"""The biaxial driver end to end: a tiny case per the output contract, and bad input.
 
-The smoke case runs once per module (fixture, ~40 s on this machine) in a
+The tiny case runs once per module (fixture, ~20 s on this machine) in a
 `yade -n -x` subprocess, exactly as a user would start it.
 """
 import json
@@ -15,6 +15,7 @@ import pytest
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 from bagmodel import series  # noqa: E402
 from bagmodel.records import read_csv  # noqa: E402
+from tests.shared_runs import run_once, stability_command  # noqa: E402
 
 YADE = shutil.which("yade")
 pytestmark = pytest.mark.skipif(YADE is None, reason="yade is not installed")
@@ -34,52 +35,26 @@ def run(args, interactive_form=False, timeout=600):
 
 
 @pytest.fixture(scope="module")
-def smoke_case(tmp_path_factory):
-    out = tmp_path_factory.mktemp("smoke") / "d30_s100"
-    p = run(["--delta", "30", "--sigma3", "100", "--preset", "smoke", "--out", str(out)])
-    return p, out
+def tiny_case(tmp_path_factory):
+    """One uninterrupted tiny case, δ = 0°, σ3 = 100 kPa: the stability study's δ = 0°
+    extreme, run once for both files (tests/shared_runs.py).  The output contract is the
+    same at every preset, and tiny is the cheapest scene whose physics the checks below
+    can hold to."""
+    code, stdout, stderr, out = run_once(tmp_path_factory, stability_command("delta0"))
+    return subprocess.CompletedProcess([], code, stdout, stderr), out
 
 
-def test_smoke_case_exits_zero_and_writes_contract(smoke_case):
-    p, out = smoke_case
-    assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
-    for name in ("series.csv", "summary.json", "profiles.csv", "contacts_final.npz"):
-        assert (out / name).exists(), name
-    s = json.loads((out / "summary.json").read_text())
-    for k in SUMMARY_KEYS:
-        assert k in s, k
-    assert s["status"] == "complete"
-    assert s["preset"] == "smoke" and s["delta_deg"] == 30 and s["sigma3_kPa"] == 100
-    assert len(s["git_rev"]) == 40
-    assert s["yade_version"].startswith("2023")
-    # series.csv: the header row first, exactly the schema's columns in its order
-    assert (out / "series.csv").read_text().split("\n", 1)[0].split(",") == series.columns(3)
-    R = read_csv(out / "series.csv")
-    for c in series.columns(3):
-        assert np.all(np.isfinite(R[c])), c
-    assert R["eps1"][-1] == pytest.approx(0.15, abs=0.005)   # sheared to 15 %
+@pytest.fixture(scope="module")
+def plumbing_vtk_case(tmp_path_factory):
+    """One uninterrupted plumbing case with --vtk: it checkpoints every 5 records and shears
+    10, so its VTK writes straddle checkpoint reloads."""
+    out = tmp_path_factory.mktemp("plumbing") / "d30_s100"
+    p = run(PLUMBING_VTK + ["--out", str(out)])
+    assert p.returncode == 0, p.stdout[-1500:] + p.stderr[-1500:]
+    return out
 
 
-def test_smoke_case_physics(smoke_case):
-    """σ3 held, positive strength, bag tension positive and growing, no disc escaped."""
-    p, out = smoke_case
-    s = json.loads((out / "summary.json").read_text())
-    R = read_csv(out / "series.csv")
-    # servo: interval-mean σ3 on each side wall within 5 % at smoke size (fast/paper: 2 %)
-    assert s["sigma3_error_max_pct"] < 5.0
-    assert s["strength_kPa"] > 20.0
-    assert np.all(R["deviator_kPa"][1:] > 0)
-    T = R["T_mid_N_per_m"]
-    assert T[0] > 0                                   # consolidation already tensions the bag
-    n = len(T)
-    assert T[n // 3: n // 3 + 5].mean() > T[:3].mean()   # grows with ε1 at first
-    assert "escaped" not in p.stdout
-    assert s["resumed"] is False
-    # the profile at 15 % is the mean tension of the middle bag's links
-    P = read_csv(out / "profiles.csv")
-    last = P["eps1_target"] == P["eps1_target"].max()
-    mid = last & (P["bag"] == 1)
-    assert mid.sum() == s["n_bag_particles"] // 3
+PLUMBING_VTK = ["--delta", "30", "--sigma3", "100", "--preset", "plumbing", "--vtk"]
 
 
 @pytest.mark.parametrize("args, needle", [
@@ -123,16 +98,6 @@ def test_help_lists_options_with_units():
     for opt in ("--delta", "--sigma3", "--preset", "--bags", "--seed", "--out", "--set"):
         assert opt in p.stdout
     assert "degrees" in p.stdout and "kPa" in p.stdout
-
-
-@pytest.fixture(scope="module")
-def tiny_vtk_case(tmp_path_factory):
-    """One uninterrupted tiny case with --vtk (tiny checkpoints every 5 records, so its VTK
-    writes straddle checkpoint reloads).  Plumbing, not physics: hence tiny."""
-    out = tmp_path_factory.mktemp("tiny") / "d30_s100"
-    p = run(["--delta", "30", "--sigma3", "100", "--preset", "tiny", "--vtk", "--out", str(out)])
-    assert p.returncode == 0, p.stdout[-1500:] + p.stderr[-1500:]
-    return out
 
 
 def read_legacy_vtk(path):
@@ -204,27 +169,28 @@ def check_vtk_folder(folder, n_bodies):
     return [f.name for f in spheres + intrs]
 
 
-def test_vtk_output_survives_checkpoint_reloads(tiny_vtk_case):
+def test_vtk_output_survives_checkpoint_reloads(plumbing_vtk_case):
     """--vtk through checkpoint reloads: the run completes and every VTK file it wrote is
     complete and readable (YADE's VTKRecorder engine segfaulted at its first write after
     a checkpoint reload; the files are now written from Python, each via a rename)."""
-    s = json.loads((tiny_vtk_case / "summary.json").read_text())
-    check_vtk_folder(tiny_vtk_case / "vtk", s["n_discs"] + s["n_bag_particles"])
+    s = json.loads((plumbing_vtk_case / "summary.json").read_text())
+    check_vtk_folder(plumbing_vtk_case / "vtk", s["n_discs"] + s["n_bag_particles"])
 
 
-def test_kill_and_resume_matches_uninterrupted(tiny_vtk_case, tmp_path):
+def test_kill_and_resume_matches_uninterrupted(plumbing_vtk_case, tmp_path):
     """SIGKILL in mid-shear, rerun the same command: it resumes and ends as the uninterrupted
     run: records, summary and VTK files alike.
 
     Checkpoints fall on fixed records and the running case reloads each one, so at one
     thread the resumed run is identical to the uninterrupted one, not merely close
-    (docs/troubleshooting.md: resume).  Plumbing, so at the tiny preset.
+    (docs/troubleshooting.md: resume).  Plumbing, so at the plumbing preset (the tiny scene
+    prepared short and sheared to 6 %, which still spans two checkpoints).
     """
     import signal
     import time
-    ref = tiny_vtk_case
+    ref = plumbing_vtk_case
     out = tmp_path / "d30_s100"
-    args = ["--delta", "30", "--sigma3", "100", "--preset", "tiny", "--vtk", "--out", str(out)]
+    args = PLUMBING_VTK + ["--out", str(out)]
     cmd = [YADE, "-n", "-x", SCRIPT] + args
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             env=dict(os.environ, OMP_NUM_THREADS="1"), start_new_session=True)
@@ -288,26 +254,75 @@ def test_second_run_on_same_folder_refuses(tmp_path):
         first.wait()
 
 
-def test_finished_case_is_never_lost(smoke_case, tmp_path):
+# ---------------------------------------------------------------- the tiny case
+# Last in the file: the stability study runs the same case, in the other worker, first
+# (tests/shared_runs.py), so by the time these tests ask for it it is there or nearly.
+
+def test_case_exits_zero_and_writes_contract(tiny_case):
+    p, out = tiny_case
+    assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
+    for name in ("series.csv", "summary.json", "profiles.csv", "contacts_final.npz"):
+        assert (out / name).exists(), name
+    s = json.loads((out / "summary.json").read_text())
+    for k in SUMMARY_KEYS:
+        assert k in s, k
+    assert s["status"] == "complete"
+    assert s["preset"] == "tiny" and s["delta_deg"] == 0 and s["sigma3_kPa"] == 100
+    assert len(s["git_rev"]) == 40
+    assert s["yade_version"].startswith("2023")
+    # series.csv: the header row first, exactly the schema's columns in its order
+    assert (out / "series.csv").read_text().split("\n", 1)[0].split(",") == series.columns(3)
+    R = read_csv(out / "series.csv")
+    for c in series.columns(3):
+        assert np.all(np.isfinite(R[c])), c
+    assert R["eps1"][-1] == pytest.approx(0.15, abs=0.005)   # sheared to 15 %
+
+
+def test_case_physics(tiny_case):
+    """σ3 held, positive strength, bag tension positive and growing, no disc escaped."""
+    p, out = tiny_case
+    s = json.loads((out / "summary.json").read_text())
+    R = read_csv(out / "series.csv")
+    # servo: interval-mean σ3 on each side wall; tiny is coarse (a side wall carries ~10
+    # contacts): 95 % of records within 5 %, every record within 10 % (fast/paper: 2 %)
+    err = np.maximum(abs(R["sigma3_left_kPa"] - 100.0), abs(R["sigma3_right_kPa"] - 100.0))[1:] / 100.0
+    assert np.percentile(err, 95) < 0.05 and s["sigma3_error_max_pct"] < 10.0
+    assert s["strength_kPa"] > 20.0
+    # the deviator is positive once the specimen is loaded (tiny's first 1 % is noisy)
+    assert np.all(R["deviator_kPa"][R["eps1"] > 0.02] > 0)
+    T = R["T_mid_N_per_m"]
+    assert T[0] > 0                                   # consolidation already tensions the bag
+    n = len(T)
+    assert T[n // 3: n // 3 + 5].mean() > T[:3].mean()   # grows with ε1 at first
+    assert "escaped" not in p.stdout
+    assert s["resumed"] is False
+    # the profile at 15 % is the mean tension of the middle bag's links
+    P = read_csv(out / "profiles.csv")
+    last = P["eps1_target"] == P["eps1_target"].max()
+    mid = last & (P["bag"] == 1)
+    assert mid.sum() == s["n_bag_particles"] // 3
+
+
+def test_finished_case_is_never_lost(tiny_case, tmp_path):
     """A finished folder survives --estimate, the same command (nothing to do, exit 0) and
     another case or other settings pointed at it (refused with exit 2, files untouched)."""
     import hashlib
-    _, ref = smoke_case
-    out = tmp_path / "d30_s100"
+    _, ref = tiny_case
+    out = tmp_path / "d0_s100"
     shutil.copytree(ref, out)
 
     def digest():
         return {f.name: hashlib.sha256(f.read_bytes()).hexdigest() for f in sorted(out.iterdir())
                 if f.is_file()}
     before = digest()
-    base = ["--sigma3", "100", "--preset", "smoke", "--out", str(out)]
-    p = run(["--delta", "30", "--estimate"] + base, timeout=120)
+    base = ["--sigma3", "100", "--bags", "3", "--preset", "tiny", "--out", str(out)]
+    p = run(["--delta", "0", "--estimate"] + base, timeout=120)
     assert p.returncode == 0 and "estimated" in p.stdout, p.stderr[-2000:]
     assert digest() == before
-    p = run(["--delta", "30"] + base, timeout=120)
+    p = run(["--delta", "0"] + base, timeout=120)
     assert p.returncode == 0 and "already holds this case, complete" in p.stdout, p.stdout[-2000:]
     assert digest() == before
-    for other in (["--delta", "0"], ["--delta", "30", "--set", "dt_safety=0.3"], ["--delta", "30", "--seed", "2"]):
+    for other in (["--delta", "30"], ["--delta", "0", "--set", "dt_safety=0.3"], ["--delta", "0", "--seed", "2"]):
         p = run(other + base, timeout=120)
         assert p.returncode == 2, (other, p.stdout[-1000:])
         line = p.stderr.strip().splitlines()[-1]

@@ -18,6 +18,7 @@ from matplotlib.path import Path
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 from bagmodel import studies  # noqa: E402
 from bagmodel.records import read_csv  # noqa: E402
+from tests.shared_runs import run_once, stability_command  # noqa: E402
 
 YADE = shutil.which("yade")
 pytestmark = pytest.mark.skipif(YADE is None, reason="yade is not installed")
@@ -27,20 +28,20 @@ STUDY = studies.get("stability")
 # name: (delta, sigma3, bags, extra --set overrides)
 CASES = {name: (c["delta"], c["sigma3"], c["bags"], list(c["set"])) for name, c in STUDY.cases.items()}
 MUST_COMPLETE = tuple(name for name, c in STUDY.cases.items() if c["must_complete"])
+# `make stability` sets STABILITY_ALL=1 and runs the inner points too (in_suite = false)
+ALL = os.environ.get("STABILITY_ALL") == "1"
+INNER = pytest.mark.skipif(not ALL, reason="an inner point, not an extreme: run by `make stability`")
 _results = {}
 
 
 def run_case(name, tmp_path_factory):
+    """(process result, out folder, summary) of one extreme, run once per test session
+    (tests/shared_runs.py: test_biaxial_cli.py reads the δ = 0° extreme too)."""
     if name in _results:
         return _results[name]
-    delta, s3, bags, sets = CASES[name]
-    out = tmp_path_factory.mktemp(name.replace(".", "_"))
-    cmd = [YADE, "-n", "-x", SCRIPT, "--delta", str(delta), "--sigma3", str(s3), "--bags", str(bags),
-           "--preset", STUDY.preset, "--out", str(out)]
-    for s in sets:
-        cmd += ["--set", s]
-    p = subprocess.run(cmd, capture_output=True, text=True, timeout=900,
-                       env=dict(os.environ, OMP_NUM_THREADS="1"), stdin=subprocess.DEVNULL)
+    cmd = stability_command(name)
+    code, stdout, stderr, out = run_once(tmp_path_factory, cmd)
+    p = subprocess.CompletedProcess(cmd, code, stdout, stderr)
     summary = json.loads((out / "summary.json").read_text()) if (out / "summary.json").exists() else None
     _results[name] = (p, out, summary)
     log_outcome(name, p, out, summary)
@@ -114,7 +115,8 @@ def check_sane(name, p, out, summary):
     return True
 
 
-@pytest.mark.parametrize("name", list(CASES))
+@pytest.mark.parametrize("name", [n if c["in_suite"] else pytest.param(n, marks=INNER)
+                                  for n, c in STUDY.cases.items()])
 def test_extreme_completes_sanely_or_stops_cleanly(name, tmp_path_factory):
     p, out, summary = run_case(name, tmp_path_factory)
     completed = check_sane(name, p, out, summary)

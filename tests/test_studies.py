@@ -67,11 +67,25 @@ def bad(mutate):
     (lambda d: d["accuracy"]["settings"]["seed_3"].update(seed=2),
      ["settings.seed_3", "seed = 2", "not already run for knob 'ref' (by seed_2)"]),
     (lambda d: d["stability"]["cases"]["delta0"].update(bags=7), ["cases.delta0", "bags = 7", "one of 0, 1, 2, 3, 4, 5, 6"]),
+    (lambda d: d["stability"]["cases"]["delta0"].update(in_suite="no"), ["cases.delta0", "in_suite = 'no'"]),
 ])
 def test_bad_entry_names_key_value_and_what_is_accepted(mutate, needles):
     msg = bad(mutate)
     for n in needles:
         assert n in msg, (n, msg)
+
+
+def test_the_suite_runs_every_extreme_and_leaves_only_inner_points_to_make_stability():
+    """in_suite = false marks an inner point of the stability study: never δ = 0 or 90°,
+    σ3 = 10 or 1000 kPa, the unconfined bag, a bag strength or dt = 1.0 x critical."""
+    cases = S.get("stability").cases
+    inner = {n for n, c in cases.items() if not c["in_suite"]}
+    assert inner and inner < set(cases)
+    for n in inner:
+        c = cases[n]
+        assert 0 < c["delta"] < 90 or any(s.startswith("dt_safety=") and float(s.split("=")[1]) < 1.0
+                                          for s in c["set"]), n
+        assert c["sigma3"] == 100 and c["bags"] == 3, n
 
 
 def test_deltas_override_is_validated_and_only_for_grids():
