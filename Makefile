@@ -58,6 +58,7 @@ help:
 	@echo "make strength-sweep PRESET=fast   unbreakable delta 0 runs, seeds 1 2: the bag strengths of the paper's breakage pattern"
 	@echo "make bench                        link cost per step, Python vs native vs none -> docs/benchmarks.md"
 	@echo "make cost PRESET=fast [SEEDS=3]   where the finished cases' time went; make paper priced from them -> docs/cost.md"
+	@echo "     [STOP_RULE=0.25,0.03,0.08]   ... and priced again with that stop rule replayed on each case's series"
 	@echo "make accuracy                     one knob at a time around fast -> docs/accuracy-speed.md"
 	@echo "Studies are declared in bagmodel/studies.toml; JOBS=N cases run at a time (default 2)."
 	@echo "A case another study finished with the same parameters is copied; RUNFLAGS=--no-reuse runs it,"
@@ -227,6 +228,7 @@ NATIVE_PRESET ?= tiny
 # priced from them: docs/cost.md, and the study's hours in docs/benchmarks.md (make bench).
 cost: setup
 	$(PY) -m analysis.cost $(RESULTS) --study matrix --preset $(PRESET) $(SEEDING) $(GRID) --results $(RESULTS) \
+	  $(if $(strip $(STOP_RULE)),--stop-rule $(STOP_RULE)) \
 	  --doc docs/cost.md --json $(RESULTS)/bench/study_projection.json
 bench: setup
 	OMP_NUM_THREADS=1 $(YADE) -n -x yade_scripts/bench.py --preset fast --out $(RESULTS)/bench

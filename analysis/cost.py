@@ -24,7 +24,14 @@ finished with the same parameters are counted apart: the runner copies them
 (yade_scripts/reuse.py).  Which runs are finished, stale, copied or still to run is
 bagmodel.case_identity.classify, the runner's own sorting.
 
-Index: case_costs, shear_floor, study_floor, markdown, project, project_markdown.
+With the stop rule (:func:`with_stop_rule`, ``--stop-rule 0.25,0.03,0.08``): each measured
+case's series is replayed through bagmodel.stop_rule.replay and its shear shortened by the
+fraction of shear steps the rule would have saved (the records are at fixed strain steps,
+so the strain saved is the steps saved, at any rate); its preparation is unchanged.  The
+projection is then priced again from the shortened cases: what the same study costs with
+the rule on, as measured and at the floor.
+
+Index: case_costs, shear_floor, study_floor, markdown, project, project_markdown, with_stop_rule.
 """
 from __future__ import annotations
 
@@ -65,6 +72,30 @@ def case_costs(root):
                         n_bodies=int(s.get("n_bodies") or 0),
                         delta_deg=s.get("delta_deg"), sigma3_kPa=s.get("sigma3_kPa"), n_bags=s.get("n_bags"),
                         parameters=_recorded_parameters(s)))
+    return out
+
+
+def with_stop_rule(cases, root, rule):
+    """The rows of :func:`case_costs` (found below ``root``) as they would have cost with the
+    stop rule ``rule`` (bagmodel.stop_rule.StopRule): the shear's wall time, steps and the
+    case's wall time cut by the fraction f of the shear the rule saves on the case's own
+    series (bagmodel.stop_rule.replay), t_shear (1 − f); each row gains ``stop_saved`` = f.
+    A case whose series cannot be read keeps its cost and gets f = 0 and ``stop_unread``."""
+    from bagmodel.records import read_csv
+    from bagmodel.stop_rule import replay
+    out = []
+    for c in cases:
+        c = dict(c, phase_wall_s=dict(c["phase_wall_s"]), phase_steps=dict(c["phase_steps"]))
+        try:
+            f = replay(read_csv(os.path.join(root, c["name"], "series.csv")), rule)["shear_fraction_saved"]
+        except (OSError, ValueError, KeyError, IndexError):
+            f, c["stop_unread"] = 0.0, True
+        cut = c["phase_wall_s"]["shear"] * f
+        c["phase_wall_s"]["shear"] -= cut
+        c["phase_steps"]["shear"] = int(round(c["phase_steps"]["shear"] * (1.0 - f)))
+        c["wall_s"] -= cut
+        c["stop_saved"] = f
+        out.append(c)
     return out
 
 
@@ -268,6 +299,9 @@ def main(argv=None):
     ap.add_argument("--sigma3s", default=None, help="a grid study's σ3 list (kPa), as make SIGMA3S=")
     ap.add_argument("--results", default="results", help="results folder whose finished runs the runner would "
                     "copy (default results)")
+    ap.add_argument("--stop-rule", dest="stop_rule", default=None, metavar="DROP,MARGIN,FLOOR",
+                    help="with --study: also price it with this stop rule (bagmodel/stop_rule.py) replayed on "
+                    "each measured case's series, e.g. 0.25,0.03,0.08")
     ap.add_argument("--json", default=None, help="with --study: also write the projection as JSON here "
                     "(make bench puts it beside the step costs: results/bench/study_projection.json)")
     args = ap.parse_args(argv)
@@ -278,6 +312,25 @@ def main(argv=None):
         print(f"cost.py: error: --inertial-max={args.inertial_max} and --cores={args.cores} must be > 0",
               file=sys.stderr)
         return 2
+    rule = None
+    if args.stop_rule is not None:
+        from bagmodel.stop_rule import StopRule
+        try:
+            parts = [float(x) for x in args.stop_rule.split(",")]
+            if len(parts) != 3:
+                raise ValueError
+        except ValueError:
+            print(f"cost.py: error: --stop-rule={args.stop_rule!r} is not three numbers DROP,MARGIN,FLOOR "
+                  "(e.g. 0.25,0.03,0.08)", file=sys.stderr)
+            return 2
+        try:
+            rule = StopRule(*parts)
+        except ValueError as exc:
+            print(f"cost.py: error: --stop-rule: {exc}", file=sys.stderr)
+            return 2
+        if not args.study:
+            print("cost.py: error: --stop-rule prices a study: give --study too", file=sys.stderr)
+            return 2
     cases = case_costs(args.root)
     if not cases:
         print(f"cost.py: error: no finished case with phase timings below {args.root!r}", file=sys.stderr)
@@ -300,9 +353,23 @@ def main(argv=None):
         label = f"`study run {args.study} --preset {preset}{seeds}`"
         proj = project(cases, runs, args.inertial_max, args.cores, reuse_from=args.results)
         lines += [""] + project_markdown(proj, label)
+        extra = {}
+        if rule is not None:
+            cut = with_stop_rule(cases, args.root, rule)
+            proj_rule = project(cut, runs, args.inertial_max, args.cores, reuse_from=args.results)
+            saved = [c["stop_saved"] for c in cut]
+            rule_text = f"{rule.drop_fraction:g} drop, {rule.strain_margin:g} strain margin, {rule.eps1_floor:g} floor"
+            lines += ["", f"With the stop rule ({rule_text}) replayed on the {len(cut)} measured cases' series "
+                      f"(mean shear saved {100 * sum(saved) / len(saved):.0f} %, "
+                      f"{sum(bool(c.get('stop_unread')) for c in cut)} series unread):", ""] + \
+                project_markdown(proj_rule, label + " with the stop rule")
+            extra = dict(stop_rule=dict(drop_fraction=rule.drop_fraction, strain_margin=rule.strain_margin,
+                                        eps1_floor=rule.eps1_floor),
+                         with_stop_rule={k: proj_rule[k] for k in ("all_s", "all_floor_s", "to_run_s",
+                                                                   "to_run_floor_s", "n_priced")})
         if args.json:
             from bagmodel.records import git_revision, write_json
-            write_json(args.json, dict(proj, label=label, measured_from=os.path.abspath(args.root),
+            write_json(args.json, dict(proj, **extra, label=label, measured_from=os.path.abspath(args.root),
                                        git_rev=git_revision()[0]))
     print("\n".join(lines))
     if args.doc:

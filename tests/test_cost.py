@@ -177,3 +177,60 @@ def test_part_of_a_grid_study_is_priced_as_make_would_run_it(tmp_path, capsys):
     assert cost.main([str(tmp_path / "m"), "--study", "matrix", "--deltas", "0 x"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err == ["cost.py: error: --deltas='0 x' is not a list of numbers (e.g. \"0 45\")"]
+
+
+def _series_csv(folder, q):
+    """A series.csv on ε1 0-15 % in 301 records with the deviator q (kPa)."""
+    import numpy as np
+    from bagmodel.records import write_csv
+    e = np.linspace(0.0, 0.15, len(q))
+    write_csv(os.path.join(folder, "series.csv"),
+              dict(eps1=e, deviator_kPa=np.asarray(q, float), broken_links=np.zeros(len(q)),
+                   sigma1_kPa=np.asarray(q, float) + 100, sigma3_kPa=np.full(len(q), 100.0),
+                   T_mid_N_per_m=1000 * e))
+
+
+def test_the_stop_rule_shortens_each_case_by_the_shear_it_saves_on_its_own_series(tmp_path, capsys):
+    """A run that collapses after a peak at 4 % is cut where bagmodel.stop_rule.replay stops
+    it: shear time and steps × (1 − f), preparation unchanged; a hardening run keeps its
+    cost; the projection priced from the cut cases costs less by exactly the shear saved."""
+    import numpy as np
+    from bagmodel.stop_rule import StopRule, replay
+    E = np.linspace(0.0, 0.15, 301)
+    collapse = np.where(E < 0.04, 400 * E / 0.04, np.maximum(400 - 8000 * (E - 0.04), 200))
+    hardening = 400 * E / 0.15
+    measured(str(tmp_path / "m" / "d0_s100_seed1"), 0.0, 3, 100.0)
+    _series_csv(str(tmp_path / "m" / "d0_s100_seed1"), collapse)
+    measured(str(tmp_path / "m" / "calib_s100_seed1"), 0.0, 0, 100.0)
+    _series_csv(str(tmp_path / "m" / "calib_s100_seed1"), hardening)
+    rule = StopRule()
+    f = replay(dict(eps1=E, deviator_kPa=collapse, broken_links=np.zeros(301)), rule)["shear_fraction_saved"]
+    assert 0.3 < f < 0.5
+    cases = {c["name"]: c for c in cost.with_stop_rule(cost.case_costs(str(tmp_path / "m")), str(tmp_path / "m"), rule)}
+    d0, cal = cases["d0_s100_seed1"], cases["calib_s100_seed1"]
+    assert d0["stop_saved"] == pytest.approx(f) and cal["stop_saved"] == 0.0
+    assert d0["phase_wall_s"]["shear"] == pytest.approx(80.0 * (1 - f))
+    assert d0["wall_s"] == pytest.approx(100.0 - 80.0 * f)
+    assert d0["phase_steps"]["shear"] == round(40000 * (1 - f))
+    assert d0["phase_wall_s"]["consolidation"] == 15.0 and cal["wall_s"] == 100.0
+    # the floor scales with the shear steps left: its shear part × (1 − f)
+    assert cost.shear_floor(d0)[1] == pytest.approx(20.0 + 40.0 * (1 - f), rel=1e-4)
+    out = str(tmp_path / "p.json")
+    assert cost.main([str(tmp_path / "m"), "--study", "matrix", "--preset", "tiny", "--seeds", "1",
+                      "--deltas", "0", "--sigma3s", "100", "--results", str(tmp_path / "none"),
+                      "--stop-rule", "0.25,0.03,0.08", "--json", out]) == 0
+    p = json.load(open(out))
+    assert p["stop_rule"] == dict(drop_fraction=0.25, strain_margin=0.03, eps1_floor=0.08)
+    assert p["all_s"] - p["with_stop_rule"]["all_s"] == pytest.approx(80.0 * f / 2)    # on 2 cores
+    assert "With the stop rule (0.25 drop" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("rule, needle", [
+    ("0.25,0.03", "--stop-rule='0.25,0.03' is not three numbers DROP,MARGIN,FLOOR"),
+    ("1.5,0.03,0.08", "stop_rule.drop_fraction=1.5 is outside the accepted range (0, 1)"),
+])
+def test_a_bad_stop_rule_is_one_line_and_exit_2(rule, needle, tmp_path, capsys):
+    measured(str(tmp_path / "m" / "d0_s100_seed1"), 0.0, 3, 100.0)
+    assert cost.main([str(tmp_path / "m"), "--study", "matrix", "--preset", "tiny", "--stop-rule", rule]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and needle in err[0], err
