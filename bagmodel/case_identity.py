@@ -206,11 +206,17 @@ class CaseRequest:
 STOP_RULE_DETAILS = ("stop_strain_margin", "stop_eps1_floor")
 
 
-def canonical_parameters(parameters):
+# keys that only the bags read: a run without bags is the same run whatever they say
+# (bagmodel.geometry.stack_columns_of gives a column for no bags)
+BAGS_ONLY = (("geometry", "stack_columns"),)
+
+
+def canonical_parameters(parameters, n_bags=None):
     """The parameters as JSON text, without the keys that do not change a run (the
-    description; the stop rule's margin and floor while the rule is off)."""
+    description; the stop rule's margin and floor while the rule is off; for ``n_bags`` = 0,
+    the unbagged calibration, the arrangement of a stack it does not have)."""
     p = json.loads(json.dumps(parameters, sort_keys=True, default=str))
-    for section, key in NOT_PHYSICS:
+    for section, key in NOT_PHYSICS + (BAGS_ONLY if n_bags == 0 else ()):
         p.get(section, {}).pop(key, None)
     num = p.get("numerics", {})
     if isinstance(num, dict) and not num.get("stop_drop_fraction"):
@@ -222,7 +228,7 @@ def canonical_parameters(parameters):
 def case_key(delta_deg, sigma3_kPa, n_bags, seed, parameters):
     """What decides a run's outputs, besides the code: (δ, σ3, bags, seed, parameters)."""
     return (round(float(delta_deg), 9), round(float(sigma3_kPa), 9), int(n_bags), int(seed),
-            canonical_parameters(parameters))
+            canonical_parameters(parameters, int(n_bags)))
 
 
 def recorded_parameters(summary):

@@ -453,3 +453,17 @@ def test_runs_recorded_before_the_spacing_key_are_the_paper_spacing():
     del older["parameters"]["geometry"]["bag_particle_spacing"]
     assert ci.canonical_parameters(ci.recorded_parameters(dict(older, dt_s=1.0))) == \
         ci.canonical_parameters(ci.recorded_parameters(dict({"parameters": params}, dt_s=1.0)))
+
+
+def test_a_calibration_is_the_same_run_whatever_stack_arrangement_its_study_declares():
+    """Without bags geometry.stack_columns builds nothing (geometry.stack_columns_of gives a
+    column), so a running-bond study's calibration is the column study's: same identity, and
+    the same fitted box.  A bagged case in running bond is another run."""
+    from bagmodel import case_identity as ci
+    from bagmodel import geometry
+    column = load_preset("fast").as_dict()
+    bond_preset = load_preset("fast", overrides={"geometry.stack_columns": 2})
+    bond = bond_preset.as_dict()
+    assert ci.case_key(0, 100, 0, 1, column) == ci.case_key(0, 100, 0, 1, bond)
+    assert ci.case_key(0, 100, 6, 1, column) != ci.case_key(0, 100, 6, 1, bond)
+    assert geometry.stack_columns_of(bond_preset.geometry, 0) == 1
