@@ -334,3 +334,64 @@ def test_study_array_runs_a_users_file_on_slurm_and_resubmission_skips(cluster, 
     for i in (1, 2):
         assert "finished already, skipped" in open(tmp_path / f"slurm-{job}_{i}.log").read()
     assert mtimes == {c: os.stat(res / c / "summary.json").st_mtime_ns for c in mtimes}
+
+
+@slurm
+def test_a_task_requeued_in_mid_shear_resumes_and_ends_as_an_uninterrupted_run(cluster, tmp_path):
+    """slurm_study.sh on the real one-node SLURM: a tiny case (δ = 0, σ3 = 100 kPa) is
+    requeued with `scontrol requeue` once it has written a mid-shear checkpoint.  SLURM
+    sends SIGTERM, the runner stops the case, the task starts again and resumes from the
+    checkpoint, and the case ends bit for bit as the same run done without SLURM."""
+    script = os.path.join(ROOT, "yade_scripts", "slurm_study.sh")
+
+    def study_file(name, results):
+        f = tmp_path / name
+        f.write_text(f'[study]\ndeltas_deg = [0]\nsigma3s_kPa = [100]\nseeds = 1\npreset = "tiny"\n'
+                     f'results = "{results}"\n')
+        return f
+    ref_file, f = study_file("ref.toml", "ref"), study_file("mine.toml", "out")
+    p = subprocess.run(["/usr/bin/python3", "-m", "yade_scripts.study", "task", "--file", str(ref_file), "--index", "1"],
+                       cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
+    case = tmp_path / "out" / "d0_s100_seed1"
+    cmd = ["sbatch", "--parsable", "--array=1", f"--output={tmp_path}/slurm-%A_%a.log", script, "--file", str(f)]
+    p = subprocess.run(cmd, capture_output=True, text=True, env=cluster["env"], cwd=ROOT, timeout=60)
+    assert p.returncode == 0, p.stdout + p.stderr
+    job = p.stdout.strip().split(";")[0]
+    pointer = case / "checkpoint" / "checkpoint.json"
+    seen = []
+
+    def mid_shear():
+        try:
+            it = json.loads(pointer.read_text())["iter"]
+        except (OSError, ValueError, KeyError):
+            return False
+        if it not in seen:
+            seen.append(it)
+        return len(seen) >= 2                 # the preparation's checkpoint, then one in the shear
+    wait_for(mid_shear, 300, "a mid-shear checkpoint")
+    assert not (case / "summary.json").exists()
+    r = subprocess.run(["scontrol", "requeue", f"{job}_1"], capture_output=True, text=True, env=cluster["env"])
+    assert r.returncode == 0, r.stdout + r.stderr
+
+    def done():
+        q = subprocess.run(["squeue", "-h", "-j", job], capture_output=True, text=True, env=cluster["env"])
+        return q.returncode == 0 and not q.stdout.strip() and (case / "summary.json").exists()
+    wait_for(done, 600, "the requeued task to finish")
+    log = (case / "run.log").read_text()
+    assert "resumed from checkpoint" in log, log[-2000:]
+    # the task's log (--open-mode=append) holds both attempts: stopped by the requeue, then complete
+    task_log = (tmp_path / f"slurm-{job}_1.log").read_text()
+    stop = task_log.find("interrupted: stopped 1 running case(s): d0_s100_seed1")
+    assert 0 <= stop < task_log.find("d0_s100_seed1 complete"), task_log
+    a = json.loads((case / "summary.json").read_text())
+    b = json.loads((tmp_path / "ref" / "d0_s100_seed1" / "summary.json").read_text())
+    assert a["resumed"] is True and b["resumed"] is False
+    for k in ("strength_kPa", "T_mid_at_failure_N_per_m", "eps1_at_failure", "steps", "broken_links_final",
+              "failure"):
+        assert a[k] == b[k], (k, a[k], b[k])
+    from bagmodel.records import read_csv
+    import numpy as np
+    A, B = read_csv(case / "series.csv"), read_csv(tmp_path / "ref" / "d0_s100_seed1" / "series.csv")
+    for col in B:
+        np.testing.assert_array_equal(A[col], B[col], err_msg=col)

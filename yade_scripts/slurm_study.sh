@@ -24,6 +24,7 @@
 #SBATCH --cpus-per-task=1
 #SBATCH --time=04:00:00
 #SBATCH --requeue
+#SBATCH --open-mode=append     # a requeued task adds to its log: both attempts stay readable
 #SBATCH --output=results/slurm-%A_%a.log
 
 set -u
