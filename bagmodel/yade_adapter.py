@@ -608,17 +608,29 @@ def branch_force_sums(groups):
     each body's Σ over its contacts divided by its sphere volume 4/3 π r³, which is multiplied
     back here).  Its symmetric part gives the group's Love–Weber stress,
     bagmodel.bag_stress.stress_from_branch_force_sum; tests compare it with a sum over the
-    interactions done in Python."""
+    interactions done in Python.
+
+    Each Matrix3 is read as its nine numbers in one call (``__getinitargs__``, mapped from C)
+    and the products are added body by body in the order of ``ids``, as a loop of ``m +=``
+    would: a record costs a few ms, not the 77 ms of one numpy conversion per body
+    (docs/benchmarks.md)."""
     from yade import utils
     bst = utils.bodyStressTensors()
     bodies = O.bodies
+    nine = type(bst[0]).__getinitargs__ if len(bst) else None
     out = []
     for ids in groups:
-        m = np.zeros((3, 3))
-        for i in ids:
-            r = bodies[i].shape.radius
-            m += np.array(bst[i]) * (4.0 / 3.0 * math.pi * r ** 3)
-        out.append(m)
+        ids = [int(i) for i in ids]
+        if not ids:
+            out.append(np.zeros((3, 3)))
+            continue
+        m = np.fromiter(chain.from_iterable(map(nine, map(bst.__getitem__, ids))), float, 9 * len(ids))
+        vol = np.array([4.0 / 3.0 * math.pi * bodies[i].shape.radius ** 3 for i in ids])
+        terms = m.reshape(-1, 9) * vol[:, None]
+        acc = np.zeros(9)
+        for row in terms:                     # body by body, as the loop it replaces
+            acc += row
+        out.append(acc.reshape(3, 3))
     return out
 
 
