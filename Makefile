@@ -79,9 +79,10 @@ test: setup
 	$(PY) -m pytest -q -n 2 --dist loadfile tests
 
 # Every case of the `stability` study, the inner points (in_suite = false) included, at
-# tiny, one after another (about 4 min); `make test` runs only the extremes.
+# tiny, two at a time (about 2 min; each case runs once: tests/shared_runs.py); `make test`
+# runs only the extremes.
 stability: setup
-	STABILITY_ALL=1 $(PY) -m pytest -q tests/test_stability.py
+	STABILITY_ALL=1 $(PY) -m pytest -q -n 2 --dist load tests/test_stability.py
 
 theory-figures: setup
 	$(PY) -m analysis.theory_figures --out $(RESULTS)/theory

@@ -40,19 +40,22 @@ def session_root(tmp_path_factory):
 def run_once(tmp_path_factory, cmd, out_flag="--out", timeout=900):
     """Run ``cmd`` (a list; its output folder is appended after ``out_flag``) once per session.
 
-    Returns (returncode, stdout, stderr, out folder as a pathlib.Path)."""
+    Returns (returncode, stdout, stderr, out folder as a pathlib.Path, ran): ``ran`` is True
+    for the one caller that ran it."""
     key = hashlib.sha256("\0".join(map(str, cmd)).encode()).hexdigest()[:16]
     root = session_root(tmp_path_factory) / "shared-runs"
     root.mkdir(parents=True, exist_ok=True)
     out = root / key / "case"
     done = root / key / "result.json"
+    ran = False
     with open(root / f"{key}.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         if not done.exists():
+            ran = True
             out.parent.mkdir(parents=True, exist_ok=True)
             p = subprocess.run(list(cmd) + [out_flag, str(out)], capture_output=True, text=True,
                                timeout=timeout, stdin=subprocess.DEVNULL,
                                env=dict(os.environ, OMP_NUM_THREADS="1"))
             done.write_text(json.dumps(dict(returncode=p.returncode, stdout=p.stdout, stderr=p.stderr)))
     r = json.loads(done.read_text())
-    return r["returncode"], r["stdout"], r["stderr"], out
+    return r["returncode"], r["stdout"], r["stderr"], out, ran

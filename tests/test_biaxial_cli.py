@@ -40,7 +40,7 @@ def tiny_case(tmp_path_factory):
     extreme, run once for both files (tests/shared_runs.py).  The output contract is the
     same at every preset, and tiny is the cheapest scene whose physics the checks below
     can hold to."""
-    code, stdout, stderr, out = run_once(tmp_path_factory, stability_command("delta0"))
+    code, stdout, stderr, out, _ran = run_once(tmp_path_factory, stability_command("delta0"))
     return subprocess.CompletedProcess([], code, stdout, stderr), out
 
 

@@ -40,11 +40,12 @@ def run_case(name, tmp_path_factory):
     if name in _results:
         return _results[name]
     cmd = stability_command(name)
-    code, stdout, stderr, out = run_once(tmp_path_factory, cmd)
+    code, stdout, stderr, out, ran = run_once(tmp_path_factory, cmd)
     p = subprocess.CompletedProcess(cmd, code, stdout, stderr)
     summary = json.loads((out / "summary.json").read_text()) if (out / "summary.json").exists() else None
     _results[name] = (p, out, summary)
-    log_outcome(name, p, out, summary)
+    if ran:                                  # one line per extreme, whichever worker ran it
+        log_outcome(name, p, out, summary)
     return _results[name]
 
 
