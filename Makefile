@@ -82,7 +82,8 @@ test: setup
 # tiny, two at a time (about 2 min; each case runs once: tests/shared_runs.py); `make test`
 # runs only the extremes.
 stability: setup
-	STABILITY_ALL=1 $(PY) -m pytest -q -n 2 --dist load tests/test_stability.py
+	STABILITY_ALL=1 $(PY) -m pytest -q -n 2 --dist load tests/test_stability.py; status=$$?; \
+	$(PY) -m analysis.stability_table --doc docs/stability.md || status=$$?; exit $$status
 
 theory-figures: setup
 	$(PY) -m analysis.theory_figures --out $(RESULTS)/theory
