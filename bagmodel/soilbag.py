@@ -61,7 +61,7 @@ FILL_KEYS = {
 CONTACT_RANGE = {"kn": (0.0, 1e13, True), "ks": (0.0, 1e13, False), "eta_n": (0.0, 1e9, False),
                  "eta_s": (0.0, 1e9, False), "mu": (0.0, 10.0, False)}
 STACK_KEYS = ("bags", "arrangement", "columns")
-STUDY_KEYS = ("deltas_deg", "sigma3s_kPa", "seeds", "preset", "results")
+STUDY_KEYS = ("deltas_deg", "sigma3s_kPa", "seeds", "preset", "results", "stop_rule")
 REQUIRED_STUDY_KEYS = ("deltas_deg", "sigma3s_kPa", "preset", "results")
 
 
@@ -97,7 +97,8 @@ class Soilbag:
 @dataclass(frozen=True)
 class UserStudy:
     """A user's study: the soilbag, δ list (deg), σ3 list (kPa), seeds 1..N, preset, results
-    folder (absolute) and the file it came from."""
+    folder (absolute), the file it came from, and the stop rule its runs use
+    (bagmodel.stop_rule.StopRule, or None: the preset's)."""
     soilbag: Soilbag
     deltas_deg: tuple
     sigma3s_kPa: tuple
@@ -105,6 +106,16 @@ class UserStudy:
     preset: str
     results: str
     path: str
+    stop_rule: object = None
+
+    def set_args(self):
+        """Every run's --set values: the soilbag's, then the stop rule's (its three preset keys)."""
+        out = list(set_args(self.soilbag))
+        if self.stop_rule is not None:
+            r = self.stop_rule
+            out += [f"stop_drop_fraction={r.drop_fraction!r}", f"stop_strain_margin={r.strain_margin!r}",
+                    f"stop_eps1_floor={r.eps1_floor!r}"]
+        return out
 
 
 def _fmt_range(lo, hi, lo_open, hi_open):
@@ -327,8 +338,20 @@ def study_from_table(t, path):
         load_preset(preset, overrides=overrides(bag))
     except ParameterError as exc:
         raise SpecError(f"soilbag at preset {preset!r}: {exc}") from None
+    rule = None
+    if "stop_rule" in st:
+        from .stop_rule import StopRule
+        v = st["stop_rule"]
+        if not (isinstance(v, list) and len(v) == 3 and all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                                                          for x in v)):
+            raise SpecError(f"study.stop_rule={v!r} must be [drop_fraction, strain_margin, eps1_floor], "
+                            "e.g. [0.25, 0.03, 0.08]")
+        try:
+            rule = StopRule(*(float(x) for x in v))
+        except ValueError as exc:
+            raise SpecError(f"study.{exc}") from None
     return UserStudy(soilbag=bag, deltas_deg=deltas, sigma3s_kPa=sigma3s, seeds=seeds, preset=preset,
-                     results=os.path.normpath(folder), path=os.path.abspath(path))
+                     results=os.path.normpath(folder), path=os.path.abspath(path), stop_rule=rule)
 
 
 def read_study(path):

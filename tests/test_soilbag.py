@@ -200,6 +200,8 @@ BAD_STUDY = [
     ({k: v for k, v in STUDY.items() if k != "preset"}, "study.preset is missing"),
     ({k: v for k, v in STUDY.items() if k != "deltas_deg"}, "study.deltas_deg is missing"),
     (False, "the [study] table is missing"),
+    (dict(STUDY, stop_rule=[0.25, 0.03]), "study.stop_rule=[0.25, 0.03] must be [drop_fraction, strain_margin, eps1_floor]"),
+    (dict(STUDY, stop_rule=[1.5, 0.03, 0.08]), "study.stop_rule.drop_fraction=1.5 is outside the accepted range (0, 1)"),
 ]
 
 
@@ -208,6 +210,25 @@ def test_a_bad_study_key_is_refused_in_one_line_naming_it(tmp_path, study, needl
     with pytest.raises(sb.SpecError) as e:
         sb.read_study(write(tmp_path, {}, study))
     assert needle in str(e.value) and "\n" not in str(e.value)
+
+
+def test_a_stop_rule_in_the_file_reaches_every_run_as_the_presets_three_keys(tmp_path):
+    """study.stop_rule = [drop, margin, floor]: every run of the file, the calibration too,
+    carries --set stop_drop_fraction, stop_strain_margin and stop_eps1_floor, and the preset it
+    loads has the rule on (bagmodel.stop_rule.from_numerics); without the key, none does."""
+    from bagmodel import stop_rule
+    from bagmodel.case_identity import CaseRequest
+    from yade_scripts import study as ys
+    from bagmodel import studies
+    for rule, want in (([0.25, 0.03, 0.08], stop_rule.StopRule(0.25, 0.03, 0.08)), (None, None)):
+        st = dict(STUDY, preset="tiny", **({"stop_rule": rule} if rule else {}))
+        us = sb.read_study(write(tmp_path, {"bag": {"width_m": 0.6}}, st))
+        runs = studies.expand(ys.user_study(us), None, str(tmp_path / "res"), None, None, None)
+        assert runs
+        for r in runs:
+            req = CaseRequest.from_args(list(r.args))[0]
+            assert stop_rule.from_numerics(req.load_preset().numerics) == want, r.name
+            assert req.load_preset().geometry.bag_width_m == 0.6
 
 
 def test_an_unknown_top_level_table_and_a_file_that_is_not_toml_are_refused(tmp_path):
