@@ -9,7 +9,7 @@
                          bag_wall; bag_interface = {ks, eta_s, mu})
     [soilbag.stack]      bags (1-6), arrangement ("column" | "running-bond"), columns (running bond:
                          bags per course, 2 or 3; default 2)
-    [study]              deltas_deg, sigma3s_kPa, seeds, preset, results (a folder, relative to the file)
+    [study]              deltas_deg, sigma3s_kPa, seeds, preset, results (a folder, relative to the file), stop_rule (optional)
 
 Every [soilbag] key is optional: a missing one is the paper's (the presets file's [geometry],
 [contacts] and [bag]), so an empty [soilbag] is the paper's bag.  Every [study] key but
