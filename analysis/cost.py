@@ -359,9 +359,11 @@ def main(argv=None):
             proj_rule = project(cut, runs, args.inertial_max, args.cores, reuse_from=args.results)
             saved = [c["stop_saved"] for c in cut]
             rule_text = f"{rule.drop_fraction:g} drop, {rule.strain_margin:g} strain margin, {rule.eps1_floor:g} floor"
+            unread = [c["name"] for c in cut if c.get("stop_unread")]
             lines += ["", f"With the stop rule ({rule_text}) replayed on the {len(cut)} measured cases' series "
-                      f"(mean shear saved {100 * sum(saved) / len(saved):.0f} %, "
-                      f"{sum(bool(c.get('stop_unread')) for c in cut)} series unread):", ""] + \
+                      f"(mean shear saved {100 * sum(saved) / len(saved):.0f} %"
+                      + (f"; priced uncut, their series not a biaxial one: {', '.join(unread)}" if unread else "")
+                      + "):", ""] + \
                 project_markdown(proj_rule, label + " with the stop rule")
             extra = dict(stop_rule=dict(drop_fraction=rule.drop_fraction, strain_margin=rule.strain_margin,
                                         eps1_floor=rule.eps1_floor),
