@@ -110,12 +110,8 @@ class UserStudy:
 
     def set_args(self):
         """Every run's --set values: the soilbag's, then the stop rule's (its three preset keys)."""
-        out = list(set_args(self.soilbag))
-        if self.stop_rule is not None:
-            r = self.stop_rule
-            out += [f"stop_drop_fraction={r.drop_fraction!r}", f"stop_strain_margin={r.strain_margin!r}",
-                    f"stop_eps1_floor={r.eps1_floor!r}"]
-        return out
+        from .stop_rule import as_overrides
+        return list(set_args(self.soilbag)) + (as_overrides(self.stop_rule) if self.stop_rule is not None else [])
 
 
 def _fmt_range(lo, hi, lo_open, hi_open):

@@ -58,6 +58,13 @@ def from_numerics(numerics):
                     eps1_floor=numerics.stop_eps1_floor)
 
 
+def as_overrides(rule):
+    """The preset keys that turn ``rule`` on, as ``KEY=VALUE`` overrides (--set): the inverse
+    of :func:`from_numerics`."""
+    return [f"stop_drop_fraction={rule.drop_fraction!r}", f"stop_strain_margin={rule.strain_margin!r}",
+            f"stop_eps1_floor={rule.eps1_floor!r}"]
+
+
 def as_record(rule):
     """The rule as the summary records it: dict(drop_fraction, strain_margin, eps1_floor), or
     None for no rule."""
