@@ -21,7 +21,7 @@ every preset file's default), ``stop_strain_margin`` and ``stop_eps1_floor``
 (:func:`from_numerics`); the shear (yade_scripts/shear.py) asks :func:`fires_at_last` after
 every record.  :func:`replay` applies the rule to a finished series (the evidence that it
 changes no result: analysis/stop_rule_check.py).  Plain numpy.
-Index: StopRule, from_numerics, fires_at_last, stop_index, replay.
+Index: StopRule, from_numerics, as_overrides, as_record, fires_at_last, stop_index, replay.
 """
 from __future__ import annotations
 
