@@ -38,7 +38,7 @@ SEEDING = $(if $(strip $(SEEDS)),--seeds $(SEEDS))
 PRECISE = $(if $(strip $(PRECISION)),--precision "$(PRECISION)")$(if $(strip $(BUDGET)), --budget-core-h "$(BUDGET)")
 study  = YADE=$(YADE) $(STUDY) run $(1) --preset $(2) --jobs $(JOBS) --results $(RESULTS) $(RUNFLAGS)
 
-.PHONY: help setup test stability demo theory-figures case matrix calibration matrix-status analysis paper cost study
+.PHONY: help setup test stability demo theory-figures case matrix calibration matrix-status analysis paper cost study interfaces
 
 help:
 	@echo "make demo                         the main job, small: smoke-preset DEM cases at delta 0,45 x sigma3 100,200,300"
@@ -59,6 +59,8 @@ help:
 	@echo "make bench                        link cost per step, Python vs native vs none -> docs/benchmarks.md"
 	@echo "make cost PRESET=fast [SEEDS=3]   where the finished cases' time went; make paper priced from them -> docs/cost.md"
 	@echo "     [STOP_RULE=0.25,0.03,0.08]   ... and priced again with that stop rule replayed on each case's series"
+	@echo "make interfaces PRESET=fast       friction on the bag interfaces: the interfaces-* studies, each setting's phi_i,"
+	@echo "                                  the settings side by side -> results/<preset>-mu/interface_study.md"
 	@echo "make accuracy                     one knob at a time around fast -> docs/accuracy-speed.md"
 	@echo "Studies are declared in bagmodel/studies.toml; JOBS=N cases run at a time (default 2)."
 	@echo "A case another study finished with the same parameters is copied; RUNFLAGS=--no-reuse runs it,"
@@ -153,16 +155,36 @@ calibration-periodic: setup
 # a finished folder is skipped, then analysis.interface_phi fits φ_i over the σn.
 SIGMANS ?= 100 200 300
 INTERFACE_DIR = $(RESULTS)/$(PRESET)/interface$(if $(strip $(TAG)),-$(TAG))
-.PHONY: interface-shear
-interface-shear: setup
-	@status=0; for seed in $$(seq 1 $(or $(SEEDS),1)); do for sn in $(SIGMANS); do \
-	  out=$(INTERFACE_DIR)/interface_s$${sn}_seed$${seed}; mkdir -p $$out; \
+# $(call interface_shear,<folder>,<--set args>): the runs, then the envelope of the folder
+interface_shear = for seed in $$(seq 1 $(or $(INTERFACE_SEEDS),$(SEEDS),1)); do for sn in $(SIGMANS); do \
+	  out=$(1)/interface_s$${sn}_seed$${seed}; mkdir -p $$out; \
 	  OMP_NUM_THREADS=1 $(YADE) -n -x yade_scripts/interface_shear.py --sigma-n $$sn --preset $(PRESET) \
-	    --seed $$seed --out $$out $(foreach s,$(SETS),--set $(s)) > $$out/.stdout.log 2>&1; code=$$?; \
+	    --seed $$seed --out $$out $(2) > $$out/.stdout.log 2>&1; code=$$?; \
 	  if grep -q "nothing to do" $$out/.stdout.log; then rm -f $$out/.stdout.log; echo "$$out: finished, skipped"; \
 	  else mv $$out/.stdout.log $$out/stdout.log; \
 	    if [ $$code -eq 0 ]; then tail -1 $$out/run.log; else echo "$$out: FAILED (exit $$code), see $$out/stdout.log"; status=1; fi; fi; \
-	done; done; $(PY) -m analysis.interface_phi $(INTERFACE_DIR) || status=$$?; exit $$status
+	done; done; $(PY) -m analysis.interface_phi $(1) || status=1
+.PHONY: interface-shear
+interface-shear: setup
+	@status=0; $(call interface_shear,$(INTERFACE_DIR),$(foreach s,$(SETS),--set $(s))); exit $$status
+
+# The interface study (docs/model.md, "The bag interfaces as a plane of weakness"): the friction
+# settings of bagmodel/studies.toml (interfaces-fabric, -bag, -both: soil on fabric, between bags,
+# both at 0.5) beside the matrix's own runs (0, 0); each setting's φ_i from the interface shear
+# test with the same values (into interface-<fabric|bag|both>/, σn = SIGMANS); then the settings
+# side by side (analysis/interface_study.py) -> $(RESULTS)/<preset>-mu/interface_study.md.
+# The interface shear tests run seeds 1..INTERFACE_SEEDS (default 1). Price it first:
+# make cost COST_STUDY=interfaces-fabric.
+INTERFACE_STUDIES ?= interfaces-fabric interfaces-bag interfaces-both
+.PHONY: interfaces
+interfaces: setup
+	@status=0; $(call interface_shear,$(RESULTS)/$(PRESET)/interface,); \
+	for st in $(INTERFACE_STUDIES); do \
+	  sets=$$($(STUDY) sets $$st) || exit 2; \
+	  $(call interface_shear,$(RESULTS)/$(PRESET)/interface-$${st#interfaces-},$$(for x in $$sets; do printf -- '--set %s ' $$x; done)); \
+	  $(call study,$$st,$(PRESET)) $(SEEDING) || status=1; \
+	done; \
+	$(PY) -m analysis.interface_study $(RESULTS) --preset $(PRESET) || status=$$?; exit $$status
 
 # A user's study from a file outside the repository (docs/soilbag.md): its soilbag ([soilbag])
 # and its delta, sigma3, seeds, preset and results folder ([study]); a bad file exits 2 with
@@ -228,8 +250,10 @@ accuracy: setup
 NATIVE_PRESET ?= tiny
 # Where the cases' time went (every summary under RESULTS) and what `make paper` costs,
 # priced from them: docs/cost.md, and the study's hours in docs/benchmarks.md (make bench).
+# COST_STUDY=<a study of bagmodel/studies.toml> prices another study than the matrix.
+COST_STUDY ?= matrix
 cost: setup
-	$(PY) -m analysis.cost $(RESULTS) --study matrix --preset $(PRESET) $(SEEDING) $(GRID) --results $(RESULTS) \
+	$(PY) -m analysis.cost $(RESULTS) --study $(COST_STUDY) --preset $(PRESET) $(SEEDING) $(GRID) --results $(RESULTS) \
 	  $(if $(strip $(STOP_RULE)),--stop-rule $(STOP_RULE)) \
 	  --doc docs/cost.md --json $(RESULTS)/bench/study_projection.json
 bench: setup

@@ -4,6 +4,7 @@
     /usr/bin/python3 -m yade_scripts.study list accuracy            # its folders, one a line
     /usr/bin/python3 -m yade_scripts.study root square --preset fast   # the study's folder
     /usr/bin/python3 -m yade_scripts.study table matrix --preset fast  # a yade-batch table
+    /usr/bin/python3 -m yade_scripts.study sets interfaces-fabric      # its --set overrides
     /usr/bin/python3 -m yade_scripts.study folder --delta 30 --sigma3 100 --preset fast
     /usr/bin/python3 -m yade_scripts.study state -- --delta 0 --sigma3 100 --preset fast --out DIR
                                                   # finished <status> | stale (<why>) | run
@@ -377,6 +378,8 @@ def make_parser():
     p.add_argument("--count", action="store_true", help="print how many runs the study has and run nothing")
     common(subcommand("list", help="the study's folders, one a line"), grid=True)
     common(subcommand("root", help="the study's folder"))
+    p = subcommand("sets", help="the --set overrides the study passes to every run, space-separated")
+    p.add_argument("study")
     p = subcommand("table", help="the study's yade-batch table")
     p.add_argument("study")
     p.add_argument("--preset", default=None)
@@ -412,6 +415,9 @@ def main(argv=None):
         if args.command == "task":
             return task(args)
         study = S.get(args.study)
+        if args.command == "sets":
+            print(" ".join(study.set))
+            return 0
         if args.preset is not None:
             from bagmodel.parameters import preset_names
             if args.preset not in preset_names():
