@@ -138,7 +138,7 @@ def summarise(setting, results, phi_i):
     and the theory inputs of analysis.theory_inputs.by_delta at the setting's ``phi_i``
     (None: no interface shear test with its values))."""
     study = study_from_results(results)
-    inputs = _inputs.by_delta(results, phi_i_deg=phi_i)
+    inputs = _inputs.by_delta(results, {"frictional_box": study.phi_calibration_deg}, phi_i_deg=phi_i)
     out = {}
     for d in results.deltas:
         u = (study.uncertainty or {}).get(d) or {}
@@ -170,6 +170,10 @@ def rows(per_setting, phis):
             slip = x.get("sigma1_sim_over_slip_closed_form") or []
             n_closed = sum(pred.values()) if pred else 0
             agree = x.get("mechanism_agreement")
+            pred_np = x.get("mechanisms_predicted_nonpersistent") or {}
+            agree_np = x.get("mechanism_agreement_nonpersistent")
+            n_np = sum(pred_np.values()) if pred_np else 0
+            ratio_np = x.get("sigma1_sim_over_nonpersistent_slip") or []
             out.append(dict(
                 setting=st.name, soil_fabric_mu=st.soil_fabric_mu, interface_mu=st.interface_mu, delta_deg=d,
                 n_runs=v["n_runs"], n_seeds=v["n_seeds"], c_kPa=v["c_kPa"], c_lo_kPa=ci[0], c_hi_kPa=ci[1],
@@ -184,7 +188,15 @@ def rows(per_setting, phis):
                 predicted_wrapped_soil=pred.get("wrapped_soil", 0), predicted_interface_slip=pred.get("interface_slip", 0),
                 named_right=int(round(agree * n_closed)) if agree is not None else 0, n_named=n_closed,
                 sigma1_sim_over_slip_min=min(slip) if slip else None, sigma1_sim_over_slip_max=max(slip) if slip else None,
-                n_slip_predicted=len(slip), slip_sigma1_within_20pct=sum(abs(q - 1.0) <= 0.2 for q in slip)))
+                n_slip_predicted=len(slip), slip_sigma1_within_20pct=sum(abs(q - 1.0) <= 0.2 for q in slip),
+                persistence=x.get("persistence_mean"), phi_nonpersistent_deg=x.get("phi_nonpersistent_deg_mean"),
+                predicted_nonpersistent_slip=pred_np.get("interface_slip", 0),
+                named_right_nonpersistent=int(round(agree_np * n_np)) if agree_np is not None else 0,
+                n_named_nonpersistent=n_np,
+                sigma1_sim_over_nonpersistent_min=min(ratio_np) if ratio_np else None,
+                sigma1_sim_over_nonpersistent_max=max(ratio_np) if ratio_np else None,
+                nonpersistent_sigma1_within_20pct=sum(abs(q - 1.0) <= 0.2 for q in ratio_np),
+                n_nonpersistent_ratio=len(ratio_np)))
     return out
 
 
@@ -195,9 +207,16 @@ def overall(table):
     right = sum(r["named_right"] for r in table)
     slip = sum(r["n_slip_predicted"] for r in table)
     close = sum(r["slip_sigma1_within_20pct"] for r in table)
+    named_np = sum(r["n_named_nonpersistent"] for r in table)
+    right_np = sum(r["named_right_nonpersistent"] for r in table)
+    n_ratio = sum(r["n_nonpersistent_ratio"] for r in table)
+    close_np = sum(r["nonpersistent_sigma1_within_20pct"] for r in table)
     return dict(n_named=named, named_right=right, share_named_right=right / named if named else None,
                 n_slip_predicted=slip, slip_sigma1_within_20pct=close,
-                share_slip_within_20pct=close / slip if slip else None)
+                share_slip_within_20pct=close / slip if slip else None,
+                n_named_nonpersistent=named_np, named_right_nonpersistent=right_np,
+                share_named_right_nonpersistent=right_np / named_np if named_np else None,
+                n_nonpersistent_ratio=n_ratio, nonpersistent_sigma1_within_20pct=close_np)
 
 
 def markdown(per_setting, table, phis, figure=None):
@@ -242,6 +261,28 @@ def markdown(per_setting, table, phis, figure=None):
     if o["n_slip_predicted"]:
         lines += [f"Where it predicts slip, the slip closed form gives σ1f within 20 % in "
                   f"{o['slip_sigma1_within_20pct']} of {o['n_slip_predicted']} runs (goal: every one).", ""]
+    if o["n_named_nonpersistent"]:
+        sh = f"{100 * o['share_named_right_nonpersistent']:.0f} %"
+        lines += ["**The interfaces end in fill.** A plane through a bed joint runs on through the fill to the "
+                  "walls; over its persistence k (the joint's flat length over the plane's length in the box) it "
+                  "is interface, beyond it fill at the frictional box's φ (`bagmodel.theory.nonpersistent_plane`, "
+                  "docs/model.md). With that plane in place of the through-going one the closed form names "
+                  f"**{o['named_right_nonpersistent']} of {o['n_named_nonpersistent']} runs ({sh})**, and its slip "
+                  f"strength is within 20 % of σ1f in {o['nonpersistent_sigma1_within_20pct']} of "
+                  f"{o['n_nonpersistent_ratio']} runs where it can slip.", "",
+                  "| setting | δ (°) | k | φ of the plane (°) | closed form soil / slip; right | σ1f / its slip strength |",
+                  "|---|---|---|---|---|---|"]
+        for r in table:
+            if not r["n_named_nonpersistent"]:
+                continue
+            rr = "–" if r["sigma1_sim_over_nonpersistent_min"] is None else \
+                f"{r['sigma1_sim_over_nonpersistent_min']:.2f}–{r['sigma1_sim_over_nonpersistent_max']:.2f}"
+            lines.append(f"| {r['setting']} | {r['delta_deg']:g} | {_f(r['persistence'], '{:.2f}')} | "
+                         f"{_f(r['phi_nonpersistent_deg'])} | "
+                         f"{r['n_named_nonpersistent'] - r['predicted_nonpersistent_slip']} / "
+                         f"{r['predicted_nonpersistent_slip']}; {r['named_right_nonpersistent']} of "
+                         f"{r['n_named_nonpersistent']} | {rr} |")
+        lines.append("")
     return "\n".join(lines)
 
 

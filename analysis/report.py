@@ -428,6 +428,22 @@ def theory_inputs_section(study):
             L.append(f"| {d:g} | {x['n_cases']} | {mp['wrapped_soil']} / {mp['interface_slip']} "
                      f"| {x['mechanism_agreement']:.0%} | " + (", ".join(f"{v:.2f}" for v in r) or "–") + " |")
         L.append("")
+        nonp = [(d, x) for d, x in named if x.get("mechanism_agreement_nonpersistent") is not None]
+        if nonp:
+            L += [f"**The interfaces end in fill.** A plane through a bed joint runs on through the fill to the walls: "
+                  "interface over its persistence k (the joint's flat length B − 2r over the plane's length in the "
+                  f"box), fill at the frictional box's φ = {nonp[0][1]['phi_fill_deg']:.1f}° beyond it "
+                  "(`bagmodel.theory.nonpersistent_plane`, docs/model.md, \"Where the closed form holds\"). The "
+                  "lesser of Eq. (11) and that plane's slip:", "",
+                  "| δ (°) | k | φ of the plane (°) | predicted soil / slip | named right | σ1f sim / the plane's slip |",
+                  "|---|---|---|---|---|---|"]
+            for d, x in nonp:
+                mp = x["mechanisms_predicted_nonpersistent"]
+                r = x["sigma1_sim_over_nonpersistent_slip"] or []
+                L.append(f"| {d:g} | {x['persistence_mean']:.2f} | {x['phi_nonpersistent_deg_mean']:.1f} "
+                         f"| {mp['wrapped_soil']} / {mp['interface_slip']} | {x['mechanism_agreement_nonpersistent']:.0%} "
+                         "| " + (f"{min(r):.2f}–{max(r):.2f}" if r else "–") + " |")
+            L.append("")
     return L
 
 

@@ -90,14 +90,42 @@ def case_inputs(case, B, H):
                 failure_path=path, interfaces=inter)
 
 
-def closed_form_mechanism(case, inputs, B, H, phi_i_deg):
+def case_persistence(case):
+    """Mean persistence k of a column's bed joints in one case's box at the start of shear
+    (bagmodel.interfaces.joint_persistence: the joints' flat length over the length of the
+    plane through them between the walls), or None for a running-bond stack, a stack of
+    fewer than two bags or a summary without its box."""
+    from types import SimpleNamespace
+    from bagmodel.geometry import stack_pitch
+    from bagmodel.interfaces import column_joint_offsets, joint_persistence
+    s = case.summary or {}
+    g = (s.get("parameters") or {}).get("geometry") or {}
+    n = int(case.get("n_bags", 3))
+    try:
+        W, Hs = float(s["specimen_width_m"]), float(s.get("specimen_height_at_shear_m", s["specimen_height_m"]))
+        B, H, r, d = (float(g[k]) for k in ("bag_width_m", "bag_height_m", "corner_radius_m", "bag_particle_diameter_m"))
+    except (KeyError, TypeError, ValueError):
+        return None
+    if n < 2 or int(g.get("stack_columns", 1) or 1) > 1:
+        return None
+    pitch = stack_pitch(SimpleNamespace(bag_height=H, bag_particle_diameter=d))
+    ks = joint_persistence(float(case.delta_deg), W, Hs, B, r, column_joint_offsets(n, pitch))
+    return float(np.mean(ks))
+
+
+def closed_form_mechanism(case, inputs, B, H, phi_i_deg, phi_fill_deg=None):
     """What the closed form says of one case at its own measured inputs: dict(predicted
     ("wrapped_soil" or "interface_slip", bagmodel.theory.governing_mechanism_closed_form at the
     case's σ3, δ, the middle bag's T and wrapped-soil φ at failure, and the interfaces' φ_i),
     sigma1_eq11_kPa, sigma1_slip_kPa (inf where slip cannot happen), sigma1_sim_kPa,
     agrees).  A run that failed by a bag break agrees with "wrapped_soil": Eq. (11) is the
-    wrapped soil's failure at the bag's tension, and a break is that tension's limit.  None
-    without the inputs."""
+    wrapped soil's failure at the bag's tension, and a break is that tension's limit.
+
+    With the fill's ``phi_fill_deg``, the same for the plane that is interface over the
+    joints' persistence k (:func:`case_persistence`) and fill beyond their ends
+    (bagmodel.theory.nonpersistent_plane): persistence, phi_nonpersistent_deg,
+    sigma1_slip_nonpersistent_kPa, predicted_nonpersistent, agrees_nonpersistent (None
+    without k).  None without the inputs."""
     phi, T = inputs["phi_wrapped_deg"], inputs["T_N_per_m"]
     if not all(x is not None and math.isfinite(x) for x in (phi, T, phi_i_deg)) or phi <= 0:
         return None
@@ -111,9 +139,19 @@ def closed_form_mechanism(case, inputs, B, H, phi_i_deg):
         s1_soil = math.nan
     s1_slip = (s3 + float(theory.slip_deviator(s3, d, phi_i_deg))) / 1e3
     measured = inputs["mechanism"]
-    agrees = pred == ("wrapped_soil" if measured in ("wrapped_soil", "bag_break") else measured)
-    return dict(predicted=pred, sigma1_eq11_kPa=s1_soil, sigma1_slip_kPa=s1_slip,
-                sigma1_sim_kPa=float(f["sigma1_at_failure_kPa"]), agrees=bool(agrees))
+    as_closed = "wrapped_soil" if measured in ("wrapped_soil", "bag_break") else measured
+    out = dict(predicted=pred, sigma1_eq11_kPa=s1_soil, sigma1_slip_kPa=s1_slip,
+               sigma1_sim_kPa=float(f["sigma1_at_failure_kPa"]), agrees=bool(pred == as_closed),
+               persistence=None, phi_nonpersistent_deg=None, sigma1_slip_nonpersistent_kPa=None,
+               predicted_nonpersistent=None, agrees_nonpersistent=None)
+    k = case_persistence(case) if phi_fill_deg is not None and math.isfinite(phi_fill_deg) else None
+    if k is not None:
+        _, phi_np = theory.nonpersistent_plane(phi_i_deg, phi_fill_deg, k)
+        pred_np = theory.governing_mechanism_closed_form(s3, d, T, B, H, phi, phi_np)
+        out.update(persistence=k, phi_nonpersistent_deg=phi_np,
+                   sigma1_slip_nonpersistent_kPa=(s3 + float(theory.slip_deviator(s3, d, phi_np))) / 1e3,
+                   predicted_nonpersistent=pred_np, agrees_nonpersistent=bool(pred_np == as_closed))
+    return out
 
 
 def eq9_series(case, B, H, eps1_min=0.005):
@@ -165,8 +203,12 @@ def by_delta(results, calibration_phis=None, phi_i_deg=None):
     ({label: φ}): the ratio c_sim / Eq. (14) at each φ decomposes the shortfall by φ source.
     With the interfaces' ``phi_i_deg`` (analysis.interface_phi): per case the closed form's
     mechanism (:func:`closed_form_mechanism`), the share of cases it names right, and where it
-    predicts slip, the measured σ1f over the slip closed form's."""
+    predicts slip, the measured σ1f over the slip closed form's; with the frictional box's φ
+    among ``calibration_phis`` (the fill's φ in the specimen's own box), the same for the
+    non-persistent plane (interface over the joints' persistence k, fill beyond:
+    ``*_nonpersistent``), and σ1f over its slip strength for every case where it can slip."""
     B, H = bag_geometry(results)
+    phi_fill = (calibration_phis or {}).get("frictional_box")
     out = {}
     for d in results.deltas:
         cases = results.bagged(d)
@@ -195,10 +237,14 @@ def by_delta(results, calibration_phis=None, phi_i_deg=None):
         ang = np.array([r["eq9_angle_deg"] for _, r in rows], float)
         mech = {m: sum(r["mechanism"] == m for _, r in rows) for m in MECHANISMS}
         inter = [x for _, r in rows for x in r["interfaces"]]
-        closed = [closed_form_mechanism(c, r, B, H, phi_i_deg) for c, r in rows] if phi_i_deg is not None else []
+        closed = [closed_form_mechanism(c, r, B, H, phi_i_deg, phi_fill) for c, r in rows] \
+            if phi_i_deg is not None else []
         closed = [x for x in closed if x is not None]
         slip_ratio = [x["sigma1_sim_kPa"] / x["sigma1_slip_kPa"] for x in closed
                       if x["predicted"] == "interface_slip" and math.isfinite(x["sigma1_slip_kPa"])]
+        closed_np = [x for x in closed if x["predicted_nonpersistent"] is not None]
+        np_ratio = [x["sigma1_sim_kPa"] / x["sigma1_slip_nonpersistent_kPa"] for x in closed_np
+                    if math.isfinite(x["sigma1_slip_nonpersistent_kPa"])]
         t_max = float(np.nanmean([r["T_link_max_N_per_m"] for _, r in rows]))
         out[d] = dict(
             n_cases=len(rows), phi_wrapped_deg=phi_w, T_link_max_N_per_m=t_max,
@@ -221,6 +267,15 @@ def by_delta(results, calibration_phis=None, phi_i_deg=None):
                                   if closed else None),
             mechanism_agreement=(sum(x["agrees"] for x in closed) / len(closed)) if closed else None,
             sigma1_sim_over_slip_closed_form=[float(v) for v in slip_ratio] if closed else None,
+            phi_fill_deg=phi_fill if closed_np else None,
+            persistence_mean=float(np.mean([x["persistence"] for x in closed_np])) if closed_np else None,
+            phi_nonpersistent_deg_mean=(float(np.mean([x["phi_nonpersistent_deg"] for x in closed_np]))
+                                        if closed_np else None),
+            mechanisms_predicted_nonpersistent=({m: sum(x["predicted_nonpersistent"] == m for x in closed_np)
+                                                 for m in MECHANISMS[:2]} if closed_np else None),
+            mechanism_agreement_nonpersistent=(sum(x["agrees_nonpersistent"] for x in closed_np) / len(closed_np)
+                                               if closed_np else None),
+            sigma1_sim_over_nonpersistent_slip=[float(v) for v in np_ratio] if closed_np else None,
             interface_tau_over_sigma_n_mean=float(np.nanmean([x["tau_over_sigma_n"] for x in inter])) if inter else None,
             interface_fabric_share_mean=float(np.nanmean([x["fabric_share"] for x in inter])) if inter else None,
             cT_eq14_at_calibration_phi_kPa={k: _eq14_kPa(d, T, B, H, v) for k, v in (calibration_phis or {}).items()

@@ -20,7 +20,11 @@ interface carries per metre of thickness t_z (m)
 and mobilises τ/σn = S/N (the two are forces over the same contact length).  The slip is
 the motion of bag j+1's centroid relative to bag j's along t since the start of shear (m).
 
-Plain numpy.  Index: frame, resolve, slip, mean_axis_deg, slip_rate, governing_mechanism.
+The persistence of a column's bed joints (how much of a plane through a joint is interface
+and how much fill, for bagmodel.theory.nonpersistent_plane) comes from the specimen's box.
+
+Plain numpy.  Index: frame, resolve, slip, mean_axis_deg, slip_rate, governing_mechanism,
+line_length_in_box, column_joint_offsets, joint_persistence, failure_path.
 """
 from __future__ import annotations
 
@@ -105,6 +109,49 @@ def governing_mechanism(failure, eps1, slips, index, height_m):
     if any(r > SLIP_GOVERNS_RATE for r in rates if math.isfinite(r)):
         return "interface_slip"
     return "wrapped_soil"
+
+
+def line_length_in_box(point, direction_deg, box_width, box_height):
+    """Length (m) of the straight line through ``point`` ((x, y), m) at ``direction_deg`` from
+    the x axis between the walls of a box of ``box_width`` × ``box_height`` (m) centred on the
+    origin; 0 when the line misses the box."""
+    a = math.radians(direction_deg)
+    u = (math.cos(a), math.sin(a))
+    lo, hi = -math.inf, math.inf
+    for m, ui, half in ((point[0], u[0], box_width / 2.0), (point[1], u[1], box_height / 2.0)):
+        if abs(ui) < 1e-15:
+            if abs(m) > half:
+                return 0.0
+            continue
+        t1, t2 = (-half - m) / ui, (half - m) / ui
+        lo, hi = max(lo, min(t1, t2)), min(hi, max(t1, t2))
+    return max(hi - lo, 0.0)
+
+
+def column_joint_offsets(n_bags, pitch):
+    """Offsets (m) of a column's bed joints from its centre along the bags' short axis: the
+    midpoints between neighbouring bag centres, (j + 1/2 − (n − 1)/2) × pitch, bottom first."""
+    return [(j + 0.5 - (n_bags - 1) / 2.0) * pitch for j in range(max(n_bags - 1, 0))]
+
+
+def joint_persistence(delta_deg, box_width, box_height, bag_width, corner_radius, offsets):
+    """Persistence k of each bed joint of a column inclined at delta (bagmodel.theory.nonpersistent_plane):
+
+        k = (B − 2 r) / L,
+
+    the joint's flat length, where two bags' outlines lie side by side (the bag width B less
+    its two corner radii r), over the length L of the straight line through the joint's
+    midpoint, along the bags' long axis (at delta from the x axis), between the walls of the
+    box (:func:`line_length_in_box`).  The rest of the line runs through fill.  ``offsets``:
+    the joints' offsets from the stack's centre along the short axis (m;
+    :func:`column_joint_offsets`).  k is at most 1.  Lengths in m."""
+    a = math.radians(delta_deg)
+    flat = max(bag_width - 2.0 * corner_radius, 0.0)
+    out = []
+    for s in offsets:
+        L = line_length_in_box((-s * math.sin(a), s * math.cos(a)), delta_deg, box_width, box_height)
+        out.append(min(flat / L, 1.0) if L > 0 else 1.0)
+    return out
 
 
 FAILURE_PATHS = ("through_bags", "bed_joints", "head_joints", "stepped")

@@ -66,6 +66,7 @@ __all__ = [
     "failure_sigma1",
     "wrapped_soil_stress",
     "slip_deviator",
+    "nonpersistent_plane",
     "stack_failure_sigma1",
     "governing_mechanism_closed_form",
 ]
@@ -455,6 +456,9 @@ def failure_sigma1(sigma3, delta_deg, T, B, H, phi_deg, c_s=0.0):
 _RANGES.update({
     "phi_i_deg": (0.0, 90.0, False, True, "degrees"),
     "c_i": (0.0, _INF, False, True, "Pa"),
+    "phi_fill_deg": (0.0, 90.0, False, True, "degrees"),
+    "c_fill": (0.0, _INF, False, True, "Pa"),
+    "persistence": (0.0, 1.0, False, False, "(-)"),
 })
 
 
@@ -489,6 +493,35 @@ def slip_deviator(sigma3, delta_deg, phi_i_deg, c_i=0.0):
         dev = 2.0 * (c_i + s3 * tf) / denom
     possible = (delta > phi_i) & (delta < 90.0) & (denom > 0.0)
     return _out(np.where(possible, dev, _INF))
+
+
+def nonpersistent_plane(phi_i_deg, phi_fill_deg, persistence, c_i=0.0, c_fill=0.0):
+    """Strength of a plane that is interface over a fraction k of its length and fill elsewhere.
+
+    Jennings' criterion for a non-persistent joint: where the bag interfaces end inside the
+    specimen, a plane through them runs on through the fill to the walls, and sliding on it
+    mobilises the interface over the interface's share k of its length (the persistence) and
+    the fill over the rest.  With both parts at failure at the same sigma_n,
+
+        tau = k (c_i + sigma_n tan phi_i) + (1 - k) (c_fill + sigma_n tan phi_fill),
+
+    a plane of weakness with
+
+        c_eff = k c_i + (1 - k) c_fill,   tan phi_eff = k tan phi_i + (1 - k) tan phi_fill,
+
+    to be used in :func:`slip_deviator` (docs/model.md, "Where the closed form holds").
+    k = 1 is the through-going plane (phi_eff = phi_i); k = 0 is the fill alone.
+
+    phi_i_deg, phi_fill_deg : degrees in [0, 90);  persistence : k in [0, 1];
+    c_i, c_fill : Pa (>= 0).  Returns (c_eff in Pa, phi_eff in degrees).
+    """
+    phi_i = np.radians(_check("phi_i_deg", phi_i_deg))
+    phi_f = np.radians(_check("phi_fill_deg", phi_fill_deg))
+    k = _check("persistence", persistence)
+    c_i, c_f = _check("c_i", c_i), _check("c_fill", c_fill)
+    c_eff = k * c_i + (1.0 - k) * c_f
+    phi_eff = np.degrees(np.arctan(k * np.tan(phi_i) + (1.0 - k) * np.tan(phi_f)))
+    return _out(c_eff), _out(phi_eff)
 
 
 def stack_failure_sigma1(sigma3, delta_deg, T, B, H, phi_deg, phi_i_deg, c_s=0.0, c_i=0.0):

@@ -647,3 +647,38 @@ def test_governing_mechanism_rejects_arrays():
 def test_new_names_exported():
     for name in ("slip_deviator", "stack_failure_sigma1", "governing_mechanism_closed_form"):
         assert name in th.__all__ and callable(getattr(th, name))
+
+
+# ---------------------------------------------------------------- the non-persistent plane
+
+def test_nonpersistent_plane_is_the_interface_at_k_1_and_the_fill_at_k_0():
+    assert th.nonpersistent_plane(9.8, 24.0, 1.0, c_i=2e3, c_fill=5e3) == pytest.approx((2e3, 9.8), rel=1e-12)
+    assert th.nonpersistent_plane(9.8, 24.0, 0.0, c_i=2e3, c_fill=5e3) == pytest.approx((5e3, 24.0), rel=1e-12)
+    c, phi = th.nonpersistent_plane(10.0, 30.0, 0.5, c_i=1e3, c_fill=3e3)
+    t = 0.5 * (math.tan(math.radians(10.0)) + math.tan(math.radians(30.0)))
+    assert c == pytest.approx(2e3, rel=1e-12) and phi == pytest.approx(math.degrees(math.atan(t)), rel=1e-12)
+
+
+def test_nonpersistent_slip_lies_between_the_interface_and_the_fill_and_grows_with_the_fill():
+    """At δ = 45° the plane's σ1/σ3 = (1 + tan φ_eff)/(1 − tan φ_eff) falls from the fill's to
+    the interface's as k goes 0 → 1, and tan φ_eff is linear in k (Jennings' criterion)."""
+    s3 = 1e5
+    ks = np.linspace(0.0, 1.0, 11)
+    ratios = [(s3 + th.slip_deviator(s3, 45.0, th.nonpersistent_plane(9.8, 24.0, k)[1])) / s3 for k in ks]
+    assert all(a > b for a, b in zip(ratios, ratios[1:]))
+    t_i, t_f = math.tan(math.radians(9.8)), math.tan(math.radians(24.0))
+    assert ratios[0] == pytest.approx((1 + t_f) / (1 - t_f), rel=1e-12)
+    assert ratios[-1] == pytest.approx((1 + t_i) / (1 - t_i), rel=1e-12)
+    tans = [math.tan(math.radians(th.nonpersistent_plane(9.8, 24.0, k)[1])) for k in ks]
+    assert np.allclose(np.diff(tans), (t_i - t_f) / 10, rtol=1e-12)
+
+
+@pytest.mark.parametrize("kw,name,value", [(dict(persistence=1.2), "persistence", 1.2),
+                                           (dict(persistence=-0.1), "persistence", -0.1),
+                                           (dict(phi_fill_deg=90.0), "phi_fill_deg", 90.0),
+                                           (dict(c_fill=-1.0), "c_fill", -1.0)])
+def test_nonpersistent_plane_bad_input_is_one_line(kw, name, value):
+    args = dict(phi_i_deg=9.8, phi_fill_deg=24.0, persistence=0.6)
+    args.update(kw)
+    with pytest.raises(ValueError, match=rf"^{name}={value!r} is outside the accepted range .*$"):
+        th.nonpersistent_plane(**args)

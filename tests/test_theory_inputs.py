@@ -20,7 +20,7 @@ from bagmodel.records import write_csv, write_json
 B, H, PHI_S, T_F = 0.4, 0.1, 20.0, 6000.0
 
 
-def write_run(root, delta, sigma3_kPa, seed=1, phi_s=PHI_S, T=T_F, axis=None, slip_rate=0.0):
+def write_run(root, delta, sigma3_kPa, seed=1, phi_s=PHI_S, T=T_F, axis=None, slip_rate=0.0, box_width=None):
     """One synthetic three-bag run: the deviator rises to Eq. (11)'s failure at T and stays;
     each bag's soil is Eq. (9) at that moment's σ1, σ3, T and axis; interface slip grows at
     ``slip_rate`` m per metre of axial shortening."""
@@ -55,7 +55,9 @@ def write_run(root, delta, sigma3_kPa, seed=1, phi_s=PHI_S, T=T_F, axis=None, sl
         "delta_deg": float(delta), "sigma3_kPa": float(sigma3_kPa), "preset": "synthetic", "n_bags": 3,
         "seed": seed, "status": "complete", "strength_kPa": (s1f - s3) / 1e3, "failure": "peak",
         "T_mid_at_failure_N_per_m": T, "sigma3_at_failure_kPa": sigma3_kPa, "specimen_height_at_shear_m": h0,
-        "parameters": {"geometry": {"bag_width_m": B, "bag_height_m": H}}})
+        "parameters": {"geometry": {"bag_width_m": B, "bag_height_m": H, "corner_radius_m": 0.01,
+                                    "bag_particle_diameter_m": 0.00135}},
+        **({"specimen_width_m": box_width, "specimen_height_m": h0} if box_width else {})})
     return folder
 
 
@@ -190,3 +192,37 @@ def test_eq9_on_the_bags_axes_is_one_where_the_soil_is_eq9(synthetic):
     assert math.isnan(ti[0.0]["eq9_on_bag_axes_median"][2])
     assert ti[0.0]["eq9_on_bag_axes_median"][:2] == pytest.approx([1.0, 1.0], rel=1e-9)
     assert ti[30.0]["eq9_on_bag_axes_median"] == pytest.approx([1.0, 1.0, 1.0], rel=1e-9)
+
+
+def test_the_nonpersistent_plane_is_read_from_the_run_s_own_box(tmp_path):
+    """At δ = 0° a joint's plane spans the box's width W, so k = (B − 2r)/W; at 45° the plane's
+    φ is Jennings' combination at that k and the fill's φ (the frictional box's), and its slip
+    strength is σ3 + slip_deviator(σ3, 45°, φ_eff).  Without the fill's φ, or without the
+    box on record, the non-persistent plane is not asked."""
+    root = str(tmp_path / "box")
+    for d in (0, 45):
+        for s3 in (100, 200, 300):
+            write_run(root, d, s3, 1, T=0.2 * T_F, slip_rate=1.2 if d else 0.0, box_width=0.53)
+    rs = load.load_results(root, deltas="present")
+    c0 = rs.bagged(0.0)[0]
+    assert theory_inputs.case_persistence(c0) == pytest.approx(0.38 / 0.53, rel=1e-12)
+    c45 = rs.bagged(45.0)[0]
+    k = theory_inputs.case_persistence(c45)
+    assert 0.0 < k < 1.0
+    r = theory_inputs.case_inputs(c45, B, H)
+    x = theory_inputs.closed_form_mechanism(c45, r, B, H, 5.0, phi_fill_deg=24.0)
+    phi_np = theory.nonpersistent_plane(5.0, 24.0, k)[1]
+    assert x["persistence"] == k and x["phi_nonpersistent_deg"] == pytest.approx(phi_np, rel=1e-12)
+    s3 = c45.sigma3_kPa * 1e3
+    assert x["sigma1_slip_nonpersistent_kPa"] == pytest.approx((s3 + theory.slip_deviator(s3, 45.0, phi_np)) / 1e3,
+                                                               rel=1e-12)
+    assert x["sigma1_slip_nonpersistent_kPa"] > x["sigma1_slip_kPa"]
+    by = theory_inputs.by_delta(rs, {"frictional_box": 24.0}, phi_i_deg=5.0)
+    assert by[45.0]["persistence_mean"] == pytest.approx(k, rel=1e-12)
+    assert by[45.0]["mechanism_agreement_nonpersistent"] is not None
+    assert len(by[45.0]["sigma1_sim_over_nonpersistent_slip"]) == 3
+    assert by[0.0]["sigma1_sim_over_nonpersistent_slip"] == []          # δ ≤ φ_eff: it cannot slip
+    assert theory_inputs.by_delta(rs, phi_i_deg=5.0)[45.0]["mechanism_agreement_nonpersistent"] is None
+    write_run(str(tmp_path / "nobox"), 45, 100, 1)
+    nobox = load.load_results(str(tmp_path / "nobox"), deltas="present").bagged(45.0)[0]
+    assert theory_inputs.case_persistence(nobox) is None

@@ -147,6 +147,31 @@ def test_interface_resolution_and_slip():
     assert interfaces.mean_axis_deg(10.0, 20.0) == pytest.approx(15.0, abs=1e-12)
 
 
+def test_a_line_between_the_walls_of_a_box():
+    """Through the centre: the width along x, the height along y, the diagonal of a square at
+    45°; parallel to the diagonal at distance d: √2 a − 2d; outside the box: 0."""
+    assert interfaces.line_length_in_box((0.0, 0.0), 0.0, 0.6, 0.5) == pytest.approx(0.6, rel=1e-12)
+    assert interfaces.line_length_in_box((0.0, 0.0), 90.0, 0.6, 0.5) == pytest.approx(0.5, rel=1e-12)
+    assert interfaces.line_length_in_box((0.0, 0.0), 45.0, 0.5, 0.5) == pytest.approx(0.5 * math.sqrt(2), rel=1e-12)
+    d = 0.05
+    p = (-d * math.sin(math.radians(45.0)), d * math.cos(math.radians(45.0)))
+    assert interfaces.line_length_in_box(p, 45.0, 0.5, 0.5) == pytest.approx(0.5 * math.sqrt(2) - 2 * d, rel=1e-12)
+    assert interfaces.line_length_in_box((0.0, 0.4), 0.0, 0.6, 0.5) == 0.0
+
+
+def test_the_persistence_of_a_column_s_bed_joints():
+    """At δ = 0° a joint's plane spans the box's width, so k = (B − 2r)/W for both joints; at
+    45° in a square box of side a, k = (B − 2r)/(√2 a − 2·pitch/2); the offsets are ±pitch/2."""
+    pitch = 0.1014
+    offs = interfaces.column_joint_offsets(3, pitch)
+    assert offs == pytest.approx([-pitch / 2, pitch / 2], rel=1e-12)
+    assert interfaces.column_joint_offsets(1, pitch) == []
+    assert interfaces.joint_persistence(0.0, 0.46, 0.35, 0.4, 0.01, offs) == pytest.approx([0.38 / 0.46] * 2, rel=1e-12)
+    k45 = 0.38 / (0.53 * math.sqrt(2) - pitch)
+    assert interfaces.joint_persistence(45.0, 0.53, 0.53, 0.4, 0.01, offs) == pytest.approx([k45] * 2, rel=1e-12)
+    assert interfaces.joint_persistence(0.0, 0.30, 0.35, 0.4, 0.01, offs) == [1.0, 1.0]     # wall to wall
+
+
 # ---------------------------------------------------------------- YADE scenes
 
 ya = pytest.importorskip(
