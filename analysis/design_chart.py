@@ -15,7 +15,10 @@ Per δ, side by side (kPa; N/m per metre of thickness):
   σ1 = σ3 + 2 σ3 tan φ_i / ((1 − tan φ_i cot δ) sin 2δ) (bagmodel.theory.slip_deviator),
   expressed as the c of the same envelope at the same φ, fitted over the study's σ3
   (least squares, as c_sim is): c_slip = mean over σ3 of (σ1_slip − K_p σ3) / (2√K_p).
-  No limit where δ ≤ φ_i.
+  No limit where δ ≤ φ_i.  Beside it, the limit of the plane that ends in fill (the joints'
+  measured persistence k, fill at the calibration φ beyond their ends:
+  bagmodel.theory.nonpersistent_plane, analysis.theory_inputs), as the c of the same envelope
+  (``c_slip_nonpersistent_kPa`` at ``phi_nonpersistent_deg``).
 
 Beside them, the paper's bag: c(δ) with its 95 % interval from the study of record
 (analysis/reference, three bags in a column at `fast`, φ = 23.94°), so a user's bag is read
@@ -43,7 +46,7 @@ from bagmodel import theory
 COLUMNS = ("delta_deg", "n_seeds", "c_sim_kPa", "c_ci95_low_kPa", "c_ci95_high_kPa", "phi_deg",
            "T_N_per_m", "cT_eq14_kPa", "phi_wrapped_deg", "c_sim_phi_wrapped_kPa", "cT_eq14_phi_wrapped_kPa", "T_v_N_per_m",
            "cT_eq19_kPa", "lambda_sim", "cT_eq16_lambda_kPa", "phi_i_deg", "c_slip_kPa",
-           "eq19_unsafe", "eq14_unsafe", "c_paper_bag_kPa", "c_paper_bag_ci95_low_kPa",
+           "phi_nonpersistent_deg", "c_slip_nonpersistent_kPa", "eq19_unsafe", "eq14_unsafe", "c_paper_bag_kPa", "c_paper_bag_ci95_low_kPa",
            "c_paper_bag_ci95_high_kPa")
 CSV_NAME = "design_chart.csv"
 CLOSED_FORMS = {"cT_eq19_kPa": "Eq. (19), measured T_v", "cT_eq14_kPa": "Eq. (14), measured T(δ)"}
@@ -109,7 +112,9 @@ def chart_rows(study, phi_i_deg=None):
             lambda_sim=lam_v,
             # at δ = 0 λ = 1 by definition and Eq. (16) is Eq. (19)
             cT_eq16_lambda_kPa=_num(getattr(cmp_, "cT_eq16_lambda_sim_kPa" if d != 0 else "cT_eq19_kPa", math.nan)),
-            phi_i_deg=_num(phi_i_deg), c_slip_kPa=slip_cohesion_kPa(d, phi_i_deg, phi, sigma3s)))
+            phi_i_deg=_num(phi_i_deg), c_slip_kPa=slip_cohesion_kPa(d, phi_i_deg, phi, sigma3s),
+            phi_nonpersistent_deg=_num(ti.get("phi_nonpersistent_deg_mean")),
+            c_slip_nonpersistent_kPa=slip_cohesion_kPa(d, ti.get("phi_nonpersistent_deg_mean"), phi, sigma3s)))
     for key, flag in (("cT_eq19_kPa", "eq19_unsafe"), ("cT_eq14_kPa", "eq14_unsafe")):
         for r in rows:
             r[flag] = bool(math.isfinite(r["c_ci95_high_kPa"]) and math.isfinite(r[key])
@@ -210,6 +215,10 @@ def figure(rows, path, title=None):
     if m.any():
         ax.plot(d[m], s[m], "s:", color="tab:orange", mfc="none",
                 label=f"interface slip limit, φ_i = {rows[0]['phi_i_deg']:.1f}°")
+    s = col("c_slip_nonpersistent_kPa")
+    m = np.isfinite(s)
+    if m.any():
+        ax.plot(d[m], s[m], "s--", color="tab:purple", mfc="none", label="slip on the plane that ends in fill")
     marks = {}
     for key in CLOSED_FORMS:
         u = unsafe_from_deg(rows, key)
@@ -243,7 +252,8 @@ def section(rows, figure_rel=None, csv_rel=None):
          "inputs: Eq. (14) at the measured T(δ) (at the envelope's φ, and at the wrapped soil's φ_w), "
          "Eq. (19) with the measured T_v, Eq. (16) with the measured λ(δ), and the bag interfaces' slip "
          "limit (Jaeger's plane of weakness at the measured φ_i, as a c of the same envelope) where the "
-         "study has interface tests; all at the envelope's φ. A closed form is unsafe at δ where the "
+         "study has interface tests, and the same for the plane that ends in fill (the joints' measured "
+         "persistence, fill at the calibration φ beyond); all at the envelope's φ. A closed form is unsafe at δ where the "
          "interval of c lies wholly below it (`analysis/design_chart.py`). The last three columns are the "
          "theory's own test, c_sim and Eq. (14) both at the wrapped soil's φ_w; the last, the paper's bag "
          "(three in a column at `fast`, the study of record, `analysis/reference`) for comparison.", ""]
@@ -252,14 +262,14 @@ def section(rows, figure_rel=None, csv_rel=None):
         L.append(f"- {label}: " + (f"**unsafe from δ = {u:g}°** (the simulated c's interval lies below it)"
                                    if u is not None else "not unsafe at any δ of the study (or no interval)"))
     L += ["", "| δ (°) | seeds | c_sim (kPa) | 95 % interval | Eq. 14 | Eq. 19 | Eq. 16 (λ) | slip limit "
-          "| Eq. 19 unsafe | φ_w (°) | c_sim at φ_w | Eq. 14 at φ_w | the paper's bag: c [95 %] |",
-          "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+          "| slip, plane ending in fill | Eq. 19 unsafe | φ_w (°) | c_sim at φ_w | Eq. 14 at φ_w | the paper's bag: c [95 %] |",
+          "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         iv = (f"[{_f(r['c_ci95_low_kPa'])}, {_f(r['c_ci95_high_kPa'])}]"
               if math.isfinite(r["c_ci95_low_kPa"]) else "–")
         L.append(f"| {r['delta_deg']:g} | {r['n_seeds']} | {_f(r['c_sim_kPa'])} | {iv} | {_f(r['cT_eq14_kPa'])} "
                  f"| {_f(r['cT_eq19_kPa'])} | {_f(r['cT_eq16_lambda_kPa'])} | {_f(r['c_slip_kPa'])} "
-                 f"| {'yes' if r['eq19_unsafe'] else 'no'} | {_f(r['phi_wrapped_deg'])} "
+                 f"| {_f(r['c_slip_nonpersistent_kPa'])} | {'yes' if r['eq19_unsafe'] else 'no'} | {_f(r['phi_wrapped_deg'])} "
                  f"| {_f(r['c_sim_phi_wrapped_kPa'])} | {_f(r['cT_eq14_phi_wrapped_kPa'])} "
                  f"| {_f(r['c_paper_bag_kPa'])}" + (f" [{_f(r['c_paper_bag_ci95_low_kPa'])}, "
                                                     f"{_f(r['c_paper_bag_ci95_high_kPa'])}]"
