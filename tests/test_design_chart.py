@@ -76,3 +76,32 @@ def test_the_chart_of_a_study_is_in_its_report_inline_with_its_data(tmp_path):
         assert (float(r["c_paper_bag_kPa"]), float(r["c_paper_bag_ci95_low_kPa"]),
                 float(r["c_paper_bag_ci95_high_kPa"])) == (want["value"], want["ci95_low"], want["ci95_high"])
     assert f"| {ref[0.0]['value']:.1f} [{ref[0.0]['ci95_low']:.1f}, {ref[0.0]['ci95_high']:.1f}] |" in sec
+
+
+def test_the_slip_limit_of_the_plane_that_ends_in_fill_is_jennings_at_the_runs_persistence(tmp_path):
+    """Synthetic runs in a 0.53 m box, the smoke calibration as the fill: the chart's second
+    slip limit is the slip limit at φ_eff = nonpersistent_plane(φ_i, calibration φ, k), k the
+    runs' joint persistence (1e-12), and it lies above the single plane's."""
+    from analysis import load, theory_inputs
+    from analysis.study import study_from_results
+    from tests.test_theory_inputs import write_run
+    from tests.test_interface_study import _interface_run
+    root = str(tmp_path / "syn")
+    for seed in (1, 2):
+        for s3 in (100, 200, 300):
+            write_run(root, 0, s3, seed, T=6000.0, box_width=0.53)
+            write_run(root, 45, s3, seed, T=1200.0, box_width=0.53)
+            shutil.copytree(os.path.join(FIXTURES, f"calib_s{s3}"), os.path.join(root, f"calib_s{s3}_seed{seed}"))
+    for sn in (100, 200, 300):
+        _interface_run(os.path.join(root, "interface", f"interface_s{sn}_seed1"), sn, math.tan(math.radians(8.0)),
+                       math.tan(math.radians(9.0)))
+    st = study_from_results(load.load_results(root, deltas="present"))
+    rows = {r["delta_deg"]: r for r in D.chart_rows(st)}
+    k = theory_inputs.case_persistence(st.results.bagged(45.0)[0])
+    phi_eff = theory.nonpersistent_plane(8.0, st.phi_calibration_deg, k)[1]
+    r = rows[45.0]
+    assert r["phi_nonpersistent_deg"] == pytest.approx(phi_eff, rel=1e-12)
+    assert r["c_slip_nonpersistent_kPa"] == pytest.approx(
+        D.slip_cohesion_kPa(45.0, phi_eff, r["phi_deg"], list(st.results.sigma3s)), rel=1e-12)
+    assert r["c_slip_nonpersistent_kPa"] > r["c_slip_kPa"]
+    assert math.isnan(rows[0.0]["c_slip_nonpersistent_kPa"])          # δ ≤ φ_eff: no slip
