@@ -36,6 +36,10 @@ SEEDING = $(if $(strip $(SEEDS)),--seeds $(SEEDS))
 # make matrix/paper PRECISION=25% (or 20kPa) [BUDGET=<core-hours>]: seeds in rounds until
 # every delta's c interval meets it (yade_scripts/seeding.py, analysis/precision.py)
 PRECISE = $(if $(strip $(PRECISION)),--precision "$(PRECISION)")$(if $(strip $(BUDGET)), --budget-core-h "$(BUDGET)")
+# make matrix/paper/calibration STOP_RULE=0.25,0.03,0.08: every biaxial run ends its shear by that
+# stop rule (bagmodel/stop_rule.py, docs/stop-rule.md); a finished run without a rule still answers
+STOP_RULE ?=
+STOPPING = $(if $(strip $(STOP_RULE)),--stop-rule "$(STOP_RULE)")
 study  = YADE=$(YADE) $(STUDY) run $(1) --preset $(2) --jobs $(JOBS) --results $(RESULTS) $(RUNFLAGS)
 
 .PHONY: help setup test stability demo theory-figures case matrix calibration matrix-status analysis paper cost study interfaces
@@ -54,6 +58,7 @@ help:
 	@echo "make theory-figures               closed-form figures in results/theory/"
 	@echo "make analysis PRESET=fast         envelopes, lambda, theory comparison, figures -> results/<preset>/analysis/"
 	@echo "make paper PRESET=fast [SEEDS=3]  matrix + calibration (box, smooth box, periodic cell) + analysis (intervals over seeds)"
+	@echo "     [STOP_RULE=0.25,0.03,0.08]   ... each run's shear ended by that stop rule (docs/stop-rule.md)"
 	@echo "make square PRESET=fast           delta 0 in the earlier fixed square, with its own calibration"
 	@echo "make strength-sweep PRESET=fast   unbreakable delta 0 runs, seeds 1 2: the bag strengths of the paper's breakage pattern"
 	@echo "make bench                        link cost per step, Python vs native vs none -> docs/benchmarks.md"
@@ -110,10 +115,10 @@ case: setup
 	$(RUN) --delta $(DELTA) --sigma3 $(SIGMA3) --preset $(PRESET) --bags $(BAGS) --seed $(SEED) --out $$out
 
 matrix: setup
-	@$(call study,matrix,$(PRESET)) $(GRID) $(SEEDING) $(PRECISE)
+	@$(call study,matrix,$(PRESET)) $(GRID) $(SEEDING) $(PRECISE) $(STOPPING)
 
 calibration: setup
-	@$(call study,calibration,$(PRESET)) $(if $(strip $(SIGMA3S)),--sigma3s "$(SIGMA3S)") $(SEEDING)
+	@$(call study,calibration,$(PRESET)) $(if $(strip $(SIGMA3S)),--sigma3s "$(SIGMA3S)") $(SEEDING) $(STOPPING)
 
 # The fill's φ without walls: the periodic biaxial test (yade_scripts/periodic.py) at
 # σ3 = 100, 200, 300 kPa (or SIGMA3S) and seeds 1..SEEDS (default as the calibration: 3 for
@@ -128,7 +133,7 @@ PERIODIC_SEEDS = $(if $(strip $(SEEDS)),$(SEEDS),$(if $(filter fast,$(PRESET)),3
 # the fill's φ without wall friction, which the analysis of $(RESULTS)/<preset> sets beside the others.
 .PHONY: calibration-smooth
 calibration-smooth: setup
-	@$(call study,calibration-smooth,$(PRESET)) $(if $(strip $(SIGMA3S)),--sigma3s "$(SIGMA3S)") $(SEEDING)
+	@$(call study,calibration-smooth,$(PRESET)) $(if $(strip $(SIGMA3S)),--sigma3s "$(SIGMA3S)") $(SEEDING) $(STOPPING)
 
 # $(call periodic,<preset>,<seeds>): the loop as one subshell, so that a recipe can run it beside
 # a study without $(MAKE) (which `make -n` would execute)
@@ -206,9 +211,9 @@ analysis: setup
 # matrix + calibration, then the analysis even if some cases failed (the report
 # lists them); the exit status says whether every case completed.
 paper: setup
-	@$(call study,matrix,$(PRESET)) $(GRID) $(SEEDING) $(PRECISE); status=$$?; \
+	@$(call study,matrix,$(PRESET)) $(GRID) $(SEEDING) $(PRECISE) $(STOPPING); status=$$?; \
 	$(call periodic,$(PRESET),$(if $(strip $(SEEDS)),$(SEEDS),$(if $(filter fast,$(PRESET)),3,1))) || status=$$?; \
-	$(call study,calibration-smooth,$(PRESET)) $(SEEDING) || status=$$?; \
+	$(call study,calibration-smooth,$(PRESET)) $(SEEDING) $(STOPPING) || status=$$?; \
 	$(PY) -m analysis.run $$($(STUDY) root matrix --preset $(PRESET) --results $(RESULTS)) || status=$$?; exit $$status
 
 # ---------------------------------------------------------------- the square specimen

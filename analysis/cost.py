@@ -314,19 +314,11 @@ def main(argv=None):
         return 2
     rule = None
     if args.stop_rule is not None:
-        from bagmodel.stop_rule import StopRule
+        from bagmodel.stop_rule import parse
         try:
-            parts = [float(x) for x in args.stop_rule.split(",")]
-            if len(parts) != 3:
-                raise ValueError
-        except ValueError:
-            print(f"cost.py: error: --stop-rule={args.stop_rule!r} is not three numbers DROP,MARGIN,FLOOR "
-                  "(e.g. 0.25,0.03,0.08)", file=sys.stderr)
-            return 2
-        try:
-            rule = StopRule(*parts)
+            rule = parse(args.stop_rule)
         except ValueError as exc:
-            print(f"cost.py: error: --stop-rule: {exc}", file=sys.stderr)
+            print(f"cost.py: error: {exc}", file=sys.stderr)
             return 2
         if not args.study:
             print("cost.py: error: --stop-rule prices a study: give --study too", file=sys.stderr)

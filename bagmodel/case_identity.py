@@ -322,14 +322,41 @@ def identity_difference(recorded, requested):
     return f"{k} {a.get(k, '(absent)')} on record, {b.get(k, '(absent)')} asked for{more}"
 
 
+STOP_RULE_KEYS = ("stop_drop_fraction",) + STOP_RULE_DETAILS
+
+
+def _stop_rule_of(key):
+    """(the key without the stop rule's keys, whether the rule is on) of a :func:`case_key`."""
+    p = json.loads(key[4])
+    num = p.get("numerics") if isinstance(p.get("numerics"), dict) else {}
+    on = bool(num.get("stop_drop_fraction"))
+    for k in STOP_RULE_KEYS:
+        num.pop(k, None)
+    return key[:4] + (json.dumps(p, sort_keys=True),), on
+
+
+def uncut_answers(recorded, requested):
+    """True when a run recorded without a stop rule answers a request that differs from it only
+    by asking for one: the stopped run's records are the first records of the whole run, bit
+    for bit, and the rule is certified by replaying it on whole runs (docs/stop-rule.md), so
+    the whole run holds every result the stopped run would give.  The converse does not hold."""
+    rec, rec_on = _stop_rule_of(recorded)
+    req, req_on = _stop_rule_of(requested)
+    return (not rec_on) and req_on and rec == req
+
+
 def stale_reason(summary, requested_key):
     """Why the run a summary.json records is not the run ``requested_key`` asks for, or None
-    when it is (same identity).  A summary that records no identity is stale too."""
+    when it is (same identity, or a run without a stop rule asked for with one:
+    :func:`uncut_answers`).  A summary that records no identity is stale too."""
     try:
         rec = recorded_key(summary)
     except (KeyError, TypeError, ValueError, AttributeError):
         return "its summary.json records no case identity"
-    return identity_difference(rec, requested_key)
+    diff = identity_difference(rec, requested_key)
+    if diff is not None and uncut_answers(rec, requested_key):
+        return None
+    return diff
 
 
 def stale_against_its_preset(summary):

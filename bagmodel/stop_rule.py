@@ -21,7 +21,7 @@ every preset file's default), ``stop_strain_margin`` and ``stop_eps1_floor``
 (:func:`from_numerics`); the shear (yade_scripts/shear.py) asks :func:`fires_at_last` after
 every record.  :func:`replay` applies the rule to a finished series (the evidence that it
 changes no result: analysis/stop_rule_check.py).  Plain numpy.
-Index: StopRule, from_numerics, as_overrides, as_record, fires_at_last, stop_index, replay.
+Index: StopRule, parse, from_numerics, as_overrides, as_record, fires_at_last, stop_index, replay.
 """
 from __future__ import annotations
 
@@ -47,6 +47,22 @@ class StopRule:
             if not ((lo < v if lo_open else lo <= v) and v < hi):
                 raise ValueError(f"stop_rule.{name}={v} is outside the accepted range "
                                  f"{'(' if lo_open else '['}{lo:g}, {hi:g})")
+
+
+def parse(text, name="--stop-rule"):
+    """A rule from its command-line form ``DROP,MARGIN,FLOOR`` (e.g. ``0.25,0.03,0.08``), as
+    ``make cost STOP_RULE=`` and ``study run --stop-rule`` take it.  ValueError with one line
+    naming ``name`` for anything else or a value out of range."""
+    try:
+        parts = [float(x) for x in str(text).split(",")]
+        if len(parts) != 3:
+            raise ValueError
+    except ValueError:
+        raise ValueError(f"{name}={text!r} is not three numbers DROP,MARGIN,FLOOR (e.g. 0.25,0.03,0.08)") from None
+    try:
+        return StopRule(*parts)
+    except ValueError as exc:
+        raise ValueError(f"{name}: {exc}") from None
 
 
 def from_numerics(numerics):

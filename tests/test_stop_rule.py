@@ -5,6 +5,7 @@ import os
 import re
 import shutil
 import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -204,3 +205,61 @@ def test_the_stress_strain_figure_shows_where_the_rule_stopped_a_run(cut_and_unc
     assert len(bars) == 1
     assert bars[0].get_xdata()[0] == pytest.approx(100 * cut["stopped_at_eps1"])
     assert "stopped by the stop rule" in fig._suptitle.get_text()
+
+
+# ---------------------------------------------------------------- the rule asked of a study
+
+RULE_SETS = ["--set", "stop_drop_fraction=0.25", "--set", "stop_strain_margin=0.03", "--set", "stop_eps1_floor=0.08"]
+SMOKE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "fixtures", "smoke")
+
+
+def test_a_run_without_the_rule_answers_a_request_with_it_and_not_the_other_way():
+    """uncut_answers: the whole run holds the stopped one (its records are the first records of
+    the whole run), so a finished run without a rule is not stale for a request with one; a
+    stopped run is stale for a request without; any other difference stays a difference."""
+    from bagmodel.case_identity import request_key, stale_reason, uncut_answers
+    base = ["--delta", "0", "--sigma3", "100", "--preset", "smoke", "--seed", "1", "--out", "x"]
+    uncut, cut = request_key(base), request_key(base + RULE_SETS)
+    other = request_key(base + RULE_SETS + ["--set", "axial_strain_rate_per_s=0.2"])
+    assert uncut != cut and uncut_answers(uncut, cut) and not uncut_answers(cut, uncut)
+    assert not uncut_answers(uncut, other) and not uncut_answers(uncut, uncut)
+    summary = json.load(open(os.path.join(SMOKE, "d0_s100", "summary.json")))
+    assert stale_reason(summary, uncut) is None and stale_reason(summary, cut) is None
+    assert "axial_strain_rate_per_s" in stale_reason(summary, other)
+
+
+def test_a_study_asked_for_the_rule_passes_it_to_every_run_and_keeps_finished_whole_runs(tmp_path):
+    """`study run demo --stop-rule 0.25,0.03,0.08`: every run (calibration too) carries the
+    preset's three stop keys; the finished smoke runs without a rule count as finished; a
+    stopped run asked for without the rule is stale; bad rules and non-grid studies exit 2."""
+    from yade_scripts import study as runner
+    root = tmp_path / "smoke"
+    root.mkdir()
+    for name in ("d0_s100", "calib_s100"):
+        shutil.copytree(os.path.join(SMOKE, name), root / f"{name}_seed1")
+    args = ["run", "demo", "--preset", "smoke", "--results", str(tmp_path), "--deltas", "0", "--sigma3s", "100",
+            "--dry-run"]
+    from bagmodel import studies as S
+    from dataclasses import replace
+    from bagmodel.stop_rule import as_overrides, parse
+    st = S.get("demo")
+    runs = S.expand(replace(st, set=tuple(st.set) + tuple(as_overrides(parse("0.25,0.03,0.08")))), "smoke",
+                    str(tmp_path), [0.0], [100.0])
+    assert runs and all(" ".join(RULE_SETS) in " ".join(r.args) for r in runs)
+    out = subprocess.run([sys.executable, "-m", "yade_scripts.study"] + args + ["--stop-rule", "0.25,0.03,0.08"],
+                         cwd=ROOT, capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert "d0_s100_seed1 finished" in out.stdout and "calib_s100_seed1 finished" in out.stdout
+    s = json.load(open(root / "d0_s100_seed1" / "summary.json"))
+    s["parameters"]["numerics"].update(stop_drop_fraction=0.25, stop_strain_margin=0.03, stop_eps1_floor=0.08)
+    json.dump(s, open(root / "d0_s100_seed1" / "summary.json", "w"))
+    out = subprocess.run([sys.executable, "-m", "yade_scripts.study"] + args, cwd=ROOT, capture_output=True, text=True)
+    assert "d0_s100_seed1 stale" in out.stdout and "stop_drop_fraction" in out.stdout
+    for extra, needle in ((["--stop-rule", "0.25,0.03"], "is not three numbers"),
+                          (["--stop-rule", "1.5,0.03,0.08"], "stop_rule.drop_fraction=1.5 is outside")):
+        bad = subprocess.run([sys.executable, "-m", "yade_scripts.study"] + args + extra, cwd=ROOT,
+                             capture_output=True, text=True)
+        assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1 and needle in bad.stderr
+    bad = subprocess.run([sys.executable, "-m", "yade_scripts.study", "run", "accuracy", "--dry-run", "--stop-rule",
+                          "0.25,0.03,0.08"], cwd=ROOT, capture_output=True, text=True)
+    assert bad.returncode == 2 and "accepted only for a grid study" in bad.stderr

@@ -346,6 +346,10 @@ def make_parser():
                         "half-width: 20kPa, or a fraction of c(0 deg), 25%% or 0.25 (yade_scripts/seeding.py)")
     p.add_argument("--budget-core-h", dest="budget_core_h", default=None,
                    help="with --precision: core-hours the study may spend in all (default: no limit)")
+    p.add_argument("--stop-rule", dest="stop_rule", default=None, metavar="DROP,MARGIN,FLOOR",
+                   help="end each run's shear by this stop rule (bagmodel/stop_rule.py), e.g. 0.25,0.03,0.08: the "
+                        "preset's stop_* keys passed to every run of a grid study; a finished run without a "
+                        "rule still answers (its records hold the cut run's: docs/stop-rule.md)")
     p.add_argument("--max-seeds", dest="max_seeds", type=int, default=None,
                    help="with --precision: the most seeds of one delta (default 60)")
     p.add_argument("--rerun-stale", dest="rerun_stale", action="store_true",
@@ -415,6 +419,14 @@ def main(argv=None):
         if args.command == "task":
             return task(args)
         study = S.get(args.study)
+        if getattr(args, "stop_rule", None) is not None:
+            from dataclasses import replace
+            from bagmodel.stop_rule import as_overrides, parse
+            rule = parse(args.stop_rule)
+            if study.kind != "grid":
+                raise ValueError(f"--stop-rule={args.stop_rule} is accepted only for a grid study "
+                                 f"(study {study.name!r} is a {study.kind} study)")
+            study = replace(study, set=tuple(study.set) + tuple(as_overrides(rule)))
         if args.command == "sets":
             print(" ".join(study.set))
             return 0
