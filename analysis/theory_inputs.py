@@ -25,7 +25,8 @@ import numpy as np
 
 from bagmodel import theory
 from bagmodel.bag_stress import eq9_comparison, on_bag_axes, wrapped_soil_at
-from bagmodel.interfaces import FAILURE_PATHS, failure_path, governing_mechanism, slip_rate
+from bagmodel.interfaces import (FAILURE_PATHS, failure_path, governing_mechanism, joint_axis_deg, joint_offsets,
+                                 slip_beyond_box, slip_rate)
 from bagmodel.series import bag_columns, bag_tension_column, interface_columns, interface_count
 from bagmodel.strength import failure_summary
 
@@ -40,6 +41,29 @@ def _failure_index(case):
     return failure_summary(case.series)["failure_index"]
 
 
+def case_slips(case, R, n_joints):
+    """(slips, beyond): per interface, its slip beyond the box's homogeneous deformation (m per
+    record, bagmodel.interfaces.slip_beyond_box, with the bags' centre offsets as laid and
+    the joint's axis from the two bags' recorded axes) and beyond=True; or the recorded slips
+    and False where the run lacks what that needs (ε_v, the bags' axes, its geometry)."""
+    raw = [np.asarray(R[interface_columns(j)[2]], float) for j in range(n_joints)]
+    g = ((case.summary or {}).get("parameters") or {}).get("geometry") or {}
+    n_bags = int(case.get("n_bags", 3))
+    try:
+        offsets = joint_offsets(float(case.delta_deg), n_bags, int(g.get("stack_columns", 1) or 1),
+                                float(g["bag_width_m"]), float(g["bag_height_m"]), float(g["bag_particle_diameter_m"]))
+    except (KeyError, TypeError, ValueError):
+        return raw, False
+    if "eps_v" not in R or len(offsets) < n_joints or any(bag_columns(k)[3] not in R for k in range(n_bags)):
+        return raw, False
+    out = []
+    for j in range(n_joints):
+        d0, (a, b, joint) = offsets[j]
+        axis = [joint_axis_deg(x, y, joint) for x, y in zip(R[bag_columns(a)[3]], R[bag_columns(b)[3]])]
+        out.append(slip_beyond_box(raw[j], d0, axis, R["eps1"], R["eps_v"]))
+    return out, True
+
+
 def case_inputs(case, B, H):
     """The theory's inputs of one complete bagged case at its failure record, or None when
     its series has no wrapped-soil columns: dict(phi_bags_deg, phi_wrapped_deg (middle bag),
@@ -52,27 +76,33 @@ def case_inputs(case, B, H):
     ws = wrapped_soil_at(R, i, n_bags, B, H)
     mid = n_bags // 2
     n_joints = interface_count(R)
-    slips = [R[interface_columns(j)[2]] for j in range(n_joints)]
+    raw = [R[interface_columns(j)[2]] for j in range(n_joints)]
+    slips, beyond = case_slips(case, R, n_joints)
     h0 = case.get("specimen_height_at_shear_m", case.get("specimen_height_m", math.nan))
     failure = case.get("failure")
-    mech = case.get("governing_mechanism", None)
-    if mech is None:
-        mech = governing_mechanism(failure, R["eps1"], slips, i, float(h0)) if slips and math.isfinite(h0) \
-            else ("bag_break" if failure == "bag_break" else "wrapped_soil")
     joints = [x.get("joint", "bed") for x in case.get("interfaces_at_failure", [])][:n_joints]
     joints += ["bed"] * (n_joints - len(joints))          # a column's, as runs before running bond
-    path = case.get("failure_path", None)
-    if path is None:
+    if beyond or case.get("governing_mechanism") is None:
+        # judged on the slip beyond the box's own deformation (bagmodel.interfaces.box_slip),
+        # whatever the run's summary judged on its raw slip
+        mech = governing_mechanism(failure, R["eps1"], slips, i, float(h0)) if slips and math.isfinite(h0) \
+            else ("bag_break" if failure == "bag_break" else "wrapped_soil")
         path = failure_path(joints, [slip_rate(R["eps1"], sl, i, float(h0)) for sl in slips]) \
             if slips and math.isfinite(h0) else "through_bags"
+    else:
+        mech, path = case.get("governing_mechanism"), case.get("failure_path", "through_bags")
     inter = []
     for j in range(n_joints):
         cols = interface_columns(j)
         if cols[0] in R:
             n, s, sl, fab = (float(R[c][i]) for c in cols)
+            ok = math.isfinite(h0)
             inter.append(dict(joint=joints[j], normal_kN_per_m=n, shear_kN_per_m=s, slip_m=sl,
                               tau_over_sigma_n=s / n if n > 0 else math.nan,
-                              fabric_share=fab / n if n > 0 else math.nan))
+                              fabric_share=fab / n if n > 0 else math.nan,
+                              slip_rate=slip_rate(R["eps1"], raw[j], i, float(h0)) if ok else math.nan,
+                              slip_rate_beyond_box=(slip_rate(R["eps1"], slips[j], i, float(h0))
+                                                    if ok and beyond else math.nan)))
     t_max = float(R["T_link_max_N_per_m"][i]) if "T_link_max_N_per_m" in R else math.nan
     # the middle bag's wrapped soil against Eq. (9) on the bag's own axes (ξ long, η short):
     # measured / predicted per component (NaN where Eq. (9)'s component is under 5 % of its

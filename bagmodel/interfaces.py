@@ -24,7 +24,8 @@ The persistence of a column's bed joints (how much of a plane through a joint is
 and how much fill, for bagmodel.theory.nonpersistent_plane) comes from the specimen's box.
 
 Plain numpy.  Index: frame, resolve, slip, mean_axis_deg, slip_rate, governing_mechanism,
-line_length_in_box, column_joint_offsets, joint_persistence, failure_path.
+box_slip, joint_offsets, slip_beyond_box, line_length_in_box, column_joint_offsets, joint_persistence,
+failure_path.
 """
 from __future__ import annotations
 
@@ -95,6 +96,47 @@ def slip_rate(eps1, slip_m, index, height_m, window=SLIP_WINDOW_EPS1):
     i0 = min(i0, index)
     de = e[index] - e[i0]
     return abs(s[index] - s[i0]) / (de * height_m) if de > 0 else math.nan
+
+
+def box_slip(offset0, axis_deg, eps1, eps_v):
+    """The slip (m) that the box's own homogeneous deformation gives two bag centres ``offset0``
+    apart at the start of shear ((dx, dy) of bag b from bag a, m), along the joint's current
+    axis ``axis_deg`` (degrees from x; per record):
+
+        s_box = t · ((F − I) d0),   F = diag(w/w0, h/h0) = diag((1 − ε_v)/(1 − ε1), 1 − ε1),
+
+    with t = (cos a, sin a) and ε1, ε_v the records' axial and areal strains (compression
+    positive, bagmodel.series.shear_strains).  The walls only move normally, so F has no
+    shear.  Two points of a continuum that deforms as the box does move apart by exactly this,
+    so it is no slip: a column's joint at δ gets |ds_box/d(h0 ε1)| = pitch sin 2δ (1 + e_x/ε1)
+    / (2 h0), about 0.2 at 30–45° in `fast`, and a running-bond bed joint, whose bags sit B/2
+    apart along the course, gets about B/2 (e_x/ε1) / h0 at δ = 0°.  Arrays broadcast; m."""
+    a = np.radians(np.asarray(axis_deg, float))
+    e1, ev = np.asarray(eps1, float), np.asarray(eps_v, float)
+    fx = (1.0 - ev) / (1.0 - e1) - 1.0
+    fy = -e1
+    return np.cos(a) * fx * float(offset0[0]) + np.sin(a) * fy * float(offset0[1])
+
+
+def joint_offsets(delta_deg, n_bags, columns, bag_width, bag_height, bag_particle_diameter):
+    """The centre offsets (m) of each interface's two bags as laid (bag b from bag a, in the
+    order of bagmodel.geometry.interface_pairs): the stack's centres
+    (bagmodel.geometry.stack_centres at its pitch) rotated by delta.  With the pairs:
+    [((dx, dy), (a, b, joint))]."""
+    from types import SimpleNamespace
+    from .geometry import interface_pairs, rotation, stack_centres, stack_pitch, stack_pitch_x
+    g = SimpleNamespace(bag_width=bag_width, bag_height=bag_height, bag_particle_diameter=bag_particle_diameter,
+                        stack_columns=columns)
+    c = stack_centres(n_bags, stack_pitch(g), columns, stack_pitch_x(g)) @ rotation(delta_deg).T
+    return [((float(c[b, 0] - c[a, 0]), float(c[b, 1] - c[a, 1])), (a, b, joint))
+            for a, b, joint in interface_pairs(g, n_bags)]
+
+
+def slip_beyond_box(slip_m, offset0, axis_deg, eps1, eps_v):
+    """An interface's recorded slip less :func:`box_slip`: the slip of one bag over the other
+    beyond what the box's homogeneous deformation gives their centres (m, per record).  The
+    governing mechanism and the failure path are judged on it (:func:`slip_rate`)."""
+    return np.asarray(slip_m, float) - box_slip(offset0, axis_deg, eps1, eps_v)
 
 
 def governing_mechanism(failure, eps1, slips, index, height_m):

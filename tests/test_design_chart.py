@@ -84,8 +84,8 @@ def test_the_slip_limit_of_the_plane_that_ends_in_fill_is_jennings_at_the_runs_p
     runs' joint persistence (1e-12), and it lies above the single plane's."""
     from analysis import load, theory_inputs
     from analysis.study import study_from_results
-    from tests.test_theory_inputs import write_run
-    from tests.test_interface_study import _interface_run
+    from test_theory_inputs import write_run
+    from test_interface_study import _interface_run
     root = str(tmp_path / "syn")
     for seed in (1, 2):
         for s3 in (100, 200, 300):

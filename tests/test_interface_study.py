@@ -17,7 +17,7 @@ import pytest
 from analysis import interface_study as IS
 from analysis import load, theory_inputs
 from bagmodel.records import write_json
-from tests.test_theory_inputs import write_run
+from test_theory_inputs import write_run  # noqa: E402  (tests/ is on sys.path; "tests" may be YADE's after it loads)
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SMOKE = os.path.join(ROOT, "tests", "fixtures", "smoke")

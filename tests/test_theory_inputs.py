@@ -20,7 +20,8 @@ from bagmodel.records import write_csv, write_json
 B, H, PHI_S, T_F = 0.4, 0.1, 20.0, 6000.0
 
 
-def write_run(root, delta, sigma3_kPa, seed=1, phi_s=PHI_S, T=T_F, axis=None, slip_rate=0.0, box_width=None):
+def write_run(root, delta, sigma3_kPa, seed=1, phi_s=PHI_S, T=T_F, axis=None, slip_rate=0.0, box_width=None,
+              eps_v_per_eps1=0.1, slip_with_box=False):
     """One synthetic three-bag run: the deviator rises to Eq. (11)'s failure at T and stays;
     each bag's soil is Eq. (9) at that moment's σ1, σ3, T and axis; interface slip grows at
     ``slip_rate`` m per metre of axial shortening."""
@@ -36,7 +37,7 @@ def write_run(root, delta, sigma3_kPa, seed=1, phi_s=PHI_S, T=T_F, axis=None, sl
     s1 = s3 + (s1f - s3) * ramp
     Ts = T * ramp
     cols = {c: np.zeros(n) for c in series.columns(3)}
-    cols.update(step=np.arange(n) * 100, time_s=eps, eps1=eps, eps_v=0.1 * eps, sigma1_kPa=s1 / 1e3,
+    cols.update(step=np.arange(n) * 100, time_s=eps, eps1=eps, eps_v=eps_v_per_eps1 * eps, sigma1_kPa=s1 / 1e3,
                 sigma3_kPa=np.full(n, sigma3_kPa), sigma3_left_kPa=np.full(n, sigma3_kPa),
                 sigma3_right_kPa=np.full(n, sigma3_kPa), deviator_kPa=(s1 - s3) / 1e3, T_mid_N_per_m=Ts,
                 unbalanced_force=np.full(n, 0.01), inertial_number=np.full(n, 1e-4))
@@ -45,10 +46,11 @@ def write_run(root, delta, sigma3_kPa, seed=1, phi_s=PHI_S, T=T_F, axis=None, sl
         xx, yy, xy = theory.wrapped_soil_stress(s1, np.full(n, s3), axis, Ts, B, H)
         for c, v in zip(series.bag_columns(k), (xx / 1e3, yy / 1e3, xy / 1e3, np.full(n, float(axis)))):
             cols[c] = v
-    for j in range(2):
+    from bagmodel.interfaces import box_slip, joint_offsets
+    for j, (d0, _) in enumerate(joint_offsets(axis, 3, 1, B, H, 0.00135)):
         nm = series.interface_columns(j)
         cols[nm[0]] = np.full(n, 50.0)
-        cols[nm[2]] = slip_rate * eps * h0
+        cols[nm[2]] = slip_rate * eps * h0 + (box_slip(d0, axis, eps, cols["eps_v"]) if slip_with_box else 0.0)
         cols[nm[3]] = np.full(n, 5.0)
     write_csv(os.path.join(folder, "series.csv"), cols)
     write_json(os.path.join(folder, "summary.json"), {
@@ -226,3 +228,25 @@ def test_the_nonpersistent_plane_is_read_from_the_run_s_own_box(tmp_path):
     write_run(str(tmp_path / "nobox"), 45, 100, 1)
     nobox = load.load_results(str(tmp_path / "nobox"), deltas="present").bagged(45.0)[0]
     assert theory_inputs.case_persistence(nobox) is None
+
+
+def test_bags_that_move_with_the_box_do_not_slip(tmp_path):
+    """A strongly dilating synthetic run at 45° (ε_v = −3 ε1) whose bags' centres move only as
+    the box deforms: their raw relative motion along the joints is over the 0.5 per metre of
+    shortening that counts as slip, but beyond the box's own deformation it is nil, so the run
+    fails through its wrapped soil.  The same run with a real slip of 1.2 on top slips."""
+    root = str(tmp_path / "box")
+    for s3 in (100, 200, 300):
+        write_run(root, 45, s3, 1, T=1200.0, eps_v_per_eps1=-3.0, slip_with_box=True)
+        write_run(root, 45, s3, 2, T=1200.0, eps_v_per_eps1=-3.0, slip_with_box=True, slip_rate=1.2)
+    rs = load.load_results(root, deltas="present")
+    for case in rs.bagged(45.0):
+        r = theory_inputs.case_inputs(case, B, H)
+        raw = [x["slip_rate"] for x in r["interfaces"]]
+        beyond = [x["slip_rate_beyond_box"] for x in r["interfaces"]]
+        if case.seed == 1:
+            assert all(v > 0.5 for v in raw) and all(v == pytest.approx(0.0, abs=1e-9) for v in beyond)
+            assert r["mechanism"] == "wrapped_soil" and r["failure_path"] == "through_bags"
+        else:
+            assert all(v == pytest.approx(1.2, rel=1e-6) for v in beyond)
+            assert r["mechanism"] == "interface_slip" and r["failure_path"] == "bed_joints"

@@ -172,6 +172,43 @@ def test_the_persistence_of_a_column_s_bed_joints():
     assert interfaces.joint_persistence(0.0, 0.30, 0.35, 0.4, 0.01, offs) == [1.0, 1.0]     # wall to wall
 
 
+def test_the_box_s_own_deformation_is_no_slip():
+    """Two bag centres carried by the box's homogeneous deformation F = diag(fx, fy) move
+    apart along the joint by exactly box_slip (1e-12), so the slip beyond the box is 0; a
+    rigid slip u of one bag along the joint on top of it is found as u."""
+    from bagmodel.series import shear_strains
+    w0, h0, fx, fy = 0.53, 0.51, 1.06, 0.9
+    eps1, eps_v = shear_strains(fx * w0, fy * h0, w0, h0)
+    for delta in (0.0, 30.0, 45.0):
+        t, n = interfaces.frame(delta)
+        a0 = np.array([0.03, -0.04])
+        for d0 in (0.1014 * n, np.array([0.2007, 0.1014]) @ rotation(delta).T):
+            b0 = a0 + d0
+            a, b = a0 * (fx, fy), b0 * (fx, fy)
+            raw = interfaces.slip(a, b, a0, b0, delta)
+            assert interfaces.box_slip(d0, delta, eps1, eps_v) == pytest.approx(raw, abs=1e-12)
+            assert interfaces.slip_beyond_box(raw, d0, delta, eps1, eps_v) == pytest.approx(0.0, abs=1e-12)
+            moved = interfaces.slip(a, b + 0.004 * t, a0, b0, delta)
+            assert interfaces.slip_beyond_box(moved, d0, delta, eps1, eps_v) == pytest.approx(0.004, abs=1e-12)
+
+
+def test_joint_offsets_are_the_stack_s_centres_as_laid():
+    from bagmodel.geometry import interface_pairs, stack_centres
+    from types import SimpleNamespace
+    pitch = 0.1 + 1.05 * 0.00135
+    col = interfaces.joint_offsets(30.0, 3, 1, 0.4, 0.1, 0.00135)
+    t, n = interfaces.frame(30.0)
+    assert [p for _, p in col] == [(0, 1, "bed"), (1, 2, "bed")]
+    for d0, _ in col:
+        assert d0 == pytest.approx(tuple(pitch * n), abs=1e-12)
+    g = SimpleNamespace(bag_width=0.4, bag_height=0.1, bag_particle_diameter=0.00135, stack_columns=2)
+    rb = interfaces.joint_offsets(45.0, 6, 2, 0.4, 0.1, 0.00135)
+    assert [p for _, p in rb] == interface_pairs(g, 6)
+    c = stack_centres(6, pitch, 2, 0.4 + 1.05 * 0.00135) @ rotation(45.0).T
+    for d0, (a, b, _) in rb:
+        assert d0 == pytest.approx(tuple(c[b] - c[a]), abs=1e-12)
+
+
 # ---------------------------------------------------------------- YADE scenes
 
 ya = pytest.importorskip(

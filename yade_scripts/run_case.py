@@ -382,7 +382,7 @@ def summarise(test, preset, args, status, message, wall):
         i_f = f.pop("failure_index")
         s.update(f)
         s["failure"] = f["failure"] if status == "complete" else "blowup"
-        s.update(theory_inputs_at_failure(R, i_f, s["failure"], args.bags, preset, st.h0))
+        s.update(theory_inputs_at_failure(R, i_f, s["failure"], args.bags, preset, st.h0, args.delta))
         s["broken_links_final"] = int(R["broken_links"][-1])
         if "T_link_max_N_per_m" in R and R["T_link_max_N_per_m"].size:
             s["T_link_max_N_per_m"] = float(R["T_link_max_N_per_m"].max())
@@ -416,7 +416,7 @@ def summarise(test, preset, args, status, message, wall):
     return s
 
 
-def theory_inputs_at_failure(R, index, failure, n_bags, preset, h0):
+def theory_inputs_at_failure(R, index, failure, n_bags, preset, h0, delta_deg):
     """The summary's measured theory inputs at the failure record ``index`` (docs/design.md,
     "summary.json"): each bag's wrapped soil (principal stresses, direction, mobilised φ),
     the middle bag against Eq. (9), each interface's forces and slip, the governing mechanism,
@@ -431,20 +431,25 @@ def theory_inputs_at_failure(R, index, failure, n_bags, preset, h0):
         out["eq9_principal_angle_at_failure_deg"] = ws["eq9"]["principal_angle_deg"]
         out["eq9_at_failure"] = {k: (list(v) if isinstance(v, tuple) else v) for k, v in ws["eq9"].items()}
     if n_bags > 1 and series.interface_columns(0)[0] in R:
-        from bagmodel.geometry import interface_pairs
-        pairs = interface_pairs(preset.geometry, n_bags)[:series.interface_count(R)]
+        offsets = interfaces.joint_offsets(delta_deg, n_bags, g.stack_columns, g.bag_width_m, g.bag_height_m,
+                                           g.bag_particle_diameter_m)[:series.interface_count(R)]
         per, slips = [], []
-        for j, (a, b, joint) in enumerate(pairs):
+        for j, (d0, (a, b, joint)) in enumerate(offsets):
             normal, shear, slip, fabric = (float(R[c][index]) for c in series.interface_columns(j))
-            slips.append(R[series.interface_columns(j)[2]])
+            raw = R[series.interface_columns(j)[2]]
+            # judged beyond the box's own homogeneous deformation (bagmodel.interfaces.box_slip)
+            axis = [interfaces.joint_axis_deg(x, y, joint)
+                    for x, y in zip(R[series.bag_columns(a)[3]], R[series.bag_columns(b)[3]])]
+            slips.append(interfaces.slip_beyond_box(raw, d0, axis, R["eps1"], R["eps_v"]))
             per.append(dict(bags=[a, b], joint=joint, normal_kN_per_m=normal, shear_kN_per_m=shear, slip_m=slip,
                             mobilised_tau_over_sigma_n=shear / normal if normal > 0 else None,
                             fabric_share_of_normal=fabric / normal if normal > 0 else None,
-                            slip_rate_per_m_shortening=interfaces.slip_rate(R["eps1"], slips[-1], index, h0)))
+                            slip_rate_per_m_shortening=interfaces.slip_rate(R["eps1"], raw, index, h0),
+                            slip_rate_beyond_box_per_m_shortening=interfaces.slip_rate(R["eps1"], slips[-1], index, h0)))
         out["interfaces_at_failure"] = per
         out["governing_mechanism"] = interfaces.governing_mechanism(failure, R["eps1"], slips, index, h0)
         out["failure_path"] = interfaces.failure_path(
-            [p["joint"] for p in per], [p["slip_rate_per_m_shortening"] for p in per])
+            [p["joint"] for p in per], [p["slip_rate_beyond_box_per_m_shortening"] for p in per])
     elif failure == "bag_break":
         out["governing_mechanism"] = "bag_break"
     c = preset.contacts
