@@ -160,8 +160,8 @@ calibration-periodic: setup
 # a finished folder is skipped, then analysis.interface_phi fits φ_i over the σn.
 SIGMANS ?= 100 200 300
 INTERFACE_DIR = $(RESULTS)/$(PRESET)/interface$(if $(strip $(TAG)),-$(TAG))
-# $(call interface_shear,<folder>,<--set args>): the runs, then the envelope of the folder
-interface_shear = for seed in $$(seq 1 $(or $(INTERFACE_SEEDS),$(SEEDS),1)); do for sn in $(SIGMANS); do \
+# $(call interface_shear,<folder>,<--set args>,<seeds>): the runs, then the envelope of the folder
+interface_shear = for seed in $$(seq 1 $(3)); do for sn in $(SIGMANS); do \
 	  out=$(1)/interface_s$${sn}_seed$${seed}; mkdir -p $$out; \
 	  OMP_NUM_THREADS=1 $(YADE) -n -x yade_scripts/interface_shear.py --sigma-n $$sn --preset $(PRESET) \
 	    --seed $$seed --out $$out $(2) > $$out/.stdout.log 2>&1; code=$$?; \
@@ -171,7 +171,7 @@ interface_shear = for seed in $$(seq 1 $(or $(INTERFACE_SEEDS),$(SEEDS),1)); do 
 	done; done; $(PY) -m analysis.interface_phi $(1) || status=1
 .PHONY: interface-shear
 interface-shear: setup
-	@status=0; $(call interface_shear,$(INTERFACE_DIR),$(foreach s,$(SETS),--set $(s))); exit $$status
+	@status=0; $(call interface_shear,$(INTERFACE_DIR),$(foreach s,$(SETS),--set $(s)),$(or $(SEEDS),1)); exit $$status
 
 # The interface study (docs/model.md, "The bag interfaces as a plane of weakness"): the friction
 # settings of bagmodel/studies.toml (interfaces-fabric, -bag, -both: soil on fabric, between bags,
@@ -181,12 +181,13 @@ interface-shear: setup
 # The interface shear tests run seeds 1..INTERFACE_SEEDS (default 1). Price it first:
 # make cost COST_STUDY=interfaces-fabric.
 INTERFACE_STUDIES ?= interfaces-fabric interfaces-bag interfaces-both
+INTERFACE_SEEDS ?= 1
 .PHONY: interfaces
 interfaces: setup
-	@status=0; $(call interface_shear,$(RESULTS)/$(PRESET)/interface,); \
+	@status=0; $(call interface_shear,$(RESULTS)/$(PRESET)/interface,,$(INTERFACE_SEEDS)); \
 	for st in $(INTERFACE_STUDIES); do \
 	  sets=$$($(STUDY) sets $$st) || exit 2; \
-	  $(call interface_shear,$(RESULTS)/$(PRESET)/interface-$${st#interfaces-},$$(for x in $$sets; do printf -- '--set %s ' $$x; done)); \
+	  $(call interface_shear,$(RESULTS)/$(PRESET)/interface-$${st#interfaces-},$$(for x in $$sets; do printf -- '--set %s ' $$x; done),$(INTERFACE_SEEDS)); \
 	  $(call study,$$st,$(PRESET)) $(SEEDING) || status=1; \
 	done; \
 	$(PY) -m analysis.interface_study $(RESULTS) --preset $(PRESET) || status=$$?; exit $$status

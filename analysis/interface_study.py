@@ -62,10 +62,25 @@ class Setting:
     folder: str
     soil_fabric_mu: float
     interface_mu: float
+    overrides: tuple = ()          # the study's --set items as (key, value) pairs, sorted
 
     @property
     def pair(self):
         return (self.soil_fabric_mu, self.interface_mu)
+
+
+def _override_items(items):
+    """Sorted (key, value) pairs of --set items or of a summary's ``overrides`` dict, numbers as
+    floats, so that the two compare."""
+    pairs = items.items() if isinstance(items, dict) else (str(x).partition("=")[::2] for x in items)
+    out = []
+    for k, v in pairs:
+        try:
+            v = float(v)
+        except (TypeError, ValueError):
+            v = str(v)
+        out.append((str(k).strip(), v))
+    return tuple(sorted(out))
 
 
 def _mu_of_sets(sets):
@@ -87,15 +102,17 @@ def settings(preset, studies=None):
         if name.startswith("interfaces-"):
             mu = _mu_of_sets(st.set)
             out.append(Setting(f"fabric{mu['soil_fabric_mu']:g}-interface{mu['interface_mu']:g}", name,
-                               st.folder.format(preset=preset), mu["soil_fabric_mu"], mu["interface_mu"]))
+                               st.folder.format(preset=preset), mu["soil_fabric_mu"], mu["interface_mu"],
+                               _override_items(st.set)))
     return out
 
 
 def phi_i_by_setting(preset_root, preset=None):
-    """{(soil-fabric μ, interface μ): dict(phi_i_deg (sliding, through the origin), phi_i_peak_deg,
-    sigma_n_kPa (list), n_runs)} from the finished interface shear tests under
-    ``<preset_root>/interface*`` (of ``preset`` when given), grouped by the two friction values
-    their summaries record (``parameters.contacts``)."""
+    """{overrides: dict(phi_i_deg (sliding, through the origin), phi_i_peak_deg, sigma_n_kPa
+    (list), n_runs)} from the finished interface shear tests under ``<preset_root>/interface*``
+    (of ``preset`` when given), grouped by the overrides their summaries record (sorted
+    (key, value) pairs, as :attr:`Setting.overrides`): a run of other settings, such as another
+    bag-particle spacing, is never pooled with a setting's."""
     groups = {}
     for path in sorted(glob.glob(os.path.join(preset_root, "interface*", "**", "summary.json"), recursive=True)):
         try:
@@ -106,23 +123,21 @@ def phi_i_by_setting(preset_root, preset=None):
         if s.get("kind") != "interface_shear" or s.get("status") != "complete" \
                 or "tau_over_sigma_n_sliding" not in s or (preset is not None and s.get("preset") != preset):
             continue
-        c = (s.get("parameters") or {}).get("contacts") or {}
-        pair = (float((c.get("particle_bag") or {}).get("mu", 0.0)), float((c.get("bag_interface") or {}).get("mu", 0.0)))
         s["folder"] = os.path.dirname(path)
-        groups.setdefault(pair, []).append(s)
+        groups.setdefault(_override_items(s.get("overrides") or {}), []).append(s)
     out = {}
-    for pair, runs in groups.items():
+    for key, runs in groups.items():
         summ = _phi_summary(runs)
-        out[pair] = dict(phi_i_deg=float(summ["sliding"]["phi_i_origin_deg"]),
-                         phi_i_peak_deg=float(summ["peak"]["phi_i_origin_deg"]),
-                         sigma_n_kPa=sorted(float(r["sigma_n_kPa"]) for r in runs), n_runs=len(runs))
+        out[key] = dict(phi_i_deg=float(summ["sliding"]["phi_i_origin_deg"]),
+                        phi_i_peak_deg=float(summ["peak"]["phi_i_origin_deg"]),
+                        sigma_n_kPa=sorted(float(r["sigma_n_kPa"]) for r in runs), n_runs=len(runs))
     return out
 
 
 def setting_results(folder, base_folder, deltas=DELTAS, sigma3s=SIGMA3S):
     """The ResultSet of a setting's folder; where it has no complete calibration run, the
     calibration cases of ``base_folder`` (the matrix's) take their place."""
-    rs = load_results(folder, deltas=deltas, sigma3s=sigma3s)
+    rs = load_results(folder, deltas=deltas, sigma3s=sigma3s, include_present=False)
     if rs.calibration() or os.path.abspath(folder) == os.path.abspath(base_folder) \
             or not os.path.isdir(base_folder):
         return rs
@@ -145,7 +160,11 @@ def summarise(setting, results, phi_i):
         x = inputs.get(d)
         if x is None and not u:
             continue
-        out[d] = dict(c_kPa=u.get("c_kPa"), c_ci95_kPa=u.get("c_ci95_kPa"), n_seeds=u.get("n_seeds", 0),
+        c = u.get("c_kPa")
+        env = study.envelopes.get(d)
+        if c is None and env is not None and env.fixed is not None:
+            c = env.fixed.c_Pa / 1e3            # one seed: the envelope's c, without an interval
+        out[d] = dict(c_kPa=c, c_ci95_kPa=u.get("c_ci95_kPa"), n_seeds=u.get("n_seeds", 0),
                       n_runs=len(results.bagged(d)), phi_calibration_deg=study.phi_calibration_deg,
                       inputs=x)
     return out
@@ -160,7 +179,7 @@ def rows(per_setting, phis):
     [(Setting, summarise(...))], ``phis``: phi_i_by_setting(...)."""
     out = []
     for st, by_d in per_setting:
-        phi = phis.get(st.pair)
+        phi = phis.get(st.overrides)
         for d, v in sorted(by_d.items()):
             x = v["inputs"] or {}
             mech = x.get("mechanisms") or {}
@@ -189,7 +208,7 @@ def rows(per_setting, phis):
                 named_right=int(round(agree * n_closed)) if agree is not None else 0, n_named=n_closed,
                 sigma1_sim_over_slip_min=min(slip) if slip else None, sigma1_sim_over_slip_max=max(slip) if slip else None,
                 n_slip_predicted=len(slip), slip_sigma1_within_20pct=sum(abs(q - 1.0) <= 0.2 for q in slip),
-                persistence=x.get("persistence_mean"), phi_nonpersistent_deg=x.get("phi_nonpersistent_deg_mean"),
+                persistence=x.get("persistence"), phi_nonpersistent_deg=x.get("phi_nonpersistent_deg_mean"),
                 predicted_nonpersistent_slip=pred_np.get("interface_slip", 0),
                 named_right_nonpersistent=int(round(agree_np * n_np)) if agree_np is not None else 0,
                 n_named_nonpersistent=n_np,
@@ -231,7 +250,7 @@ def markdown(per_setting, table, phis, figure=None):
         lines += [f"![c(δ) per setting]({os.path.basename(figure)})", ""]
     lines += ["| setting | study | folder | runs | φ_i sliding (interface shear test) |", "|---|---|---|---|---|"]
     for st, by_d in per_setting:
-        phi = phis.get(st.pair)
+        phi = phis.get(st.overrides)
         ph = f"{phi['phi_i_deg']:.1f}° (σn {', '.join(f'{s:g}' for s in phi['sigma_n_kPa'])} kPa)" if phi else \
             "not measured: `make interface-shear` with its values"
         lines.append(f"| {st.name} | {st.study or 'matrix'} | `{st.folder}` | {sum(v['n_runs'] for v in by_d.values())} | {ph} |")
@@ -330,7 +349,7 @@ def main(argv=None):
         if not os.path.isdir(folder):
             per.append((st, {}))
             continue
-        per.append((st, summarise(st, setting_results(folder, base), (phis.get(st.pair) or {}).get("phi_i_deg"))))
+        per.append((st, summarise(st, setting_results(folder, base), (phis.get(st.overrides) or {}).get("phi_i_deg"))))
     table = rows(per, phis)
     out = a.out or os.path.join(a.results, f"{a.preset}-mu")
     os.makedirs(out, exist_ok=True)
@@ -344,7 +363,8 @@ def main(argv=None):
             w.writerows(table)
     with open(os.path.join(out, "interface_study.json"), "w") as fh:
         json.dump(dict(rows=table, overall=overall(table),
-                       phi_i={f"{k[0]:g},{k[1]:g}": v for k, v in phis.items()}), fh, indent=1, default=str)
+                       phi_i={(" ".join(f"{a}={b:g}" if isinstance(b, float) else f"{a}={b}" for a, b in k)
+                               or "table1"): v for k, v in phis.items()}), fh, indent=1, default=str)
     o = overall(table)
     print(f"interface study ({a.preset}): {len(table)} setting × δ rows; closed form names "
           f"{o['named_right']} of {o['n_named']} runs right")

@@ -440,7 +440,7 @@ def theory_inputs_section(study):
             for d, x in nonp:
                 mp = x["mechanisms_predicted_nonpersistent"]
                 r = x["sigma1_sim_over_nonpersistent_slip"] or []
-                L.append(f"| {d:g} | {x['persistence_mean']:.2f} | {x['phi_nonpersistent_deg_mean']:.1f} "
+                L.append(f"| {d:g} | {x['persistence']:.2f} | {x['phi_nonpersistent_deg_mean']:.1f} "
                          f"| {mp['wrapped_soil']} / {mp['interface_slip']} | {x['mechanism_agreement_nonpersistent']:.0%} "
                          "| " + (f"{min(r):.2f}–{max(r):.2f}" if r else "–") + " |")
             L.append("")

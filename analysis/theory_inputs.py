@@ -121,10 +121,11 @@ def case_inputs(case, B, H):
 
 
 def case_persistence(case):
-    """Mean persistence k of a column's bed joints in one case's box at the start of shear
-    (bagmodel.interfaces.joint_persistence: the joints' flat length over the length of the
-    plane through them between the walls), or None for a running-bond stack, a stack of
-    fewer than two bags or a summary without its box."""
+    """The persistence k of the weakest plane through a column's bed joints in one case's box
+    (bagmodel.interfaces.joint_persistence: a joint's flat length over the length of the plane
+    through it between the walls; the largest k, the most interface and least fill), or None
+    for a running-bond stack, a stack of fewer than two bags or a summary without its box.
+    The box is the summary's width as laid and height at the start of shear."""
     from types import SimpleNamespace
     from bagmodel.geometry import stack_pitch
     from bagmodel.interfaces import column_joint_offsets, joint_persistence
@@ -140,7 +141,7 @@ def case_persistence(case):
         return None
     pitch = stack_pitch(SimpleNamespace(bag_height=H, bag_particle_diameter=d))
     ks = joint_persistence(float(case.delta_deg), W, Hs, B, r, column_joint_offsets(n, pitch))
-    return float(np.mean(ks))
+    return float(max(ks))
 
 
 def closed_form_mechanism(case, inputs, B, H, phi_i_deg, phi_fill_deg=None):
@@ -298,7 +299,7 @@ def by_delta(results, calibration_phis=None, phi_i_deg=None):
             mechanism_agreement=(sum(x["agrees"] for x in closed) / len(closed)) if closed else None,
             sigma1_sim_over_slip_closed_form=[float(v) for v in slip_ratio] if closed else None,
             phi_fill_deg=phi_fill if closed_np else None,
-            persistence_mean=float(np.mean([x["persistence"] for x in closed_np])) if closed_np else None,
+            persistence=float(np.mean([x["persistence"] for x in closed_np])) if closed_np else None,
             phi_nonpersistent_deg_mean=(float(np.mean([x["phi_nonpersistent_deg"] for x in closed_np]))
                                         if closed_np else None),
             mechanisms_predicted_nonpersistent=({m: sum(x["predicted_nonpersistent"] == m for x in closed_np)

@@ -335,26 +335,40 @@ def _stop_rule_of(key):
     return key[:4] + (json.dumps(p, sort_keys=True),), on
 
 
-def uncut_answers(recorded, requested):
+def uncut_answers(recorded, requested, summary=None, folder=None):
     """True when a run recorded without a stop rule answers a request that differs from it only
-    by asking for one: the stopped run's records are the first records of the whole run, bit
-    for bit, and the rule is certified by replaying it on whole runs (docs/stop-rule.md), so
-    the whole run holds every result the stopped run would give.  The converse does not hold."""
+    by asking for one.  The stopped run's records would be the first records of the whole run,
+    bit for bit, so the whole run answers when the requested rule, replayed on its series
+    (``folder``/series.csv, bagmodel.stop_rule.replay), changes none of its results
+    (strength, failure kind, ε1 and T at failure) and the run is complete (``summary``).
+    Without the folder, or for any other difference, False.  The converse never holds: a
+    stopped run lacks the whole run's tail."""
     rec, rec_on = _stop_rule_of(recorded)
     req, req_on = _stop_rule_of(requested)
-    return (not rec_on) and req_on and rec == req
+    if rec_on or not req_on or rec != req or folder is None or (summary or {}).get("status") != "complete":
+        return False
+    from .records import read_csv
+    from .stop_rule import StopRule, replay
+    num = json.loads(requested[4]).get("numerics", {})
+    try:
+        rule = StopRule(num["stop_drop_fraction"], num["stop_strain_margin"], num["stop_eps1_floor"])
+        series = read_csv(os.path.join(folder, "series.csv"))
+        return all(replay(series, rule)["same"].values())
+    except (KeyError, OSError, ValueError, TypeError):
+        return False
 
 
-def stale_reason(summary, requested_key):
+def stale_reason(summary, requested_key, folder=None):
     """Why the run a summary.json records is not the run ``requested_key`` asks for, or None
-    when it is (same identity, or a run without a stop rule asked for with one:
-    :func:`uncut_answers`).  A summary that records no identity is stale too."""
+    when it is: the same identity, or, with its ``folder``, a complete run without a stop rule
+    that the requested rule would not change (:func:`uncut_answers`).  A summary that records
+    no identity is stale too."""
     try:
         rec = recorded_key(summary)
     except (KeyError, TypeError, ValueError, AttributeError):
         return "its summary.json records no case identity"
     diff = identity_difference(rec, requested_key)
-    if diff is not None and uncut_answers(rec, requested_key):
+    if diff is not None and uncut_answers(rec, requested_key, summary, folder):
         return None
     return diff
 
@@ -550,7 +564,7 @@ def classify(runs, reuse_from=None, rerun_stale=False):
                 planned.append(Planned(r, "finished", status="unreadable"))
                 continue
             wanted = request_key(r.args)
-            stale = stale_reason(s, wanted) if wanted is not None else \
+            stale = stale_reason(s, wanted, r.folder) if wanted is not None else \
                 "its command line is bad input, so nothing on record can be its run"
             if stale is None:
                 planned.append(Planned(r, "finished", status=str(s.get("status", "unknown"))))

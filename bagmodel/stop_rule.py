@@ -41,12 +41,14 @@ class StopRule:
     eps1_floor: float = 0.08
 
     def __post_init__(self):
-        for name, lo, hi, lo_open in (("drop_fraction", 0.0, 1.0, True), ("strain_margin", 0.0, 1.0, True),
-                                      ("eps1_floor", 0.0, 1.0, False)):
+        # the presets' ranges of stop_drop_fraction (> 0: on), stop_strain_margin, stop_eps1_floor
+        for name, lo, hi, lo_open, hi_open in (("drop_fraction", 0.0, 1.0, True, True),
+                                               ("strain_margin", 0.0, 0.5, True, False),
+                                               ("eps1_floor", 0.0, 0.5, False, False)):
             v = getattr(self, name)
-            if not ((lo < v if lo_open else lo <= v) and v < hi):
+            if not ((lo < v if lo_open else lo <= v) and (v < hi if hi_open else v <= hi)):
                 raise ValueError(f"stop_rule.{name}={v} is outside the accepted range "
-                                 f"{'(' if lo_open else '['}{lo:g}, {hi:g})")
+                                 f"{'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}")
 
 
 def parse(text, name="--stop-rule"):

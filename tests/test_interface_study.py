@@ -32,9 +32,14 @@ def test_the_settings_are_the_four_friction_pairs_of_the_studies_file():
 
 
 def _interface_run(folder, sigma_n, ratio_sliding, ratio_peak, mu_pb=0.0, mu_i=0.0, preset="fast",
-                   status="complete", seed=1):
+                   status="complete", seed=1, extra=None):
     os.makedirs(folder, exist_ok=True)
-    write_json(os.path.join(folder, "summary.json"), {
+    overrides = dict(extra or {})
+    if mu_pb:
+        overrides["contacts.particle_bag.mu"] = mu_pb
+    if mu_i:
+        overrides["contacts.bag_interface.mu"] = mu_i
+    write_json(os.path.join(folder, "summary.json"), {"overrides": overrides,
         "kind": "interface_shear", "status": status, "preset": preset, "seed": seed, "sigma_n_kPa": sigma_n,
         "tau_over_sigma_n_sliding": ratio_sliding, "tau_over_sigma_n_peak": ratio_peak,
         "phi_i_sliding_deg": math.degrees(math.atan(ratio_sliding)),
@@ -42,10 +47,10 @@ def _interface_run(folder, sigma_n, ratio_sliding, ratio_peak, mu_pb=0.0, mu_i=0
         "parameters": {"contacts": {"particle_bag": {"mu": mu_pb}, "bag_interface": {"mu": mu_i}}}})
 
 
-def test_phi_i_is_grouped_by_the_friction_values_the_runs_record(tmp_path):
-    """Folder names do not matter: the runs' own contact values do.  Equal τ/σn at every σn
-    gives φ_i = atan(τ/σn) through the origin (1e-9); an unfinished run and a run of another
-    preset are left out."""
+def test_phi_i_is_grouped_by_the_overrides_the_runs_record(tmp_path):
+    """Folder names do not matter: the runs' own overrides do, so a run of another bag-particle
+    spacing is never pooled with Table 1's.  Equal τ/σn at every σn gives φ_i = atan(τ/σn)
+    through the origin (1e-9); an unfinished run and a run of another preset are left out."""
     root = str(tmp_path / "fast")
     for sn in (100, 200, 300):
         _interface_run(os.path.join(root, "interface", f"interface_s{sn}_seed1"), sn, 0.17, 0.21)
@@ -54,12 +59,17 @@ def test_phi_i_is_grouped_by_the_friction_values_the_runs_record(tmp_path):
                    mu_pb=0.5, status="running")
     _interface_run(os.path.join(root, "interface-other", "interface_s100_seed1"), 100, 0.9, 0.9, mu_pb=0.5,
                    preset="smoke")
+    _interface_run(os.path.join(root, "interface-touching", "interface_s100_seed1"), 100, 0.05, 0.05,
+                   extra={"geometry.bag_particle_spacing": "touching"})
     phis = IS.phi_i_by_setting(root, "fast")
-    assert set(phis) == {(0.0, 0.0), (0.5, 0.0)}
-    assert phis[(0.0, 0.0)]["phi_i_deg"] == pytest.approx(math.degrees(math.atan(0.17)), abs=1e-9)
-    assert phis[(0.5, 0.0)]["phi_i_deg"] == pytest.approx(math.degrees(math.atan(0.38)), abs=1e-9)
-    assert phis[(0.5, 0.0)]["phi_i_peak_deg"] == pytest.approx(math.degrees(math.atan(0.42)), abs=1e-9)
-    assert phis[(0.5, 0.0)]["n_runs"] == 3 and phis[(0.5, 0.0)]["sigma_n_kPa"] == [100.0, 200.0, 300.0]
+    table1, fabric = IS.settings("fast")[0].overrides, IS.settings("fast")[1].overrides
+    assert table1 == () and fabric == (("contacts.particle_bag.mu", 0.5),)
+    assert set(phis) == {table1, fabric, (("geometry.bag_particle_spacing", "touching"),)}
+    assert phis[table1]["phi_i_deg"] == pytest.approx(math.degrees(math.atan(0.17)), abs=1e-9)
+    assert phis[table1]["n_runs"] == 3
+    assert phis[fabric]["phi_i_deg"] == pytest.approx(math.degrees(math.atan(0.38)), abs=1e-9)
+    assert phis[fabric]["phi_i_peak_deg"] == pytest.approx(math.degrees(math.atan(0.42)), abs=1e-9)
+    assert phis[fabric]["n_runs"] == 3 and phis[fabric]["sigma_n_kPa"] == [100.0, 200.0, 300.0]
 
 
 def test_a_setting_without_calibration_gives_the_c_it_would_with_the_matrix_runs_copied_in(tmp_path):
@@ -132,3 +142,12 @@ def test_a_missing_results_folder_is_one_line_and_exit_2(tmp_path):
     r = subprocess.run([sys.executable, "-m", "analysis.interface_study", str(tmp_path / "nope")], cwd=ROOT,
                        capture_output=True, text=True)
     assert r.returncode == 2 and r.stderr.strip().count("\n") == 0 and "results=" in r.stderr
+
+
+def test_a_setting_with_one_seed_still_has_its_c(tmp_path):
+    """δ = 0° runs one seed in the interfaces-* studies: no interval, but the envelope's c."""
+    folder = str(tmp_path / "one")
+    for s3 in (100, 200, 300):
+        write_run(folder, 0, s3, 1, T=6000.0)
+    v = IS.summarise(None, load.load_results(folder, deltas=(0.0,), sigma3s=IS.SIGMA3S), None)[0.0]
+    assert v["c_ci95_kPa"] is None and v["c_kPa"] is not None and math.isfinite(v["c_kPa"]) and v["c_kPa"] > 0

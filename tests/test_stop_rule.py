@@ -65,7 +65,8 @@ def test_a_hardening_run_is_never_stopped():
 
 @pytest.mark.parametrize("kw, needle", [({"drop_fraction": 0.0}, "stop_rule.drop_fraction=0.0 is outside"),
                                         ({"strain_margin": 1.5}, "stop_rule.strain_margin=1.5 is outside"),
-                                        ({"eps1_floor": -0.1}, "stop_rule.eps1_floor=-0.1 is outside the accepted range [0, 1)")])
+                                        ({"strain_margin": 0.6}, "stop_rule.strain_margin=0.6 is outside the accepted range (0, 0.5]"),
+                                        ({"eps1_floor": -0.1}, "stop_rule.eps1_floor=-0.1 is outside the accepted range [0, 0.5]")])
 def test_bad_rule_is_refused_with_its_range(kw, needle):
     with pytest.raises(ValueError, match=re.escape(needle)):
         StopRule(**kw)
@@ -213,19 +214,32 @@ RULE_SETS = ["--set", "stop_drop_fraction=0.25", "--set", "stop_strain_margin=0.
 SMOKE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "fixtures", "smoke")
 
 
-def test_a_run_without_the_rule_answers_a_request_with_it_and_not_the_other_way():
-    """uncut_answers: the whole run holds the stopped one (its records are the first records of
-    the whole run), so a finished run without a rule is not stale for a request with one; a
-    stopped run is stale for a request without; any other difference stays a difference."""
+def test_a_run_without_the_rule_answers_a_request_with_it_only_where_the_rule_changes_nothing():
+    """uncut_answers: a complete run without a rule answers a request for one when the rule,
+    replayed on its series, changes none of its results (smoke d0_s100 at 25 %: it would stop
+    at record 38 with the same strength); not where it would (d0_s300 at 10 %: a stop changes
+    its failure point), not without its folder, not for a stopped run asked for without the
+    rule, and not for any other difference."""
     from bagmodel.case_identity import request_key, stale_reason, uncut_answers
-    base = ["--delta", "0", "--sigma3", "100", "--preset", "smoke", "--seed", "1", "--out", "x"]
-    uncut, cut = request_key(base), request_key(base + RULE_SETS)
-    other = request_key(base + RULE_SETS + ["--set", "axial_strain_rate_per_s=0.2"])
-    assert uncut != cut and uncut_answers(uncut, cut) and not uncut_answers(cut, uncut)
-    assert not uncut_answers(uncut, other) and not uncut_answers(uncut, uncut)
-    summary = json.load(open(os.path.join(SMOKE, "d0_s100", "summary.json")))
-    assert stale_reason(summary, uncut) is None and stale_reason(summary, cut) is None
-    assert "axial_strain_rate_per_s" in stale_reason(summary, other)
+
+    def key(case, sets=()):
+        d, s3 = case[1:].split("_s")
+        return request_key(["--delta", d, "--sigma3", s3, "--preset", "smoke", "--seed", "1", "--out", "x"]
+                           + list(sets))
+    rule25 = RULE_SETS
+    rule10 = ["--set", "stop_drop_fraction=0.1", "--set", "stop_strain_margin=0.03", "--set", "stop_eps1_floor=0.08"]
+    for case, sets, answers in (("d0_s100", rule25, True), ("d0_s300", rule10, False)):
+        folder = os.path.join(SMOKE, case)
+        summary = json.load(open(os.path.join(folder, "summary.json")))
+        uncut, cut = key(case), key(case, sets)
+        assert stale_reason(summary, uncut, folder) is None
+        assert uncut_answers(uncut, cut, summary, folder) is answers
+        assert (stale_reason(summary, cut, folder) is None) is answers
+        assert stale_reason(summary, cut) is not None                     # no folder: no replay, no answer
+        assert not uncut_answers(cut, uncut, summary, folder)             # a stopped run lacks the tail
+        assert not uncut_answers(uncut, cut, dict(summary, status="failed"), folder)
+        other = key(case, list(sets) + ["--set", "axial_strain_rate_per_s=0.2"])
+        assert "axial_strain_rate_per_s" in stale_reason(summary, other, folder)
 
 
 def test_a_study_asked_for_the_rule_passes_it_to_every_run_and_keeps_finished_whole_runs(tmp_path):

@@ -220,7 +220,7 @@ def test_the_nonpersistent_plane_is_read_from_the_run_s_own_box(tmp_path):
                                                                rel=1e-12)
     assert x["sigma1_slip_nonpersistent_kPa"] > x["sigma1_slip_kPa"]
     by = theory_inputs.by_delta(rs, {"frictional_box": 24.0}, phi_i_deg=5.0)
-    assert by[45.0]["persistence_mean"] == pytest.approx(k, rel=1e-12)
+    assert by[45.0]["persistence"] == pytest.approx(k, rel=1e-12)
     assert by[45.0]["mechanism_agreement_nonpersistent"] is not None
     assert len(by[45.0]["sigma1_sim_over_nonpersistent_slip"]) == 3
     assert by[0.0]["sigma1_sim_over_nonpersistent_slip"] == []          # δ ≤ φ_eff: it cannot slip

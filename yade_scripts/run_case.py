@@ -236,7 +236,7 @@ def run_case(args, preset):
     done = finished_summary(args.out)
     if done is not None and not getattr(args, "rerun", False):
         # the one identity the study runner and the donor search use (bagmodel.case_identity)
-        why = stale_reason(done, case_key(args.delta, args.sigma3, args.bags, args.seed, preset.as_dict()))
+        why = stale_reason(done, case_key(args.delta, args.sigma3, args.bags, args.seed, preset.as_dict()), args.out)
         if why is None:
             print(f"biaxial.py: --out={args.out!r} already holds this case, complete "
                   f"(strength {done.get('strength_kPa')} kPa); nothing to do (--rerun runs it again)",
