@@ -99,6 +99,11 @@ def chart_rows(study, phi_i_deg=None):
         lam = study.lambda_summary.get(d) if d != 0 else None
         lam_v = 1.0 if d == 0 else _num(getattr(lam, "mean", math.nan))
         phi = _num(getattr(cmp_, "phi_deg", study.phi_fixed_deg))
+        # the plane that ends in fill at the chart's φ_i, the runs' persistence and the fill's φ
+        k, phi_fill = ti.get("persistence"), ti.get("phi_fill_deg")
+        phi_np = (float(theory.nonpersistent_plane(phi_i_deg, phi_fill, k)[1])
+                  if k is not None and phi_fill is not None and phi_i_deg is not None and math.isfinite(phi_i_deg)
+                  else None)
         rows.append(dict(
             delta_deg=float(d), n_seeds=int(unc.get("n_seeds") or 0), c_sim_kPa=c_sim,
             c_ci95_low_kPa=_num(ci[0]), c_ci95_high_kPa=_num(ci[1]), phi_deg=phi,
@@ -113,8 +118,8 @@ def chart_rows(study, phi_i_deg=None):
             # at δ = 0 λ = 1 by definition and Eq. (16) is Eq. (19)
             cT_eq16_lambda_kPa=_num(getattr(cmp_, "cT_eq16_lambda_sim_kPa" if d != 0 else "cT_eq19_kPa", math.nan)),
             phi_i_deg=_num(phi_i_deg), c_slip_kPa=slip_cohesion_kPa(d, phi_i_deg, phi, sigma3s),
-            phi_nonpersistent_deg=_num(ti.get("phi_nonpersistent_deg_mean")),
-            c_slip_nonpersistent_kPa=slip_cohesion_kPa(d, ti.get("phi_nonpersistent_deg_mean"), phi, sigma3s)))
+            phi_nonpersistent_deg=_num(phi_np),
+            c_slip_nonpersistent_kPa=slip_cohesion_kPa(d, phi_np, phi, sigma3s)))
     for key, flag in (("cT_eq19_kPa", "eq19_unsafe"), ("cT_eq14_kPa", "eq14_unsafe")):
         for r in rows:
             r[flag] = bool(math.isfinite(r["c_ci95_high_kPa"]) and math.isfinite(r[key])
