@@ -25,8 +25,8 @@ import numpy as np
 
 from bagmodel import theory
 from bagmodel.bag_stress import eq9_comparison, on_bag_axes, wrapped_soil_at
-from bagmodel.interfaces import (FAILURE_PATHS, failure_path, governing_mechanism, joint_axis_deg, joint_offsets,
-                                 slip_beyond_box, slip_rate)
+from bagmodel.interfaces import (FAILURE_PATHS, failure_path, governing_mechanism, joint_offsets,
+                                 recorded_slip_beyond_box, slip_rate)
 from bagmodel.series import bag_columns, bag_tension_column, interface_columns, interface_count
 from bagmodel.strength import failure_summary
 
@@ -56,12 +56,8 @@ def case_slips(case, R, n_joints):
         return raw, False
     if "eps_v" not in R or len(offsets) < n_joints or any(bag_columns(k)[3] not in R for k in range(n_bags)):
         return raw, False
-    out = []
-    for j in range(n_joints):
-        d0, (a, b, joint) = offsets[j]
-        axis = [joint_axis_deg(x, y, joint) for x, y in zip(R[bag_columns(a)[3]], R[bag_columns(b)[3]])]
-        out.append(slip_beyond_box(raw[j], d0, axis, R["eps1"], R["eps_v"]))
-    return out, True
+    return [recorded_slip_beyond_box(R, j, d0, a, b, joint) for j, (d0, (a, b, joint)) in
+            enumerate(offsets[:n_joints])], True
 
 
 def case_inputs(case, B, H):

@@ -24,7 +24,7 @@ The persistence of a column's bed joints (how much of a plane through a joint is
 and how much fill, for bagmodel.theory.nonpersistent_plane) comes from the specimen's box.
 
 Plain numpy.  Index: frame, resolve, slip, mean_axis_deg, slip_rate, governing_mechanism,
-box_slip, joint_offsets, slip_beyond_box, line_length_in_box, column_joint_offsets, joint_persistence,
+box_slip, joint_offsets, slip_beyond_box, recorded_slip_beyond_box, line_length_in_box, column_joint_offsets, joint_persistence,
 failure_path.
 """
 from __future__ import annotations
@@ -137,6 +137,16 @@ def slip_beyond_box(slip_m, offset0, axis_deg, eps1, eps_v):
     beyond what the box's homogeneous deformation gives their centres (m, per record).  The
     governing mechanism and the failure path are judged on it (:func:`slip_rate`)."""
     return np.asarray(slip_m, float) - box_slip(offset0, axis_deg, eps1, eps_v)
+
+
+def recorded_slip_beyond_box(R, j, offset0, a, b, joint):
+    """:func:`slip_beyond_box` of interface ``j`` (between bags ``a`` and ``b``, ``joint`` "bed"
+    or "head") of a series ``R`` (dict column -> array, bagmodel.series): its recorded slip, the
+    joint's axis at each record from the two bags' recorded axes (:func:`joint_axis_deg`), and
+    the records' ε1 and ε_v; m per record."""
+    from .series import bag_columns, interface_columns
+    axis = [joint_axis_deg(x, y, joint) for x, y in zip(R[bag_columns(a)[3]], R[bag_columns(b)[3]])]
+    return slip_beyond_box(R[interface_columns(j)[2]], offset0, axis, R["eps1"], R["eps_v"])
 
 
 def governing_mechanism(failure, eps1, slips, index, height_m):

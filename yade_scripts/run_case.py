@@ -438,9 +438,7 @@ def theory_inputs_at_failure(R, index, failure, n_bags, preset, h0, delta_deg):
             normal, shear, slip, fabric = (float(R[c][index]) for c in series.interface_columns(j))
             raw = R[series.interface_columns(j)[2]]
             # judged beyond the box's own homogeneous deformation (bagmodel.interfaces.box_slip)
-            axis = [interfaces.joint_axis_deg(x, y, joint)
-                    for x, y in zip(R[series.bag_columns(a)[3]], R[series.bag_columns(b)[3]])]
-            slips.append(interfaces.slip_beyond_box(raw, d0, axis, R["eps1"], R["eps_v"]))
+            slips.append(interfaces.recorded_slip_beyond_box(R, j, d0, a, b, joint))
             per.append(dict(bags=[a, b], joint=joint, normal_kN_per_m=normal, shear_kN_per_m=shear, slip_m=slip,
                             mobilised_tau_over_sigma_n=shear / normal if normal > 0 else None,
                             fabric_share_of_normal=fabric / normal if normal > 0 else None,
