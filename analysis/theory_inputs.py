@@ -25,7 +25,7 @@ import numpy as np
 
 from bagmodel import theory
 from bagmodel.bag_stress import eq9_comparison, on_bag_axes, wrapped_soil_at
-from bagmodel.interfaces import (FAILURE_PATHS, failure_path, governing_mechanism, joint_offsets,
+from bagmodel.interfaces import (FAILURE_PATHS, failure_path, governing_mechanism, centroid_offsets, joint_offsets,
                                  recorded_slip_beyond_box, slip_rate)
 from bagmodel.series import bag_columns, bag_tension_column, interface_columns, interface_count
 from bagmodel.strength import failure_summary
@@ -43,9 +43,10 @@ def _failure_index(case):
 
 def case_slips(case, R, n_joints):
     """(slips, beyond): per interface, its slip beyond the box's homogeneous deformation (m per
-    record, bagmodel.interfaces.slip_beyond_box, with the bags' centre offsets as laid and
-    the joint's axis from the two bags' recorded axes) and beyond=True; or the recorded slips
-    and False where the run lacks what that needs (ε_v, the bags' axes, its geometry)."""
+    record, bagmodel.interfaces.slip_beyond_box, with the bags' centre offsets at the start of
+    shear where the summary records them (``bag_centroids_at_shear_m``), else as laid, and the
+    joint's axis from the two bags' recorded axes) and beyond=True; or the recorded slips and
+    False where the run lacks what that needs (ε_v, the bags' axes, its geometry)."""
     raw = [np.asarray(R[interface_columns(j)[2]], float) for j in range(n_joints)]
     g = ((case.summary or {}).get("parameters") or {}).get("geometry") or {}
     n_bags = int(case.get("n_bags", 3))
@@ -54,6 +55,7 @@ def case_slips(case, R, n_joints):
                                 float(g["bag_width_m"]), float(g["bag_height_m"]), float(g["bag_particle_diameter_m"]))
     except (KeyError, TypeError, ValueError):
         return raw, False
+    offsets = centroid_offsets((case.summary or {}).get("bag_centroids_at_shear_m"), offsets)
     if "eps_v" not in R or len(offsets) < n_joints or any(bag_columns(k)[3] not in R for k in range(n_bags)):
         return raw, False
     return [recorded_slip_beyond_box(R, j, d0, a, b, joint) for j, (d0, (a, b, joint)) in
@@ -121,7 +123,8 @@ def case_persistence(case):
     (bagmodel.interfaces.joint_persistence: a joint's flat length over the length of the plane
     through it between the walls; the largest k, the most interface and least fill), or None
     for a running-bond stack, a stack of fewer than two bags or a summary without its box.
-    The box is the summary's width as laid and height at the start of shear."""
+    The box is the summary's width and height at the start of shear (the width as laid for a
+    run recorded before ``specimen_width_at_shear_m``)."""
     from types import SimpleNamespace
     from bagmodel.geometry import stack_pitch
     from bagmodel.interfaces import column_joint_offsets, joint_persistence
@@ -129,7 +132,8 @@ def case_persistence(case):
     g = (s.get("parameters") or {}).get("geometry") or {}
     n = int(case.get("n_bags", 3))
     try:
-        W, Hs = float(s["specimen_width_m"]), float(s.get("specimen_height_at_shear_m", s["specimen_height_m"]))
+        W = float(s.get("specimen_width_at_shear_m", s["specimen_width_m"]))
+        Hs = float(s.get("specimen_height_at_shear_m", s["specimen_height_m"]))
         B, H, r, d = (float(g[k]) for k in ("bag_width_m", "bag_height_m", "corner_radius_m", "bag_particle_diameter_m"))
     except (KeyError, TypeError, ValueError):
         return None

@@ -132,6 +132,21 @@ def joint_offsets(delta_deg, n_bags, columns, bag_width, bag_height, bag_particl
             for a, b, joint in interface_pairs(g, n_bags)]
 
 
+def centroid_offsets(centroids, laid):
+    """The centre offsets (m) of each interface's two bags from the bags' centroids at the start
+    of shear (``centroids``: per bag (x, y), m, as run_case records them in
+    ``bag_centroids_at_shear_m``), in the order and with the pairs of ``laid``
+    (:func:`joint_offsets`).  Consolidation moves the bags from where they were laid; the box's
+    homogeneous deformation during shear acts on these offsets (:func:`box_slip`).  ``laid``
+    is returned unchanged when ``centroids`` is missing or has fewer bags than a pair names."""
+    if not centroids:
+        return laid
+    c = np.asarray(centroids, float)
+    if c.ndim != 2 or c.shape[1] != 2 or any(max(a, b) >= len(c) for _, (a, b, _j) in laid):
+        return laid
+    return [((float(c[b, 0] - c[a, 0]), float(c[b, 1] - c[a, 1])), (a, b, joint)) for _, (a, b, joint) in laid]
+
+
 def slip_beyond_box(slip_m, offset0, axis_deg, eps1, eps_v):
     """An interface's recorded slip less :func:`box_slip`: the slip of one bag over the other
     beyond what the box's homogeneous deformation gives their centres (m, per record).  The

@@ -27,8 +27,12 @@ SUMMARY_KEYS = ("delta_deg", "sigma3_kPa", "preset", "strength_kPa", "eps1_at_fa
                 "broken_links_final")
 
 
-def run(args, interactive_form=False, timeout=600):
-    cmd = [YADE, "-n"] + ([] if interactive_form else ["-x"]) + [SCRIPT] + args
+def run(args, interactive_form=False, timeout=600, interpreter=None):
+    """The driver as a user starts it, `yade -n -x biaxial.py ...` (or `yade -n biaxial.py` with
+    ``interactive_form``); with ``interpreter`` (e.g. /usr/bin/python3) the same script under that
+    Python instead, which reads and checks its command line exactly as under YADE, before
+    anything imports YADE, without YADE's 3 s of start-up."""
+    cmd = ([interpreter] if interpreter else [YADE, "-n"] + ([] if interactive_form else ["-x"])) + [SCRIPT] + args
     env = dict(os.environ, OMP_NUM_THREADS="1")
     return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env,
                           stdin=subprocess.DEVNULL)
@@ -74,7 +78,15 @@ PLUMBING_VTK = ["--delta", "30", "--sigma3", "100", "--preset", "plumbing", "--v
      "geometry.stack_columns=4 is not accepted (accepted: an integer in [1, 3]"),
 ])
 def test_bad_input_one_line_exit_2(args, needle, tmp_path):
-    check_bad_input(args, needle, tmp_path, interactive_form=False)
+    """The command line is read and checked before anything imports YADE (biaxial.parse), so
+    the table runs the script under Debian's Python; the two tests below run it under YADE
+    itself, with and without -x, and check that YADE passes the one line and the exit 2 on."""
+    check_bad_input(args, needle, tmp_path, interactive_form=False, interpreter=sys.executable)
+
+
+def test_bad_input_under_yade_is_one_line_and_exit_2(tmp_path):
+    check_bad_input(["--delta", "0", "--sigma3", "100", "--set", "colour=1"], "colour is not a preset key",
+                    tmp_path, interactive_form=False)
 
 
 def test_bad_input_exit_status_without_x(tmp_path):
@@ -82,9 +94,9 @@ def test_bad_input_exit_status_without_x(tmp_path):
     check_bad_input(["--delta", "95", "--sigma3", "100"], "--delta=95", tmp_path, interactive_form=True)
 
 
-def check_bad_input(args, needle, tmp_path, interactive_form):
+def check_bad_input(args, needle, tmp_path, interactive_form, interpreter=None):
     p = run(args + ([] if "--out" in args else ["--out", str(tmp_path / "o")]),
-            interactive_form=interactive_form, timeout=60)
+            interactive_form=interactive_form, timeout=60, interpreter=interpreter)
     assert p.returncode == 2, (p.returncode, p.stderr[-500:])
     errors = [ln for ln in p.stderr.splitlines() if "error" in ln]
     assert len(errors) == 1 and needle in errors[0], p.stderr
@@ -296,6 +308,14 @@ def test_case_physics(tiny_case):
     assert T[n // 3: n // 3 + 5].mean() > T[:3].mean()   # grows with ε1 at first
     assert "escaped" not in p.stdout
     assert s["resumed"] is False
+    # the box and the bags where the shear starts: consolidation moves the walls a few per cent and
+    # leaves the column standing, its bags about one pitch apart (δ = 0°)
+    assert 0.85 < s["specimen_width_at_shear_m"] / s["specimen_width_m"] < 1.1
+    c = np.asarray(s["bag_centroids_at_shear_m"])
+    g = s["parameters"]["geometry"]
+    pitch = g["bag_height_m"] + 1.05 * g["bag_particle_diameter_m"]
+    assert c.shape == (3, 2) and np.all(abs(np.diff(c[:, 1]) / pitch - 1.0) < 0.15), c
+    assert np.all(abs(c[:, 0]) < 0.05 * g["bag_width_m"]), c
     # the profile at 15 % is the mean tension of the middle bag's links
     P = read_csv(out / "profiles.csv")
     last = P["eps1_target"] == P["eps1_target"].max()
@@ -322,8 +342,10 @@ def test_finished_case_is_never_lost(tiny_case, tmp_path):
     p = run(["--delta", "0"] + base, timeout=120)
     assert p.returncode == 0 and "already holds this case, complete" in p.stdout, p.stdout[-2000:]
     assert digest() == before
+    # the folder's case is checked before anything imports YADE: the other cases run the script
+    # under Debian's Python (the two runs above are YADE's own)
     for other in (["--delta", "30"], ["--delta", "0", "--set", "dt_safety=0.3"], ["--delta", "0", "--seed", "2"]):
-        p = run(other + base, timeout=120)
+        p = run(other + base, timeout=120, interpreter=sys.executable)
         assert p.returncode == 2, (other, p.stdout[-1000:])
         line = p.stderr.strip().splitlines()[-1]
         assert "holds a finished run of another case or other settings" in line and "--rerun" in line

@@ -21,10 +21,13 @@ B, H, PHI_S, T_F = 0.4, 0.1, 20.0, 6000.0
 
 
 def write_run(root, delta, sigma3_kPa, seed=1, phi_s=PHI_S, T=T_F, axis=None, slip_rate=0.0, box_width=None,
-              eps_v_per_eps1=0.1, slip_with_box=False):
+              eps_v_per_eps1=0.1, slip_with_box=False, centroids0=None, record_centroids=True,
+              width_at_shear=None):
     """One synthetic three-bag run: the deviator rises to Eq. (11)'s failure at T and stays;
     each bag's soil is Eq. (9) at that moment's σ1, σ3, T and axis; interface slip grows at
-    ``slip_rate`` m per metre of axial shortening."""
+    ``slip_rate`` m per metre of axial shortening.  ``centroids0``: the bags' centroids at the
+    start of shear, from which the box carries them (else as laid), recorded in the summary
+    unless ``record_centroids`` is False."""
     axis = delta if axis is None else axis
     name = f"d{delta:g}_s{sigma3_kPa:g}_seed{seed}"
     folder = os.path.join(root, name)
@@ -46,8 +49,8 @@ def write_run(root, delta, sigma3_kPa, seed=1, phi_s=PHI_S, T=T_F, axis=None, sl
         xx, yy, xy = theory.wrapped_soil_stress(s1, np.full(n, s3), axis, Ts, B, H)
         for c, v in zip(series.bag_columns(k), (xx / 1e3, yy / 1e3, xy / 1e3, np.full(n, float(axis)))):
             cols[c] = v
-    from bagmodel.interfaces import box_slip, joint_offsets
-    for j, (d0, _) in enumerate(joint_offsets(axis, 3, 1, B, H, 0.00135)):
+    from bagmodel.interfaces import box_slip, centroid_offsets, joint_offsets
+    for j, (d0, _) in enumerate(centroid_offsets(centroids0, joint_offsets(axis, 3, 1, B, H, 0.00135))):
         nm = series.interface_columns(j)
         cols[nm[0]] = np.full(n, 50.0)
         cols[nm[2]] = slip_rate * eps * h0 + (box_slip(d0, axis, eps, cols["eps_v"]) if slip_with_box else 0.0)
@@ -59,7 +62,9 @@ def write_run(root, delta, sigma3_kPa, seed=1, phi_s=PHI_S, T=T_F, axis=None, sl
         "T_mid_at_failure_N_per_m": T, "sigma3_at_failure_kPa": sigma3_kPa, "specimen_height_at_shear_m": h0,
         "parameters": {"geometry": {"bag_width_m": B, "bag_height_m": H, "corner_radius_m": 0.01,
                                     "bag_particle_diameter_m": 0.00135}},
-        **({"specimen_width_m": box_width, "specimen_height_m": h0} if box_width else {})})
+        **({"specimen_width_m": box_width, "specimen_height_m": h0} if box_width else {}),
+        **({"specimen_width_at_shear_m": width_at_shear} if width_at_shear else {}),
+        **({"bag_centroids_at_shear_m": centroids0} if centroids0 and record_centroids else {})})
     return folder
 
 
@@ -250,3 +255,35 @@ def test_bags_that_move_with_the_box_do_not_slip(tmp_path):
         else:
             assert all(v == pytest.approx(1.2, rel=1e-6) for v in beyond)
             assert r["mechanism"] == "interface_slip" and r["failure_path"] == "bed_joints"
+
+
+def test_the_box_carries_the_bags_from_where_the_shear_starts(tmp_path):
+    """Consolidation moves the bags off their layout: here the middle bag 20 mm along its long
+    axis and the top bag 8 mm across.  Bags that then move only with the box do not slip beyond
+    it when the summary records their centroids at the start of shear, and seem to when it does
+    not (the layout's offsets are then wrong by those 20 and 8 mm).  The joints' persistence
+    takes the box's width at the start of shear."""
+    from bagmodel.interfaces import joint_offsets
+    laid = joint_offsets(45.0, 3, 1, B, H, 0.00135)
+    t, n = (np.array([math.cos(math.radians(45.0)), math.sin(math.radians(45.0))]),
+            np.array([-math.sin(math.radians(45.0)), math.cos(math.radians(45.0))]))
+    c = np.cumsum([[0.0, 0.0]] + [d0 for d0, _ in laid], axis=0)
+    c[1] += 0.02 * t
+    c[2] += 0.008 * n
+    moved = [list(map(float, x)) for x in c]
+    root = str(tmp_path / "moved")
+    for s3 in (100, 200, 300):
+        write_run(root, 45, s3, 1, T=1200.0, eps_v_per_eps1=-3.0, slip_with_box=True, centroids0=moved,
+                  box_width=0.53, width_at_shear=0.50)
+        write_run(root, 45, s3, 2, T=1200.0, eps_v_per_eps1=-3.0, slip_with_box=True, centroids0=moved,
+                  record_centroids=False)
+    rs = load.load_results(root, deltas="present")
+    for case in rs.bagged(45.0):
+        beyond = [x["slip_rate_beyond_box"] for x in theory_inputs.case_inputs(case, B, H)["interfaces"]]
+        if case.seed == 1:
+            assert all(v == pytest.approx(0.0, abs=1e-9) for v in beyond), beyond
+        else:
+            assert max(abs(v) for v in beyond) > 0.05, beyond
+    write_run(str(tmp_path / "w"), 0, 100, 1, box_width=0.53, width_at_shear=0.50)
+    c0 = load.load_results(str(tmp_path / "w"), deltas="present").bagged(0.0)[0]
+    assert theory_inputs.case_persistence(c0) == pytest.approx(0.38 / 0.50, rel=1e-12)

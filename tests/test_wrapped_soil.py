@@ -209,6 +209,17 @@ def test_joint_offsets_are_the_stack_s_centres_as_laid():
         assert d0 == pytest.approx(tuple(c[b] - c[a]), abs=1e-12)
 
 
+def test_centroid_offsets_replace_the_layout_with_the_bags_at_the_start_of_shear():
+    laid = interfaces.joint_offsets(30.0, 3, 1, 0.4, 0.1, 0.00135)
+    c = [[0.001, -0.1], [0.0, 0.002], [0.01, 0.105]]
+    got = interfaces.centroid_offsets(c, laid)
+    assert [p for _, p in got] == [p for _, p in laid]
+    assert got[0][0] == pytest.approx((-0.001, 0.102), abs=1e-15)
+    assert got[1][0] == pytest.approx((0.01, 0.103), abs=1e-15)
+    assert interfaces.centroid_offsets(None, laid) is laid              # a run recorded before them
+    assert interfaces.centroid_offsets(c[:2], laid) is laid             # fewer bags than the pairs name
+
+
 # ---------------------------------------------------------------- YADE scenes
 
 ya = pytest.importorskip(

@@ -355,6 +355,12 @@ def summarise(test, preset, args, status, message, wall):
         s["area_fraction_fill"] = L.area_fraction_fill
         s["specimen_width_m"], s["specimen_height_m"] = L.width, L.height
         s["specimen_height_at_shear_m"] = st.h0
+        # the box and the bags where the shear starts, after consolidation (the slip beyond the
+        # box and the joints' persistence are judged from these, not from the layout)
+        if getattr(st, "w0", None) is not None:
+            s["specimen_width_at_shear_m"] = st.w0
+        if getattr(st, "bag_centroids0", None):
+            s["bag_centroids_at_shear_m"] = [list(map(float, c)) for c in st.bag_centroids0]
         ps = st.prepared_state
         # the bags' share of the specimen: as prepared (start of shear), else as laid out
         s["bag_area_fraction_of_specimen"] = (
@@ -382,7 +388,8 @@ def summarise(test, preset, args, status, message, wall):
         i_f = f.pop("failure_index")
         s.update(f)
         s["failure"] = f["failure"] if status == "complete" else "blowup"
-        s.update(theory_inputs_at_failure(R, i_f, s["failure"], args.bags, preset, st.h0, args.delta))
+        s.update(theory_inputs_at_failure(R, i_f, s["failure"], args.bags, preset, st.h0, args.delta,
+                                          getattr(st, "bag_centroids0", None)))
         s["broken_links_final"] = int(R["broken_links"][-1])
         if "T_link_max_N_per_m" in R and R["T_link_max_N_per_m"].size:
             s["T_link_max_N_per_m"] = float(R["T_link_max_N_per_m"].max())
@@ -416,11 +423,13 @@ def summarise(test, preset, args, status, message, wall):
     return s
 
 
-def theory_inputs_at_failure(R, index, failure, n_bags, preset, h0, delta_deg):
+def theory_inputs_at_failure(R, index, failure, n_bags, preset, h0, delta_deg, centroids0=None):
     """The summary's measured theory inputs at the failure record ``index`` (docs/design.md,
     "summary.json"): each bag's wrapped soil (principal stresses, direction, mobilised φ),
     the middle bag against Eq. (9), each interface's forces and slip, the governing mechanism,
-    and the interface and soil–fabric friction the run used."""
+    and the interface and soil–fabric friction the run used.  ``centroids0``: the bags'
+    centroids at the start of shear (m), from which the joints' offsets are taken when given
+    (bagmodel.interfaces.centroid_offsets), else the layout's."""
     out = {}
     g = preset.geometry
     ws = wrapped_soil_at(R, index, n_bags, g.bag_width_m, g.bag_height_m)
@@ -431,8 +440,9 @@ def theory_inputs_at_failure(R, index, failure, n_bags, preset, h0, delta_deg):
         out["eq9_principal_angle_at_failure_deg"] = ws["eq9"]["principal_angle_deg"]
         out["eq9_at_failure"] = {k: (list(v) if isinstance(v, tuple) else v) for k, v in ws["eq9"].items()}
     if n_bags > 1 and series.interface_columns(0)[0] in R:
-        offsets = interfaces.joint_offsets(delta_deg, n_bags, g.stack_columns, g.bag_width_m, g.bag_height_m,
-                                           g.bag_particle_diameter_m)[:series.interface_count(R)]
+        offsets = interfaces.centroid_offsets(centroids0, interfaces.joint_offsets(
+            delta_deg, n_bags, g.stack_columns, g.bag_width_m, g.bag_height_m,
+            g.bag_particle_diameter_m))[:series.interface_count(R)]
         per, slips = [], []
         for j, (d0, (a, b, joint)) in enumerate(offsets):
             normal, shear, slip, fabric = (float(R[c][index]) for c in series.interface_columns(j))
