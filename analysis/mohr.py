@@ -165,6 +165,37 @@ def fit_envelope(sigma3, sigma1f, phi_deg=None):
                        n=n, residual_std_Pa=res_std, phi_fixed=False)
 
 
+def envelope_c_phi(sigma3, sigma1f, phi_deg=None):
+    """(c in Pa, phi in degrees) of :func:`fit_envelope`, the same numbers to the last bit, or
+    None where :func:`fit_envelope` raises: the fit without its standard errors and its
+    messages, for the many refits of a bootstrap.  Equation as :func:`fit_envelope`:
+    sigma1f = K_p sigma3 + 2c sqrt(K_p), Pa.  ``sigma3``, ``sigma1f``: float arrays."""
+    x, y = np.asarray(sigma3, dtype=float), np.asarray(sigma1f, dtype=float)
+    n = int(x.size)
+    if x.ndim != 1 or y.shape != x.shape or not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))) \
+            or np.any(y < x):
+        return None
+    if phi_deg is not None:
+        phi = float(phi_deg)
+        if n < 1 or not (math.isfinite(phi) and 0.0 < phi < 90.0):
+            return None
+        s = math.sin(math.radians(phi))
+        kp = (1.0 + s) / (1.0 - s)
+        return float(np.mean(y - kp * x)) / (2.0 * math.sqrt(kp)), phi
+    if n < 2:
+        return None
+    xm = float(np.mean(x))
+    sxx = float(np.sum((x - xm) ** 2))
+    if sxx <= (1e-12 * max(1.0, abs(xm))) ** 2 * n:
+        return None
+    ym = float(np.mean(y))
+    a = float(np.sum((x - xm) * (y - ym)) / sxx)
+    if not a > 1.0:
+        return None
+    b = ym - a * xm
+    return b / (2.0 * math.sqrt(a)), math.degrees(math.asin((a - 1.0) / (a + 1.0)))
+
+
 def mohr_circle(sigma3, sigma1, n=181):
     """Points of the Mohr circle of a 2D stress state (Pa), upper half, for plotting.
 

@@ -63,7 +63,7 @@ from scipy import stats
 
 from bagmodel.cases import seed_sort_key
 
-from .mohr import fit_envelope
+from .mohr import envelope_c_phi, fit_envelope
 
 __all__ = ["envelope_by_seed", "seed_bootstrap_ci", "seed_t_ci", "c_interval", "lambda_ci",
            "seeds_for_precision", "seed_bootstrap_parts", "fill_bootstrap_interval",
@@ -170,6 +170,14 @@ def _fit(x, y, phi):
         return None
 
 
+def _fast_fit(x, y, phi):
+    """(c_Pa, phi_deg) as :func:`_fit` gives them, or None where it gives None
+    (analysis.mohr.envelope_c_phi)."""
+    if x.size < (1 if phi is not None else 2):
+        return None
+    return envelope_c_phi(x, y, phi)
+
+
 def _finite_values(values, name):
     if values is None:
         raise ValueError(f"{name} is None; expected a sequence of numbers (None entries allowed)")
@@ -264,18 +272,19 @@ def _resample_fitter(groups, phi, cal_groups):
         return (np.concatenate([xl[i] for i in idx]), np.concatenate([yl[i] for i in idx]))
 
     def statistic(idx, idx_cal=None):
+        # envelope_c_phi: fit_envelope's c and phi to the last bit, without its standard errors
         use_phi = phi
         if cal_groups is not None:
-            cf = _fit(*pooled(idx if idx_cal is None else idx_cal, cxs, cys), None)
+            cf = _fast_fit(*pooled(idx if idx_cal is None else idx_cal, cxs, cys), None)
             if cf is None:
                 return nan_out
-            use_phi = cf.phi_deg
-        f = _fit(*pooled(idx, xs, ys), use_phi)
+            use_phi = cf[1]
+        f = _fast_fit(*pooled(idx, xs, ys), use_phi)
         if f is None:
             return nan_out
         if phi is not None and cal_groups is None:
-            return f.c_Pa / _KPA
-        return [f.c_Pa / _KPA, f.phi_deg]
+            return f[0] / _KPA
+        return [f[0] / _KPA, f[1]]
 
     return statistic
 

@@ -10,6 +10,7 @@ import math
 import os
 import shutil
 import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -84,8 +85,11 @@ def test_frame_boxes_touch_the_bags_and_leave_the_interface_free():
 
 # ---------------------------------------------------------------- one tiny run
 
-def run(args, timeout=600):
-    return subprocess.run([YADE, "-n", "-x", SCRIPT] + args, capture_output=True, text=True, timeout=timeout,
+def run(args, timeout=600, interpreter=None):
+    """`yade -n -x interface_shear.py ...`; with ``interpreter`` the same script under that
+    Python (its command line is checked before anything imports YADE)."""
+    return subprocess.run(([interpreter] if interpreter else [YADE, "-n", "-x"]) + [SCRIPT] + args,
+                          capture_output=True, text=True, timeout=timeout,
                           env=dict(os.environ, OMP_NUM_THREADS="1"), stdin=subprocess.DEVNULL)
 
 
@@ -148,7 +152,10 @@ def test_analysis_reads_the_run(tiny_run, tmp_path):
     (["--sigma-n", "100", "--set", "contacts.bag_bag.mu=0.3"], "contacts.bag_bag.mu=0.3 cannot reach YADE"),
 ])
 def test_bad_input_is_one_line_and_exit_2(args, needle, tmp_path):
-    p = run(args + ["--preset", "tiny", "--out", str(tmp_path / "o")], timeout=60)
+    """Under YADE for the override it refuses, under Debian's Python for the rest: the script
+    reads its command line the same way under both, before YADE is imported."""
+    p = run(args + ["--preset", "tiny", "--out", str(tmp_path / "o")], timeout=60,
+            interpreter=None if "cannot reach YADE" in needle else sys.executable)
     assert p.returncode == 2, p.stderr
     errors = [ln for ln in p.stderr.splitlines() if "error" in ln]
     assert len(errors) == 1 and needle in errors[0], p.stderr

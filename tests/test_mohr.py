@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from analysis.mohr import EnvelopeFit, envelope_in_pq, envelope_line, fit_envelope, mohr_circle
+from analysis.mohr import EnvelopeFit, envelope_c_phi, envelope_in_pq, envelope_line, fit_envelope, mohr_circle
 
 
 def kp_of(phi_deg):
@@ -117,6 +117,30 @@ def test_errors(s3, s1, kw, pattern):
     with pytest.raises(ValueError, match=pattern) as exc:
         fit_envelope(s3, s1, **kw)
     assert "\n" not in str(exc.value)
+    assert envelope_c_phi(np.asarray(s3, float), np.asarray(s1, float), **kw) is None   # where it raises
+
+
+def test_the_bootstrap_s_fit_gives_fit_envelope_s_numbers_to_the_last_bit():
+    """envelope_c_phi, the refit of every bootstrap resample, against fit_envelope on 2000
+    random samples of 1 to 9 tests, phi free and fixed, with unfittable ones among them
+    (one test, equal sigma3, a slope <= 1): the same c and phi exactly, or None where
+    fit_envelope raises."""
+    rng = np.random.default_rng(7)
+    seen = {"fit": 0, "none": 0}
+    for _ in range(2000):
+        n = int(rng.integers(1, 10))
+        x = rng.choice([100e3, 200e3, 300e3], n) if rng.random() < 0.9 else np.full(n, 200e3)
+        y = x * rng.uniform(0.9, 3.5) + rng.normal(0, 60e3, n) + rng.uniform(0, 150e3)
+        for phi in (None, float(rng.uniform(5, 45))):
+            try:
+                f = fit_envelope(x, y, phi_deg=phi)
+                want = (f.c_Pa, f.phi_deg)
+            except ValueError:
+                want = None
+            got = envelope_c_phi(x, y, phi)
+            assert got == want, (x, y, phi, got, want)
+            seen["none" if want is None else "fit"] += 1
+    assert seen["fit"] > 1000 and seen["none"] > 100, seen
 
 
 # ---------------------------------------------------------------- plotting helpers

@@ -13,6 +13,7 @@ import math
 import os
 import shutil
 import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -93,10 +94,12 @@ def test_phi_summary_of_a_synthetic_series():
 
 # ------------------------------------------------------------------ one tiny run
 
-def run(args, timeout=300):
+def run(args, timeout=300, interpreter=None):
+    """`yade -n -x periodic.py ...`; with ``interpreter`` the same script under that Python (its
+    command line is checked before anything imports YADE, without YADE's 3 s of start-up)."""
     env = dict(os.environ, OMP_NUM_THREADS="1")
-    return subprocess.run([YADE, "-n", "-x", SCRIPT] + args, capture_output=True, text=True, timeout=timeout,
-                          env=env, stdin=subprocess.DEVNULL, cwd=ROOT)
+    return subprocess.run(([interpreter] if interpreter else [YADE, "-n", "-x"]) + [SCRIPT] + args,
+                          capture_output=True, text=True, timeout=timeout, env=env, stdin=subprocess.DEVNULL, cwd=ROOT)
 
 
 @pytest.fixture(scope="module")
@@ -215,7 +218,10 @@ def test_same_command_again_does_nothing(tiny_run):
     (["--sigma3", "100", "--preset", "tiny", "--set", "nokey=1"], "nokey"),
 ])
 def test_bad_input_is_one_line_and_exit_2(args, word, tmp_path):
-    p = run(args + ["--out", str(tmp_path / "x")], timeout=60)
+    """Under YADE for the last (unknown key), under Debian's Python for the rest: the script
+    reads its command line the same way under both, before YADE is imported."""
+    p = run(args + ["--out", str(tmp_path / "x")], timeout=60,
+            interpreter=None if word == "nokey" else sys.executable)
     assert p.returncode == 2, p.stdout[-1000:] + p.stderr[-1000:]
     lines = [ln for ln in p.stderr.splitlines() if ln.startswith("periodic.py: error:")]
     assert len(lines) == 1 and word in lines[0], p.stderr

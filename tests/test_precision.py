@@ -117,7 +117,7 @@ def test_a_bad_precision_is_refused_in_one_line(text, needle):
 
 STUB = r'''#!/usr/bin/python3
 """A stub yade: writes a complete run whose strength follows a known envelope, phi = 24 deg,
-with c = C[delta] + SPREAD * N(0, 1) drawn from the seed (0 for the unbagged calibration)."""
+with c = C[delta] + 15 kPa * N(0, 1) drawn from the seed (0 for the unbagged calibration)."""
 import json, math, os, random, sys
 sys.path.insert(0, os.getcwd())
 from bagmodel.case_identity import CaseRequest
@@ -125,7 +125,7 @@ a = sys.argv[1:]
 out = a[a.index("--out") + 1]
 req = CaseRequest.from_args(a)[0]
 C = {0.0: 100.0, 45.0: -20.0}
-c = 0.0 if req.n_bags == 0 else C[req.delta_deg] + 30.0 * random.Random(1000 * req.seed + int(req.delta_deg)).gauss(0, 1)
+c = 0.0 if req.n_bags == 0 else C[req.delta_deg] + 15.0 * random.Random(1000 * req.seed + int(req.delta_deg)).gauss(0, 1)
 kp = (1 + math.sin(math.radians(24))) / (1 - math.sin(math.radians(24)))
 s3 = req.sigma3_kPa
 q = (kp - 1) * s3 + 2 * c * math.sqrt(kp)

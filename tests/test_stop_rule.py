@@ -13,6 +13,7 @@ import pytest
 from bagmodel.records import read_csv
 from bagmodel.stop_rule import StopRule, replay, stop_index
 from bagmodel.strength import failure_state
+from tests.shared_runs import run_once, stability_command
 
 
 def series(q, brk=None):
@@ -97,34 +98,32 @@ def test_the_check_replays_every_run_of_a_study_and_says_where_results_change(tm
 
 YADE = shutil.which("yade")
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-SCRIPT = os.path.join(ROOT, "yade_scripts", "biaxial.py")
-# tiny, δ = 45°, σ3 = 200 kPa, seed 1, its preparation cut short (plumbing, not physics: the
-# rule is asked of the records, whatever made them): its deviator falls more than 10 % below its
-# failure point, so a 10 % rule stops it at ε1 = 10.8 % (a 25 % rule never fires in tiny)
-CASE = ["--delta", "45", "--sigma3", "200", "--preset", "tiny", "--seed", "1",
-        "--set", "consolidation_max_steps=1500", "--set", "growth_steps=900"]
+# The stability study's weak bag (tiny, δ = 0°, σ3 = 100 kPa, bag strength 300 N/m): its bags
+# tear, its deviator falls more than 25 % below the failure point, and the rule the docs
+# recommend (25 %, 3 %, floor 8 %) stops it at ε1 = 13.2 % of 15 %.  The uncut run is the
+# stability test's own (tests/shared_runs.py: one run per session for both files), so only the
+# cut run is this file's.
+RULE = ["--set", "stop_drop_fraction=0.25", "--set", "stop_strain_margin=0.03", "--set", "stop_eps1_floor=0.08"]
 
 
 @pytest.fixture(scope="module")
 def cut_and_uncut(tmp_path_factory):
-    """The same tiny case run twice side by side: as the preset has it (no rule) and with
-    ``--set stop_drop_fraction=0.1``."""
+    """The same tiny case as the preset has it (no rule) and with the rule; the cut run starts
+    first, side by side with the uncut one where this worker runs that too."""
     if YADE is None:
         pytest.skip("yade is not installed")
-    root = tmp_path_factory.mktemp("stop_rule")
-    env = dict(os.environ, OMP_NUM_THREADS="1")
-    runs = {}
-    for name, extra in (("uncut", []), ("cut", ["--set", "stop_drop_fraction=0.1"])):
-        out = root / name
-        runs[name] = (out, subprocess.Popen([YADE, "-n", "-x", SCRIPT] + CASE + extra + ["--out", str(out)],
-                                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                                            env=env, stdin=subprocess.DEVNULL))
+    cmd = stability_command("weak_bag")
+    out = tmp_path_factory.mktemp("stop_rule") / "cut"
+    proc = subprocess.Popen(cmd + RULE + ["--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True, env=dict(os.environ, OMP_NUM_THREADS="1"), stdin=subprocess.DEVNULL)
+    code, stdout, stderr, full_out, _ = run_once(tmp_path_factory, cmd)
+    log, _ = proc.communicate(timeout=600)
+    assert code == 0, stderr[-2000:]
+    assert proc.returncode == 0, log[-2000:]
     done = {}
-    for name, (out, proc) in runs.items():
-        log, _ = proc.communicate(timeout=600)
-        assert proc.returncode == 0, log[-2000:]
-        with open(out / "summary.json") as fh:
-            done[name] = (json.load(fh), read_csv(out / "series.csv"), log)
+    for name, folder, text in (("uncut", full_out, stdout), ("cut", out, log)):
+        with open(folder / "summary.json") as fh:
+            done[name] = (json.load(fh), read_csv(folder / "series.csv"), text)
     return done
 
 
@@ -133,7 +132,7 @@ def test_a_tiny_run_cut_by_the_rule_keeps_every_result_of_the_uncut_run(cut_and_
     cut, cut_R, log = cut_and_uncut["cut"]
     assert full["stop_rule"] is None and full["stopped_at_eps1"] is None
     assert full["eps1_final"] == pytest.approx(0.15, abs=0.005)
-    assert cut["stop_rule"] == {"drop_fraction": 0.1, "strain_margin": 0.03, "eps1_floor": 0.08}
+    assert cut["stop_rule"] == {"drop_fraction": 0.25, "strain_margin": 0.03, "eps1_floor": 0.08}
     n = len(cut_R["eps1"])
     assert 0 < n < len(full_R["eps1"])
     assert cut["stopped_at_eps1"] == cut_R["eps1"][-1] == cut["eps1_final"]
@@ -148,7 +147,7 @@ def test_a_tiny_run_cut_by_the_rule_keeps_every_result_of_the_uncut_run(cut_and_
                 "T_bags_at_failure_N_per_m", "sigma1_at_failure_kPa", "governing_mechanism"):
         assert cut[key] == full[key], key
     # the rule stops where the replay of the uncut series says it would
-    i = stop_index(full_R, StopRule(drop_fraction=0.1))
+    i = stop_index(full_R, StopRule(drop_fraction=0.25, strain_margin=0.03, eps1_floor=0.08))
     assert i == n - 1
 
 
@@ -190,7 +189,7 @@ def test_the_stress_strain_figure_shows_where_the_rule_stopped_a_run(cut_and_unc
     from analysis import figures
     from analysis.load import load_results
     cut = cut_and_uncut["cut"][0]
-    src = tmp_path / "tiny" / "d45_s200_seed1"
+    src = tmp_path / "tiny" / "d0_s100_seed1"
     src.mkdir(parents=True)
     (src / "summary.json").write_text(json.dumps(cut))
     R = cut_and_uncut["cut"][1]
