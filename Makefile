@@ -62,7 +62,7 @@ help:
 	@echo "make square PRESET=fast           delta 0 in the earlier fixed square, with its own calibration"
 	@echo "make strength-sweep PRESET=fast   unbreakable delta 0 runs, seeds 1 2: the bag strengths of the paper's breakage pattern"
 	@echo "make bench                        link cost per step, Python vs native vs none -> docs/benchmarks.md"
-	@echo "make cost PRESET=fast [SEEDS=3]   where the finished cases' time went; make paper priced from them -> docs/cost.md"
+	@echo "make cost PRESET=fast [SEEDS=3]   where the finished cases' time went; make paper priced from them -> results/cost.md"
 	@echo "     [STOP_RULE=0.25,0.03,0.08]   ... and priced again with that stop rule replayed on each case's series"
 	@echo "make interfaces PRESET=fast       friction on the bag interfaces: the interfaces-* studies, each setting's phi_i,"
 	@echo "                                  the settings side by side -> results/<preset>-mu/interface_study.md"
@@ -258,10 +258,13 @@ NATIVE_PRESET ?= tiny
 # priced from them: docs/cost.md, and the study's hours in docs/benchmarks.md (make bench).
 # COST_STUDY=<a study of bagmodel/studies.toml> prices another study than the matrix.
 COST_STUDY ?= matrix
+# The pricing goes to results/cost.md; COST_DOC=docs/cost.md regenerates the document of record
+# (from the study of record's runs), which a plain `make cost` on other runs never overwrites.
+COST_DOC ?= $(RESULTS)/cost.md
 cost: setup
 	$(PY) -m analysis.cost $(RESULTS) --study $(COST_STUDY) --preset $(PRESET) $(SEEDING) $(GRID) --results $(RESULTS) \
 	  $(if $(strip $(STOP_RULE)),--stop-rule $(STOP_RULE)) \
-	  --doc docs/cost.md --json $(RESULTS)/bench/study_projection.json
+	  --doc $(COST_DOC) --json $(RESULTS)/bench/study_projection.json
 bench: setup
 	OMP_NUM_THREADS=1 $(YADE) -n -x yade_scripts/bench.py --preset fast --out $(RESULTS)/bench
 bench-paper: setup
