@@ -258,13 +258,16 @@ NATIVE_PRESET ?= tiny
 # priced from them: docs/cost.md, and the study's hours in docs/benchmarks.md (make bench).
 # COST_STUDY=<a study of bagmodel/studies.toml> prices another study than the matrix.
 COST_STUDY ?= matrix
-# The pricing goes to results/cost.md; COST_DOC=docs/cost.md regenerates the document of record
-# (from the study of record's runs), which a plain `make cost` on other runs never overwrites.
+# The pricing goes to $(RESULTS)/cost.md and cost.json; COST_DOC=docs/cost.md regenerates the
+# document of record (from the study of record's runs) and the projection `make bench` copies into
+# docs/benchmarks.md ($(RESULTS)/bench/study_projection.json), which a plain `make cost` on other
+# runs never overwrites.
 COST_DOC ?= $(RESULTS)/cost.md
+COST_JSON = $(if $(filter docs/cost.md,$(COST_DOC)),$(RESULTS)/bench/study_projection.json,$(RESULTS)/cost.json)
 cost: setup
 	$(PY) -m analysis.cost $(RESULTS) --study $(COST_STUDY) --preset $(PRESET) $(SEEDING) $(GRID) --results $(RESULTS) \
 	  $(if $(strip $(STOP_RULE)),--stop-rule $(STOP_RULE)) \
-	  --doc $(COST_DOC) --json $(RESULTS)/bench/study_projection.json
+	  --doc $(COST_DOC) --json $(COST_JSON)
 bench: setup
 	OMP_NUM_THREADS=1 $(YADE) -n -x yade_scripts/bench.py --preset fast --out $(RESULTS)/bench
 bench-paper: setup

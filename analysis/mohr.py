@@ -170,7 +170,10 @@ def envelope_c_phi(sigma3, sigma1f, phi_deg=None):
     None where :func:`fit_envelope` raises: the fit without its standard errors and its
     messages, for the many refits of a bootstrap.  Equation as :func:`fit_envelope`:
     sigma1f = K_p sigma3 + 2c sqrt(K_p), Pa.  ``sigma3``, ``sigma1f``: float arrays."""
-    x, y = np.asarray(sigma3, dtype=float), np.asarray(sigma1f, dtype=float)
+    try:
+        x, y = np.atleast_1d(np.asarray(sigma3, dtype=float)), np.atleast_1d(np.asarray(sigma1f, dtype=float))
+    except (TypeError, ValueError):
+        return None
     n = int(x.size)
     if x.ndim != 1 or y.shape != x.shape or not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))) \
             or np.any(y < x):

@@ -123,11 +123,12 @@ def case_persistence(case):
     (bagmodel.interfaces.joint_persistence: a joint's flat length over the length of the plane
     through it between the walls; the largest k, the most interface and least fill), or None
     for a running-bond stack, a stack of fewer than two bags or a summary without its box.
-    The box is the summary's width and height at the start of shear (the width as laid for a
-    run recorded before ``specimen_width_at_shear_m``)."""
+    The box is the summary's width and height at the start of shear, and the joints lie between
+    the bags' centroids there (the width and the joints as laid for a run recorded before
+    ``specimen_width_at_shear_m`` and ``bag_centroids_at_shear_m``)."""
     from types import SimpleNamespace
     from bagmodel.geometry import stack_pitch
-    from bagmodel.interfaces import column_joint_offsets, joint_persistence
+    from bagmodel.interfaces import column_joint_offsets, column_joint_offsets_at, joint_persistence
     s = case.summary or {}
     g = (s.get("parameters") or {}).get("geometry") or {}
     n = int(case.get("n_bags", 3))
@@ -139,8 +140,12 @@ def case_persistence(case):
         return None
     if n < 2 or int(g.get("stack_columns", 1) or 1) > 1:
         return None
-    pitch = stack_pitch(SimpleNamespace(bag_height=H, bag_particle_diameter=d))
-    ks = joint_persistence(float(case.delta_deg), W, Hs, B, r, column_joint_offsets(n, pitch))
+    c0 = s.get("bag_centroids_at_shear_m")
+    if c0 and len(c0) == n:          # the joints where the shear starts, else as laid
+        offsets = column_joint_offsets_at(c0, float(case.delta_deg))
+    else:
+        offsets = column_joint_offsets(n, stack_pitch(SimpleNamespace(bag_height=H, bag_particle_diameter=d)))
+    ks = joint_persistence(float(case.delta_deg), W, Hs, B, r, offsets)
     return float(max(ks))
 
 

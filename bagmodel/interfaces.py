@@ -201,6 +201,18 @@ def column_joint_offsets(n_bags, pitch):
     return [(j + 0.5 - (n_bags - 1) / 2.0) * pitch for j in range(max(n_bags - 1, 0))]
 
 
+def column_joint_offsets_at(centroids, delta_deg):
+    """Offsets (m) of a column's bed joints from the stack's centre along the bags' short axis,
+    from the bags' centroids (``centroids``: per bag (x, y), m, bottom first, e.g. at the start
+    of shear): each joint's midpoint between neighbouring centroids, less the centroids' mean,
+    on the short axis (−sin δ, cos δ).  For a column as laid it is :func:`column_joint_offsets`."""
+    c = np.asarray(centroids, float)
+    a = math.radians(delta_deg)
+    n = np.array([-math.sin(a), math.cos(a)])
+    mid = 0.5 * (c[:-1] + c[1:]) - c.mean(axis=0)
+    return [float(v) for v in mid @ n]
+
+
 def joint_persistence(delta_deg, box_width, box_height, bag_width, corner_radius, offsets):
     """Persistence k of each bed joint of a column inclined at delta (bagmodel.theory.nonpersistent_plane):
 

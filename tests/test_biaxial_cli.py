@@ -308,13 +308,14 @@ def test_case_physics(tiny_case):
     assert T[n // 3: n // 3 + 5].mean() > T[:3].mean()   # grows with ε1 at first
     assert "escaped" not in p.stdout
     assert s["resumed"] is False
-    # the box and the bags where the shear starts: consolidation moves the walls a few per cent and
-    # leaves the column standing, its bags about one pitch apart (δ = 0°)
-    assert 0.85 < s["specimen_width_at_shear_m"] / s["specimen_width_m"] < 1.1
+    # the box and the bags where the shear starts: consolidation narrows tiny's coarse box (by 13 %
+    # here; 3 % in fast) and presses its bags closer than the laid pitch (11–13 %), leaving the
+    # column standing, bottom bag first (δ = 0°)
+    assert 0.75 < s["specimen_width_at_shear_m"] / s["specimen_width_m"] < 1.02
     c = np.asarray(s["bag_centroids_at_shear_m"])
     g = s["parameters"]["geometry"]
     pitch = g["bag_height_m"] + 1.05 * g["bag_particle_diameter_m"]
-    assert c.shape == (3, 2) and np.all(abs(np.diff(c[:, 1]) / pitch - 1.0) < 0.15), c
+    assert c.shape == (3, 2) and np.all((0.7 < np.diff(c[:, 1]) / pitch) & (np.diff(c[:, 1]) / pitch <= 1.02)), c
     assert np.all(abs(c[:, 0]) < 0.05 * g["bag_width_m"]), c
     # the profile at 15 % is the mean tension of the middle bag's links
     P = read_csv(out / "profiles.csv")

@@ -118,7 +118,9 @@ def cut_and_uncut(tmp_path_factory):
                             text=True, env=dict(os.environ, OMP_NUM_THREADS="1"), stdin=subprocess.DEVNULL)
     code, stdout, stderr, full_out, _ = run_once(tmp_path_factory, cmd)
     log, _ = proc.communicate(timeout=600)
-    assert code == 0, stderr[-2000:]
+    # the stability study allows the weak bag to blow up (it is not must_complete); this test
+    # needs it to complete, as it does at this commit
+    assert code == 0, "the stability study's weak bag did not complete: " + stderr[-2000:]
     assert proc.returncode == 0, log[-2000:]
     done = {}
     for name, folder, text in (("uncut", full_out, stdout), ("cut", out, log)):

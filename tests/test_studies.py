@@ -431,8 +431,9 @@ def test_make_targets_pass_seeds_to_the_runner():
     assert "--seeds 2" in dry("demo", "SEEDS=2")
     assert "folder --delta 30 --sigma3 100 --bags 3 --seed 2" in dry("case", "DELTA=30", "SIGMA3=100", "SEED=2")
     # pricing a study writes under the results, never over the document of record unless asked
-    assert "--doc results/cost.md" in dry("cost") and "docs/cost.md" not in dry("cost", "RESULTS=/x")
-    assert "--doc docs/cost.md" in dry("cost", "COST_DOC=docs/cost.md")
+    assert "--doc results/cost.md --json results/cost.json" in dry("cost")
+    assert "docs/cost.md" not in dry("cost", "RESULTS=/x") and "study_projection" not in dry("cost")
+    assert "--doc docs/cost.md --json results/bench/study_projection.json" in dry("cost", "COST_DOC=docs/cost.md")
 
 
 def write_donor(folder, preset="tiny", delta=0.0, sigma3=100.0, bags=0, seed=1, overrides=None, status="complete",

@@ -220,6 +220,19 @@ def test_centroid_offsets_replace_the_layout_with_the_bags_at_the_start_of_shear
     assert interfaces.centroid_offsets(c[:2], laid) is laid             # fewer bags than the pairs name
 
 
+def test_column_joints_from_the_bags_centroids():
+    """As laid, the joints' offsets from the centroids are column_joint_offsets; bags pressed 10 %
+    closer bring the joints in by 10 %, and a stack shifted as a whole moves none of them."""
+    from bagmodel.geometry import stack_centres
+    pitch = 0.1 + 1.05 * 0.00135
+    for delta in (0.0, 30.0, 45.0):
+        c = stack_centres(3, pitch, 1, 0.0) @ rotation(delta).T
+        assert interfaces.column_joint_offsets_at(c, delta) == pytest.approx(
+            interfaces.column_joint_offsets(3, pitch), abs=1e-15)
+        assert interfaces.column_joint_offsets_at(0.9 * c + [0.01, -0.02], delta) == pytest.approx(
+            [0.9 * v for v in interfaces.column_joint_offsets(3, pitch)], abs=1e-15)
+
+
 # ---------------------------------------------------------------- YADE scenes
 
 ya = pytest.importorskip(
