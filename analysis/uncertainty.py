@@ -170,14 +170,6 @@ def _fit(x, y, phi):
         return None
 
 
-def _fast_fit(x, y, phi):
-    """(c_Pa, phi_deg) as :func:`_fit` gives them, or None where it gives None
-    (analysis.mohr.envelope_c_phi)."""
-    if x.size < (1 if phi is not None else 2):
-        return None
-    return envelope_c_phi(x, y, phi)
-
-
 def _finite_values(values, name):
     if values is None:
         raise ValueError(f"{name} is None; expected a sequence of numbers (None entries allowed)")
@@ -275,11 +267,11 @@ def _resample_fitter(groups, phi, cal_groups):
         # envelope_c_phi: fit_envelope's c and phi to the last bit, without its standard errors
         use_phi = phi
         if cal_groups is not None:
-            cf = _fast_fit(*pooled(idx if idx_cal is None else idx_cal, cxs, cys), None)
+            cf = envelope_c_phi(*pooled(idx if idx_cal is None else idx_cal, cxs, cys), None)
             if cf is None:
                 return nan_out
             use_phi = cf[1]
-        f = _fast_fit(*pooled(idx, xs, ys), use_phi)
+        f = envelope_c_phi(*pooled(idx, xs, ys), use_phi)
         if f is None:
             return nan_out
         if phi is not None and cal_groups is None:
