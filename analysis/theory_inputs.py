@@ -119,16 +119,19 @@ def case_inputs(case, B, H):
 
 
 def case_persistence(case):
-    """The persistence k of the weakest plane through a column's bed joints in one case's box
-    (bagmodel.interfaces.joint_persistence: a joint's flat length over the length of the plane
-    through it between the walls; the largest k, the most interface and least fill), or None
-    for a running-bond stack, a stack of fewer than two bags or a summary without its box.
-    The box is the summary's width and height at the start of shear, and the joints lie between
-    the bags' centroids there (the width and the joints as laid for a run recorded before
-    ``specimen_width_at_shear_m`` and ``bag_centroids_at_shear_m``)."""
+    """The persistence k of the weakest plane through the stack's bed joints in one case's box
+    (bagmodel.interfaces.bed_joint_persistence: a joint's flat length over the length of the
+    plane through it between the walls; the largest k, the most interface and least fill), for
+    a column or a running-bond wall, or None for a stack of fewer than two courses or a summary
+    without its box.  The box is the summary's width and height at the start of shear, and
+    the joints lie between the courses' centroids there (the width and the joints as laid for
+    a run recorded before ``specimen_width_at_shear_m`` and ``bag_centroids_at_shear_m``).  A
+    joint's flat length is where its two courses' flat sides overlap as laid
+    (bagmodel.interfaces.course_flat_overlap: B − 2r in a column; a running-bond course's
+    head joints interrupt it)."""
     from types import SimpleNamespace
-    from bagmodel.geometry import stack_pitch
-    from bagmodel.interfaces import column_joint_offsets, column_joint_offsets_at, joint_persistence
+    from bagmodel.geometry import placed_centres, rotation, stack_centres, stack_pitch, stack_pitch_x
+    from bagmodel.interfaces import bed_joint_persistence, course_flat_overlap, course_joint_points
     s = case.summary or {}
     g = (s.get("parameters") or {}).get("geometry") or {}
     n = int(case.get("n_bags", 3))
@@ -136,16 +139,26 @@ def case_persistence(case):
         W = float(s.get("specimen_width_at_shear_m", s["specimen_width_m"]))
         Hs = float(s.get("specimen_height_at_shear_m", s["specimen_height_m"]))
         B, H, r, d = (float(g[k]) for k in ("bag_width_m", "bag_height_m", "corner_radius_m", "bag_particle_diameter_m"))
+        cols = int(g.get("stack_columns", 1) or 1)
+        geom = SimpleNamespace(bag_width=B, bag_height=H, corner_radius=r, bag_particle_diameter=d,
+                               stack_columns=cols, bag_particles=int(g.get("bag_particles", 0) or 0))
     except (KeyError, TypeError, ValueError):
         return None
-    if n < 2 or int(g.get("stack_columns", 1) or 1) > 1:
+    cols = max(cols, 1)
+    if n // cols < 2 or (cols > 1 and geom.bag_particles < 4):
         return None
+    delta = float(case.delta_deg)
+    laid = stack_centres(n, stack_pitch(geom), cols, stack_pitch_x(geom))
+    placed = placed_centres(geom, n, delta) if cols > 1 else laid @ rotation(delta).T
+    flats = [course_flat_overlap(laid[k * cols:(k + 1) * cols, 0], laid[(k + 1) * cols:(k + 2) * cols, 0], B, r)
+             for k in range(n // cols - 1)]
     c0 = s.get("bag_centroids_at_shear_m")
     if c0 and len(c0) == n:          # the joints where the shear starts, else as laid
-        offsets = column_joint_offsets_at(c0, float(case.delta_deg))
+        c0 = np.asarray(c0, float)
+        c0 = c0 - c0.mean(axis=0) + placed.mean(axis=0)     # on the box's centre as laid
     else:
-        offsets = column_joint_offsets(n, stack_pitch(SimpleNamespace(bag_height=H, bag_particle_diameter=d)))
-    ks = joint_persistence(float(case.delta_deg), W, Hs, B, r, offsets)
+        c0 = placed
+    ks = bed_joint_persistence(delta, W, Hs, flats, course_joint_points(c0, cols))
     return float(max(ks))
 
 

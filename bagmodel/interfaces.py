@@ -20,12 +20,12 @@ interface carries per metre of thickness t_z (m)
 and mobilises τ/σn = S/N (the two are forces over the same contact length).  The slip is
 the motion of bag j+1's centroid relative to bag j's along t since the start of shear (m).
 
-The persistence of a column's bed joints (how much of a plane through a joint is interface
+The persistence of the bed joints of a column or a running-bond wall (how much of a plane through a joint is interface
 and how much fill, for bagmodel.theory.nonpersistent_plane) comes from the specimen's box.
 
 Plain numpy.  Index: frame, resolve, slip, mean_axis_deg, slip_rate, governing_mechanism,
-box_slip, joint_offsets, slip_beyond_box, recorded_slip_beyond_box, line_length_in_box, column_joint_offsets, joint_persistence,
-failure_path.
+box_slip, joint_offsets, slip_beyond_box, recorded_slip_beyond_box, line_length_in_box,
+bed_joint_persistence, course_flat_overlap, course_joint_points, failure_path.
 """
 from __future__ import annotations
 
@@ -195,42 +195,52 @@ def line_length_in_box(point, direction_deg, box_width, box_height):
     return max(hi - lo, 0.0)
 
 
-def column_joint_offsets(n_bags, pitch):
-    """Offsets (m) of a column's bed joints from its centre along the bags' short axis: the
-    midpoints between neighbouring bag centres, (j + 1/2 − (n − 1)/2) × pitch, bottom first."""
-    return [(j + 0.5 - (n_bags - 1) / 2.0) * pitch for j in range(max(n_bags - 1, 0))]
-
-
-def column_joint_offsets_at(centroids, delta_deg):
-    """Offsets (m) of a column's bed joints from the stack's centre along the bags' short axis,
-    from the bags' centroids (``centroids``: per bag (x, y), m, bottom first, e.g. at the start
-    of shear): each joint's midpoint between neighbouring centroids, less the centroids' mean,
-    on the short axis (−sin δ, cos δ).  For a column as laid it is :func:`column_joint_offsets`."""
-    c = np.asarray(centroids, float)
-    a = math.radians(delta_deg)
-    n = np.array([-math.sin(a), math.cos(a)])
-    mid = 0.5 * (c[:-1] + c[1:]) - c.mean(axis=0)
-    return [float(v) for v in mid @ n]
-
-
-def joint_persistence(delta_deg, box_width, box_height, bag_width, corner_radius, offsets):
-    """Persistence k of each bed joint of a column inclined at delta (bagmodel.theory.nonpersistent_plane):
-
-        k = (B − 2 r) / L,
-
-    the joint's flat length, where two bags' outlines lie side by side (the bag width B less
-    its two corner radii r), over the length L of the straight line through the joint's
-    midpoint, along the bags' long axis (at delta from the x axis), between the walls of the
-    box (:func:`line_length_in_box`).  The rest of the line runs through fill.  ``offsets``:
-    the joints' offsets from the stack's centre along the short axis (m;
-    :func:`column_joint_offsets`).  k is at most 1.  Lengths in m."""
-    a = math.radians(delta_deg)
-    flat = max(bag_width - 2.0 * corner_radius, 0.0)
+def bed_joint_persistence(delta_deg, box_width, box_height, flats, points):
+    """Persistence k = l_flat / L of each bed joint of a stack inclined at delta (a column's or
+    a running-bond wall's): the joint's flat length ``flats[j]`` (m; :func:`course_flat_overlap`)
+    over the length L of the straight line through ``points[j]`` ((x, y) from the box's
+    centre, m), along the bags' long axis, between the walls of the box
+    (:func:`line_length_in_box`).  k is at most 1 (1 where the line misses the box)."""
     out = []
-    for s in offsets:
-        L = line_length_in_box((-s * math.sin(a), s * math.cos(a)), delta_deg, box_width, box_height)
-        out.append(min(flat / L, 1.0) if L > 0 else 1.0)
+    for flat, p in zip(flats, points):
+        L = line_length_in_box(p, delta_deg, box_width, box_height)
+        out.append(min(max(flat, 0.0) / L, 1.0) if L > 0 else 1.0)
     return out
+
+
+def course_flat_overlap(lower, upper, bag_width, corner_radius):
+    """Length (m) of a bed joint between two courses over which the flat sides of their bags
+    lie on one another: the measure of (∪ lower flats) ∩ (∪ upper flats), where a bag centred
+    at u along the course (m) has its flat side over u ± (B/2 − r).  In running bond the
+    head joints of each course, with their corners, interrupt it; for a column (one bag per
+    course, centred alike) it is B − 2r.  ``lower``, ``upper``: the bags' centres along the
+    course (m)."""
+    h = max(bag_width / 2.0 - corner_radius, 0.0)
+
+    def union(us):
+        iv = sorted((u - h, u + h) for u in us)
+        out = []
+        for lo, hi in iv:
+            if out and lo <= out[-1][1]:
+                out[-1][1] = max(out[-1][1], hi)
+            else:
+                out.append([lo, hi])
+        return out
+    total = 0.0
+    for a0, a1 in union(lower):
+        for b0, b1 in union(upper):
+            total += max(min(a1, b1) - max(a0, b0), 0.0)
+    return total
+
+
+def course_joint_points(centres, columns):
+    """Midpoints ((x, y), m) of the bed joints between neighbouring courses, bottom first: the
+    mean of the two courses' bag centres (``centres``: per bag (x, y), bag k in course
+    k // columns, bagmodel.geometry.stack_centres)."""
+    c = np.asarray(centres, float).reshape(-1, 2)
+    courses = len(c) // max(int(columns), 1)
+    mean = [c[r * columns:(r + 1) * columns].mean(axis=0) for r in range(courses)]
+    return [tuple(float(v) for v in 0.5 * (mean[r] + mean[r + 1])) for r in range(courses - 1)]
 
 
 FAILURE_PATHS = ("through_bags", "bed_joints", "head_joints", "stepped")

@@ -287,3 +287,43 @@ def test_the_box_carries_the_bags_from_where_the_shear_starts(tmp_path):
     write_run(str(tmp_path / "w"), 0, 100, 1, box_width=0.53, width_at_shear=0.50)
     c0 = load.load_results(str(tmp_path / "w"), deltas="present").bagged(0.0)[0]
     assert theory_inputs.case_persistence(c0) == pytest.approx(0.38 / 0.50, rel=1e-12)
+
+
+class _Case:
+    """A case as case_persistence reads it: its summary, δ and number of bags."""
+
+    def __init__(self, summary, delta_deg, n_bags):
+        self.summary, self.delta_deg, self._n = summary, delta_deg, n_bags
+
+    def get(self, key, default=None):
+        return self._n if key == "n_bags" else default
+
+
+def test_a_running_bond_wall_s_bed_joints_end_at_its_head_joints():
+    """A 2 × 3 running-bond wall at δ = 0°: each bed joint's plane spans the box's width W, and
+    its flat length is where the two courses' flat sides overlap, 3 (B − 2r − p/2) with p the
+    bags' pitch along a course, so k = 3 (B − 2r − p/2) / W.  Centroids recorded at the start of
+    shear, shifted as a whole, leave it; at 30° the plane is no longer than the box's diagonal;
+    at 0° k is the column's in the same box (flat over B − 2r) times 3 (B − 2r − p/2)/(B − 2r);
+    fewer than two courses give None."""
+    from bagmodel.geometry import placed_centres
+    from types import SimpleNamespace
+    d, r, W = 0.00135, 0.01, 1.0
+    p = B + 1.05 * d
+    geom = {"bag_width_m": B, "bag_height_m": H, "corner_radius_m": r, "bag_particle_diameter_m": d,
+            "stack_columns": 2, "bag_particles": 320}
+    s = {"specimen_width_m": W, "specimen_height_m": 0.36, "parameters": {"geometry": geom}}
+    k0 = theory_inputs.case_persistence(_Case(s, 0.0, 6))
+    assert k0 == pytest.approx(3 * (B - 2 * r - p / 2) / W, rel=1e-12)
+    g = SimpleNamespace(bag_width=B, bag_height=H, corner_radius=r, bag_particle_diameter=d, stack_columns=2,
+                        bag_particles=320)
+    c = placed_centres(g, 6, 30.0) + [0.004, -0.003]
+    s30 = dict(s, specimen_width_m=0.9, specimen_height_m=0.7)
+    k30 = theory_inputs.case_persistence(_Case(s30, 30.0, 6))
+    assert theory_inputs.case_persistence(_Case(dict(s30, bag_centroids_at_shear_m=c.tolist()), 30.0, 6)) == \
+        pytest.approx(k30, rel=1e-12)
+    flat = 3 * (B - 2 * r - p / 2)
+    assert flat / math.hypot(0.9, 0.7) <= k30 <= 1.0
+    column = dict(s, parameters={"geometry": dict(geom, stack_columns=1)})
+    assert k0 / theory_inputs.case_persistence(_Case(column, 0.0, 3)) == pytest.approx(flat / (B - 2 * r), rel=1e-12)
+    assert theory_inputs.case_persistence(_Case(s, 0.0, 2)) is None

@@ -160,16 +160,40 @@ def test_a_line_between_the_walls_of_a_box():
 
 
 def test_the_persistence_of_a_column_s_bed_joints():
-    """At δ = 0° a joint's plane spans the box's width, so k = (B − 2r)/W for both joints; at
-    45° in a square box of side a, k = (B − 2r)/(√2 a − 2·pitch/2); the offsets are ±pitch/2."""
+    """A column's joints lie halfway between its bags, ±pitch/2 about its centre along the short
+    axis, and each is flat over B − 2r.  At δ = 0° a joint's plane spans the box's width, so
+    k = (B − 2r)/W for both joints; at 45° in a square box of side a, k = (B − 2r)/(√2 a −
+    2·pitch/2); a box narrower than the flat gives 1."""
+    from bagmodel.geometry import stack_centres
     pitch = 0.1014
-    offs = interfaces.column_joint_offsets(3, pitch)
-    assert offs == pytest.approx([-pitch / 2, pitch / 2], rel=1e-12)
-    assert interfaces.column_joint_offsets(1, pitch) == []
-    assert interfaces.joint_persistence(0.0, 0.46, 0.35, 0.4, 0.01, offs) == pytest.approx([0.38 / 0.46] * 2, rel=1e-12)
+    for delta in (0.0, 45.0):
+        pts = interfaces.course_joint_points(stack_centres(3, pitch) @ rotation(delta).T, 1)
+        n = interfaces.frame(delta)[1]
+        assert [tuple(p) for p in pts] == [pytest.approx(tuple(s * pitch / 2 * n), abs=1e-15) for s in (-1, 1)]
+    assert interfaces.course_joint_points(stack_centres(1, pitch), 1) == []
+    flat = interfaces.course_flat_overlap([0.0], [0.0], 0.4, 0.01)
+    assert flat == pytest.approx(0.38, rel=1e-12)
+    pts = interfaces.course_joint_points(stack_centres(3, pitch), 1)
+    assert interfaces.bed_joint_persistence(0.0, 0.46, 0.35, [flat] * 2, pts) == pytest.approx([0.38 / 0.46] * 2, rel=1e-12)
     k45 = 0.38 / (0.53 * math.sqrt(2) - pitch)
-    assert interfaces.joint_persistence(45.0, 0.53, 0.53, 0.4, 0.01, offs) == pytest.approx([k45] * 2, rel=1e-12)
-    assert interfaces.joint_persistence(0.0, 0.30, 0.35, 0.4, 0.01, offs) == [1.0, 1.0]     # wall to wall
+    pts = interfaces.course_joint_points(stack_centres(3, pitch) @ rotation(45.0).T, 1)
+    assert interfaces.bed_joint_persistence(45.0, 0.53, 0.53, [flat] * 2, pts) == pytest.approx([k45] * 2, rel=1e-12)
+    assert interfaces.bed_joint_persistence(0.0, 0.30, 0.35, [flat] * 2, pts) == [1.0, 1.0]     # wall to wall
+
+
+def test_a_running_bond_bed_joint_is_flat_where_the_courses_flat_sides_overlap():
+    """Two courses of two bags, B/2 staggered at pitch p along the course: their flat sides
+    (u ± (B/2 − r)) overlap over 2·2 − 1 = 3 stretches of B − 2r − p/2 each, the head joints
+    and their corners between.  A course laid on itself is flat over its union; courses that
+    miss each other have none; overlapping flats of one course count once."""
+    B, r, p = 0.4, 0.01, 0.4 + 1.05 * 0.00135
+    lower, upper = [-0.75 * p, 0.25 * p], [-0.25 * p, 0.75 * p]
+    assert interfaces.course_flat_overlap(lower, upper, B, r) == pytest.approx(3 * (B - 2 * r - p / 2), rel=1e-12)
+    assert interfaces.course_flat_overlap(upper, lower, B, r) == pytest.approx(3 * (B - 2 * r - p / 2), rel=1e-12)
+    assert interfaces.course_flat_overlap(lower, lower, B, r) == pytest.approx(2 * (B - 2 * r), rel=1e-12)
+    assert interfaces.course_flat_overlap([0.0], [1.0], B, r) == 0.0
+    assert interfaces.course_flat_overlap([0.0, 0.1], [0.0], B, r) == pytest.approx(B - 2 * r, rel=1e-12)
+    assert interfaces.course_flat_overlap([0.0, 0.1], [0.05], B, r) == pytest.approx(B - 2 * r, rel=1e-12)
 
 
 def test_the_box_s_own_deformation_is_no_slip():
@@ -220,17 +244,20 @@ def test_centroid_offsets_replace_the_layout_with_the_bags_at_the_start_of_shear
     assert interfaces.centroid_offsets(c[:2], laid) is laid             # fewer bags than the pairs name
 
 
-def test_column_joints_from_the_bags_centroids():
-    """As laid, the joints' offsets from the centroids are column_joint_offsets; bags pressed 10 %
-    closer bring the joints in by 10 %, and a stack shifted as a whole moves none of them."""
+def test_bed_joints_from_the_bags_centroids():
+    """A joint's midpoint is halfway between its two courses' mean centres: bags pressed 10 %
+    closer bring the joints in by 10 %, a stack shifted as a whole shifts them alike, and a
+    running-bond wall's joints lie between its courses (its course shifts cancel in a mean)."""
     from bagmodel.geometry import stack_centres
     pitch = 0.1 + 1.05 * 0.00135
     for delta in (0.0, 30.0, 45.0):
         c = stack_centres(3, pitch, 1, 0.0) @ rotation(delta).T
-        assert interfaces.column_joint_offsets_at(c, delta) == pytest.approx(
-            interfaces.column_joint_offsets(3, pitch), abs=1e-15)
-        assert interfaces.column_joint_offsets_at(0.9 * c + [0.01, -0.02], delta) == pytest.approx(
-            [0.9 * v for v in interfaces.column_joint_offsets(3, pitch)], abs=1e-15)
+        pts = np.array(interfaces.course_joint_points(c, 1))
+        assert pts == pytest.approx(0.5 * (c[:-1] + c[1:]), abs=1e-15)
+        moved = np.array(interfaces.course_joint_points(0.9 * c + [0.01, -0.02], 1))
+        assert moved == pytest.approx(0.9 * pts + [0.01, -0.02], abs=1e-15)
+    rb = stack_centres(6, pitch, 2, 0.4 + 1.05 * 0.00135)
+    assert np.array(interfaces.course_joint_points(rb, 2)) == pytest.approx(np.array([[0.0, -pitch / 2], [0.0, pitch / 2]]), abs=1e-15)
 
 
 # ---------------------------------------------------------------- YADE scenes
