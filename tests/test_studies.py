@@ -689,3 +689,34 @@ def test_the_interface_studies_run_fewer_seeds_where_slip_cannot_govern():
     with pytest.raises(ValueError) as e:
         S.parse({"x": bad})
     assert "\n" not in str(e.value) and "seeds_at_most" in str(e.value) and "'15'" in str(e.value)
+
+
+def test_a_case_another_run_holds_is_left_to_it_and_its_log_kept(stub):
+    """Two runners on one study: a case whose folder lock another process holds is reported as
+    in use, not as failed, and neither started nor its stdout.log truncated; the runner exits 1
+    (the study is not finished here), and once the lock is free the same command runs that
+    case alone."""
+    import fcntl
+    res = stub["res"]
+    folder = os.path.join(res, "tiny", "calib_s200_seed1")
+    os.makedirs(folder)
+    with open(os.path.join(folder, "stdout.log"), "w") as fh:
+        fh.write("the other run's log\n")
+    lock = open(os.path.join(folder, ".lock"), "a+")
+    fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    try:
+        p = runner(stub, "calibration", "--preset", "tiny", "--seeds", "1", "--jobs", "1")
+    finally:
+        lock.close()
+    lines = p.stdout.splitlines()
+    assert p.returncode == 1, p.stdout + p.stderr
+    assert "[2/3] calib_s200_seed1 in use by another run: left to it, not run here" in lines, lines
+    assert not any("failed (" in x for x in lines), lines
+    assert lines[-1].startswith("3 cases: 2 complete, 0 failed, 1 in use by another run (not finished here), wall ")
+    with open(os.path.join(folder, "stdout.log")) as fh:
+        assert fh.read() == "the other run's log\n"
+    assert not os.path.exists(os.path.join(folder, "stub.pid"))
+    p = runner(stub, "calibration", "--preset", "tiny", "--seeds", "1", "--jobs", "1")
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert p.stdout.splitlines()[0] == "2 of 3 finished already, skipped"
+    assert p.stdout.splitlines()[1].startswith("[3/3] calib_s200_seed1 complete in ")

@@ -81,6 +81,28 @@ def _outcome(run, code):
     return False, f"failed ({why})", f": see {os.path.join(run.folder, 'stdout.log')}"
 
 
+def _in_use(folder):
+    """True when another process holds ``folder``'s lock (a run started by another runner or by
+    hand: yade_scripts.run_case.lock_case).  Probed without creating the lock file, and released
+    at once, so the run this runner starts can take it."""
+    import fcntl
+    try:
+        fh = open(os.path.join(folder, ".lock"))
+    except OSError:
+        return False
+    with fh:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            return True
+        fcntl.flock(fh, fcntl.LOCK_UN)
+    return False
+
+
+EXIT_LOCKED = 4      # a run's exit when its folder is in use (yade_scripts.run_case)
+IN_USE = "in use by another run: left to it, not run here"
+
+
 def _stop(running, out):
     """Stop every child this runner started (each is its own process group), SIGTERM then SIGKILL."""
     for p in running:
@@ -139,6 +161,7 @@ def run_all(runs, jobs=2, yade=None, out=None, poll_s=0.1, reuse_from=None, reru
     finished = len(done)
     complete = len(done) - len(earlier_bad)
     failed = len(earlier_bad)
+    held = 0                       # cases another process was running: neither complete nor failed
     copied = 0
     for c in (c for c in sorted_runs if c.kind == "copy"):
         r = c.run
@@ -163,6 +186,11 @@ def run_all(runs, jobs=2, yade=None, out=None, poll_s=0.1, reuse_from=None, reru
         while todo or running:
             while todo and len(running) < jobs:
                 r = todo.pop(0)
+                if _in_use(r.folder):          # its stdout.log is the other run's: leave it whole
+                    finished += 1
+                    held += 1
+                    say(f"[{finished}/{n}] {r.name} {IN_USE}")
+                    continue
                 os.makedirs(r.folder, exist_ok=True)
                 log = open(os.path.join(r.folder, "stdout.log"), "w")
                 script = os.path.join(ROOT, r.script)
@@ -174,6 +202,10 @@ def run_all(runs, jobs=2, yade=None, out=None, poll_s=0.1, reuse_from=None, reru
                 r, t0, log = running.pop(p)
                 log.close()
                 finished += 1
+                if p.returncode == EXIT_LOCKED:    # taken between the probe and the start
+                    held += 1
+                    say(f"[{finished}/{n}] {r.name} {IN_USE}")
+                    continue
                 ok, what, tail = _outcome(r, p.returncode)
                 complete += ok
                 failed += not ok
@@ -185,16 +217,17 @@ def run_all(runs, jobs=2, yade=None, out=None, poll_s=0.1, reuse_from=None, reru
             log.close()
         say(f"interrupted: stopped {len(running)} running case(s){': ' + names if names else ''} "
             "(the same command resumes them from their checkpoints)")
-        say(f"{n} cases: {complete} complete, {failed} failed, {n - complete - failed} not run or stopped, "
+        say(f"{n} cases: {complete} complete, {failed} failed, {n - complete - failed} not run, stopped or in use, "
             f"wall {_duration(time.time() - t_start)}")
         return 128 + exc.signum
     finally:
         for s, h in old.items():
             signal.signal(s, h)
     kept = f", {len(stale)} stale (kept, not run)" if stale else ""
+    kept += f", {held} in use by another run (not finished here)" if held else ""
     say(f"{n} cases: {complete} complete{f' ({copied} copied)' if copied else ''}, {failed} failed{kept}, "
         f"wall {_duration(time.time() - t_start)}")
-    return 0 if failed == 0 and not stale else 1
+    return 0 if failed == 0 and not stale and not held else 1
 
 
 def plan(runs, reuse_from=None, out=None, rerun_stale=False):
