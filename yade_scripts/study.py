@@ -35,7 +35,7 @@ import sys
 import time
 
 from bagmodel import studies as S
-from bagmodel.case_identity import BAG_COUNTS, classify, integer
+from bagmodel.case_identity import BAG_COUNTS, classify, integer, is_locked
 from bagmodel.cases import case_dir
 from bagmodel.cli import OneLineParser
 from yade_scripts import reuse
@@ -79,24 +79,6 @@ def _outcome(run, code):
         return True, "complete", ""
     why = f"exit {code}" if code != 0 else f"exit 0, no {run.done}"
     return False, f"failed ({why})", f": see {os.path.join(run.folder, 'stdout.log')}"
-
-
-def _in_use(folder):
-    """True when another process holds ``folder``'s lock (a run started by another runner or by
-    hand: yade_scripts.run_case.lock_case).  Probed without creating the lock file, and released
-    at once, so the run this runner starts can take it."""
-    import fcntl
-    try:
-        fh = open(os.path.join(folder, ".lock"))
-    except OSError:
-        return False
-    with fh:
-        try:
-            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            return True
-        fcntl.flock(fh, fcntl.LOCK_UN)
-    return False
 
 
 EXIT_LOCKED = 4      # a run's exit when its folder is in use (yade_scripts.run_case)
@@ -186,7 +168,7 @@ def run_all(runs, jobs=2, yade=None, out=None, poll_s=0.1, reuse_from=None, reru
         while todo or running:
             while todo and len(running) < jobs:
                 r = todo.pop(0)
-                if _in_use(r.folder):          # its stdout.log is the other run's: leave it whole
+                if is_locked(r.folder):        # another run holds it: leave its stdout.log whole
                     finished += 1
                     held += 1
                     say(f"[{finished}/{n}] {r.name} {IN_USE}")
