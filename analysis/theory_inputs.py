@@ -122,8 +122,8 @@ def case_persistence(case):
     """The persistence k of the weakest plane through the stack's bed joints in one case's box
     (bagmodel.interfaces.bed_joint_persistence: a joint's flat length over the length of the
     plane through it between the walls; the largest k, the most interface and least fill), for
-    a column or a running-bond wall, or None for a stack of fewer than two courses or a summary
-    without its box.  The box is the summary's width and height at the start of shear, and
+    a column or a running-bond wall, or None for a stack of fewer than two whole courses or a
+    summary without its box.  The box is the summary's width and height at the start of shear, and
     the joints lie between the courses' centroids there (the width and the joints as laid for
     a run recorded before ``specimen_width_at_shear_m`` and ``bag_centroids_at_shear_m``).  A
     joint's flat length is where its two courses' flat sides overlap as laid
@@ -145,7 +145,7 @@ def case_persistence(case):
     except (KeyError, TypeError, ValueError):
         return None
     cols = max(cols, 1)
-    if n // cols < 2 or (cols > 1 and geom.bag_particles < 4):
+    if n // cols < 2 or n % cols or (cols > 1 and geom.bag_particles < 4):
         return None
     delta = float(case.delta_deg)
     laid = stack_centres(n, stack_pitch(geom), cols, stack_pitch_x(geom))

@@ -258,6 +258,9 @@ print("stub", os.environ.get("OMP_NUM_THREADS"), " ".join(a), flush=True)
 with open(os.path.join(out, "stub.pid"), "w") as fh:
     fh.write(str(os.getpid()))
 time.sleep(float(os.environ.get("STUB_SLEEP", "0")))
+if a[a.index("--sigma3") + 1] == os.environ.get("STUB_LOCKED_SIGMA3"):   # as run_case when another run holds --out
+    print(f"biaxial.py: error: --out={out!r} is in use by another run", file=sys.stderr)
+    sys.exit(4)
 if delta == 45:
     sys.exit(3)
 with open(os.path.join(out, "summary.json"), "w") as fh:
@@ -694,8 +697,9 @@ def test_the_interface_studies_run_fewer_seeds_where_slip_cannot_govern():
 def test_a_case_another_run_holds_is_left_to_it_and_its_log_kept(stub):
     """Two runners on one study: a case whose folder lock another process holds is reported as
     in use, not as failed, and neither started nor its stdout.log truncated; the runner exits 1
-    (the study is not finished here), and once the lock is free the same command runs that
-    case alone."""
+    (the study is not finished here).  A run that takes the folder between the runner's probe
+    and its own start (exit 4) is counted the same, and the log it appends to is kept.  Once
+    the lock is free the same command runs that case alone."""
     import fcntl
     res = stub["res"]
     folder = os.path.join(res, "tiny", "calib_s200_seed1")
@@ -716,6 +720,14 @@ def test_a_case_another_run_holds_is_left_to_it_and_its_log_kept(stub):
     with open(os.path.join(folder, "stdout.log")) as fh:
         assert fh.read() == "the other run's log\n"
     assert not os.path.exists(os.path.join(folder, "stub.pid"))
+    # taken between the probe and the start: the run exits 4 and the other run's log is kept
+    p = runner(stub, "calibration", "--preset", "tiny", "--seeds", "1", "--jobs", "1",
+               extra_env={"STUB_LOCKED_SIGMA3": "200"})
+    assert p.returncode == 1, p.stdout + p.stderr
+    assert p.stdout.splitlines()[1] == "[3/3] calib_s200_seed1 in use by another run: left to it, not run here"
+    with open(os.path.join(folder, "stdout.log")) as fh:
+        log = fh.read()
+    assert log.startswith("the other run's log\n") and "is in use by another run" in log, log
     p = runner(stub, "calibration", "--preset", "tiny", "--seeds", "1", "--jobs", "1")
     assert p.returncode == 0, p.stdout + p.stderr
     assert p.stdout.splitlines()[0] == "2 of 3 finished already, skipped"

@@ -300,30 +300,61 @@ class _Case:
 
 
 def test_a_running_bond_wall_s_bed_joints_end_at_its_head_joints():
-    """A 2 × 3 running-bond wall at δ = 0°: each bed joint's plane spans the box's width W, and
-    its flat length is where the two courses' flat sides overlap, 3 (B − 2r − p/2) with p the
-    bags' pitch along a course, so k = 3 (B − 2r − p/2) / W.  Centroids recorded at the start of
-    shear, shifted as a whole, leave it; at 30° the plane is no longer than the box's diagonal;
-    at 0° k is the column's in the same box (flat over B − 2r) times 3 (B − 2r − p/2)/(B − 2r);
-    fewer than two courses give None."""
-    from bagmodel.geometry import placed_centres
+    """A 2 × 3 running-bond wall: a bed joint's flat length is where the two courses' flat
+    sides overlap, 3 (B − 2r − p/2) with p the bags' pitch along a course.  At δ = 0° its plane
+    spans the box's width W, so k = 3 (B − 2r − p/2) / W, the column's k in the same box times
+    3 (B − 2r − p/2)/(B − 2r).  At 30° in the wall's own fitted box the two joints' planes
+    differ in length, and k is the larger flat / L, L found independently from the outlines
+    as laid (the line midway between one course's upper and the next's lower bag particles).
+    Centroids recorded at the start of shear as laid give the same k; shifted as a whole they
+    leave it; pressed 10 % together about their mean they move the joints in and change k to
+    what the same construction gives for them.  A stack of fewer than two courses, or one
+    that does not fill its courses, gives None."""
     from types import SimpleNamespace
-    d, r, W = 0.00135, 0.01, 1.0
+    from bagmodel.geometry import fitted_box, placed_centres, stack_outlines
+    from bagmodel.interfaces import frame, line_length_in_box
+    d, r = 0.00135, 0.01
     p = B + 1.05 * d
+    flat = 3 * (B - 2 * r - p / 2)
     geom = {"bag_width_m": B, "bag_height_m": H, "corner_radius_m": r, "bag_particle_diameter_m": d,
             "stack_columns": 2, "bag_particles": 320}
-    s = {"specimen_width_m": W, "specimen_height_m": 0.36, "parameters": {"geometry": geom}}
+    s = {"specimen_width_m": 1.0, "specimen_height_m": 0.36, "parameters": {"geometry": geom}}
     k0 = theory_inputs.case_persistence(_Case(s, 0.0, 6))
-    assert k0 == pytest.approx(3 * (B - 2 * r - p / 2) / W, rel=1e-12)
-    g = SimpleNamespace(bag_width=B, bag_height=H, corner_radius=r, bag_particle_diameter=d, stack_columns=2,
-                        bag_particles=320)
-    c = placed_centres(g, 6, 30.0) + [0.004, -0.003]
-    s30 = dict(s, specimen_width_m=0.9, specimen_height_m=0.7)
-    k30 = theory_inputs.case_persistence(_Case(s30, 30.0, 6))
-    assert theory_inputs.case_persistence(_Case(dict(s30, bag_centroids_at_shear_m=c.tolist()), 30.0, 6)) == \
-        pytest.approx(k30, rel=1e-12)
-    flat = 3 * (B - 2 * r - p / 2)
-    assert flat / math.hypot(0.9, 0.7) <= k30 <= 1.0
+    assert k0 == pytest.approx(flat / 1.0, rel=1e-12)
     column = dict(s, parameters={"geometry": dict(geom, stack_columns=1)})
     assert k0 / theory_inputs.case_persistence(_Case(column, 0.0, 3)) == pytest.approx(flat / (B - 2 * r), rel=1e-12)
+
+    g = SimpleNamespace(bag_width=B, bag_height=H, corner_radius=r, bag_particle_diameter=d, stack_columns=2,
+                        bag_particles=320, wall_clearance=0.02)
+    W, Hb = fitted_box(g, 30.0, 6)
+    n = frame(30.0)[1]
+
+    def k_from_outlines(shift_n):
+        """flat / L of the weakest joint, the joints midway between courses' outlines (+ shifts)."""
+        out = stack_outlines(g, 6, 30.0)
+        ks = []
+        for c, ds in zip(range(2), shift_n):
+            below = max(float((o @ n).max()) for o in out[2 * c:2 * c + 2])
+            above = min(float((o @ n).min()) for o in out[2 * c + 2:2 * c + 4])
+            m = 0.5 * (below + above) + ds
+            ks.append(flat / line_length_in_box(m * n, 30.0, W, Hb))
+        return ks
+    s30 = dict(s, specimen_width_m=W, specimen_height_m=Hb)
+    ks = k_from_outlines([0.0, 0.0])
+    assert abs(ks[0] - ks[1]) > 1e-3                                  # the two planes differ
+    k30 = theory_inputs.case_persistence(_Case(s30, 30.0, 6))
+    assert k30 == pytest.approx(max(ks), rel=1e-9)
+    c = placed_centres(g, 6, 30.0)
+    rec = lambda cc: _Case(dict(s30, bag_centroids_at_shear_m=cc.tolist()), 30.0, 6)
+    assert theory_inputs.case_persistence(rec(c)) == pytest.approx(k30, rel=1e-12)
+    assert theory_inputs.case_persistence(rec(c + [0.004, -0.003])) == pytest.approx(k30, rel=1e-12)
+    mean = c.mean(axis=0)
+    pressed = mean + 0.9 * (c - mean)
+    # each joint's midpoint moves 10 % towards the centroids' mean, along n
+    mids = [0.5 * (c[2 * j:2 * j + 2].mean(axis=0) + c[2 * j + 2:2 * j + 4].mean(axis=0)) for j in range(2)]
+    shifts = [-0.1 * float((m - mean) @ n) for m in mids]
+    k_pressed = theory_inputs.case_persistence(rec(pressed))
+    assert k_pressed == pytest.approx(max(k_from_outlines(shifts)), rel=1e-9)
+    assert abs(k_pressed - k30) > 1e-3
     assert theory_inputs.case_persistence(_Case(s, 0.0, 2)) is None
+    assert theory_inputs.case_persistence(_Case(s, 0.0, 5)) is None

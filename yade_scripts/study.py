@@ -18,9 +18,10 @@ parameters and mechanics) is complete elsewhere under --results (yade_scripts/re
 --no-reuse runs it), and runs the
 others as `OMP_NUM_THREADS=1 $YADE -n -x <script> ...` (YADE from the environment,
 default yade), --jobs at a time, each with its stdout
-and stderr in <folder>/stdout.log.  It prints one line per finished run and a
+and stderr appended to <folder>/stdout.log.  It prints one line per finished run and a
 summary; the exit status is 1 if any run failed, an earlier one ended without
-completing, or a stale run was kept, 2 on bad input, 130/143 when interrupted.  Ctrl-C or SIGTERM stops the
+completing, a stale run was kept, or a case was left to another run that holds its folder
+(its line says "in use by another run"), 2 on bad input, 130/143 when interrupted.  Ctrl-C or SIGTERM stops the
 running cases; rerunning the same command resumes them from their checkpoints.
 
 Plain Python: it never imports yade.
@@ -135,7 +136,13 @@ def run_all(runs, jobs=2, yade=None, out=None, poll_s=0.1, reuse_from=None, reru
         say(f"{len(stale)} of {n} stale, kept and not run (their summary.json records another case or other "
             "parameters; RUNFLAGS=--rerun-stale moves them to stale/ and runs them): "
             + "; ".join(f"{c.run.name} ({c.why})" for c in stale))
+    held = 0                       # cases another process was running: neither complete nor failed
     for c in (c for c in sorted_runs if c.replaces_stale):
+        if is_locked(c.run.folder):    # a stale folder another run is writing: not ours to move
+            todo.remove(c.run)
+            held += 1
+            say(f"{c.run.name} stale ({c.replaces_stale}) and {IN_USE}")
+            continue
         dest = reuse.move_aside(c.run.folder)
         say(f"{c.run.name} stale ({c.replaces_stale}): moved to {os.path.relpath(dest, os.path.dirname(c.run.folder))}")
     env = dict(os.environ, OMP_NUM_THREADS="1")
@@ -143,7 +150,6 @@ def run_all(runs, jobs=2, yade=None, out=None, poll_s=0.1, reuse_from=None, reru
     finished = len(done)
     complete = len(done) - len(earlier_bad)
     failed = len(earlier_bad)
-    held = 0                       # cases another process was running: neither complete nor failed
     copied = 0
     for c in (c for c in sorted_runs if c.kind == "copy"):
         r = c.run
@@ -174,7 +180,9 @@ def run_all(runs, jobs=2, yade=None, out=None, poll_s=0.1, reuse_from=None, reru
                     say(f"[{finished}/{n}] {r.name} {IN_USE}")
                     continue
                 os.makedirs(r.folder, exist_ok=True)
-                log = open(os.path.join(r.folder, "stdout.log"), "w")
+                # appended, not truncated: an earlier attempt's output stays above a resumed
+                # one's, and a run that took the folder after the probe keeps its own
+                log = open(os.path.join(r.folder, "stdout.log"), "a")
                 script = os.path.join(ROOT, r.script)
                 p = subprocess.Popen([yade, "-n", "-x", script, *r.args], stdout=log, stderr=subprocess.STDOUT,
                                      stdin=subprocess.DEVNULL, env=env, start_new_session=True)
@@ -184,7 +192,7 @@ def run_all(runs, jobs=2, yade=None, out=None, poll_s=0.1, reuse_from=None, reru
                 r, t0, log = running.pop(p)
                 log.close()
                 finished += 1
-                if p.returncode == EXIT_LOCKED:    # taken between the probe and the start
+                if r.is_case and p.returncode == EXIT_LOCKED:    # taken between the probe and the start
                     held += 1
                     say(f"[{finished}/{n}] {r.name} {IN_USE}")
                     continue
