@@ -264,8 +264,11 @@ COST_STUDY ?= matrix
 # runs never overwrites.
 COST_DOC ?= $(RESULTS)/cost.md
 COST_JSON = $(if $(filter docs/cost.md,$(COST_DOC)),$(RESULTS)/bench/study_projection.json,$(RESULTS)/cost.json)
+# FILE=<a user's study file> prices that study (make study FILE=...) instead: a soilbag no run has
+# measured is priced from the nearest measured δ, scaled by its specimen's bodies and time step.
+COST_WHAT = $(if $(strip $(FILE)),--file "$(FILE)",--study $(COST_STUDY) --preset $(PRESET) $(SEEDING) $(GRID) --results $(RESULTS))
 cost: setup
-	$(PY) -m analysis.cost $(RESULTS) --study $(COST_STUDY) --preset $(PRESET) $(SEEDING) $(GRID) --results $(RESULTS) \
+	$(PY) -m analysis.cost $(RESULTS) $(COST_WHAT) \
 	  $(if $(strip $(STOP_RULE)),--stop-rule $(STOP_RULE)) \
 	  --doc $(COST_DOC) --json $(COST_JSON)
 bench: setup

@@ -31,7 +31,13 @@ so the strain saved is the steps saved, at any rate); its preparation is unchang
 projection is then priced again from the shortened cases: what the same study costs with
 the rule on, as measured and at the floor.
 
-Index: case_costs, shear_floor, study_floor, markdown, project, project_markdown, with_stop_rule.
+A user's study file (``--file``, ``make cost FILE=...``) has a soilbag no measured case has: its runs
+are priced from the measured cases of the nearest δ (with bags, or the calibrations), scaled by
+bodies × steps (:func:`specimen_bodies`, :func:`scaled_price`): its specimen is laid, without YADE,
+to count its bodies, and its time step is the preset's.
+
+Index: case_costs, shear_floor, study_floor, markdown, project, project_markdown, with_stop_rule,
+specimen_bodies, scaled_price.
 """
 from __future__ import annotations
 
@@ -69,7 +75,8 @@ def case_costs(root):
                         shear_ms_per_step=1e3 * float(pw.get("shear", 0.0)) / int(ps["shear"]),
                         engine_ms_per_step=dict((s.get("phase_engine_ms_per_step") or {}).get("shear", {})),
                         inertial_number=float(s.get("inertial_number") or math.nan),
-                        n_bodies=int(s.get("n_bodies") or 0),
+                        n_bodies=int(s.get("n_bodies") or 0), dt_s=float(s.get("dt_s") or math.nan),
+                        preset=s.get("preset"), overrides=dict(s.get("overrides") or {}), kind=s.get("kind"),
                         delta_deg=s.get("delta_deg"), sigma3_kPa=s.get("sigma3_kPa"), n_bags=s.get("n_bags"),
                         parameters=_recorded_parameters(s)))
     return out
@@ -179,12 +186,64 @@ def _without_friction(parameters_json):
     return json.dumps(p, sort_keys=True)
 
 
+def _arg(args, flag):
+    """The value after ``flag`` in a command line, or None."""
+    args = list(args)
+    return args[args.index(flag) + 1] if flag in args and args.index(flag) + 1 < len(args) else None
+
+
 def _overrides(args):
     """The --set values of a run's command line, as one label."""
     return ", ".join(args[i + 1] for i, a in enumerate(args) if a == "--set" and i + 1 < len(args))
 
 
-def project(cases, runs, inertial_max=1e-3, cores=2, reuse_from=None):
+WALLS = 6          # the scene's walls: left, right, bottom, top, back, front (yade_scripts/build.py)
+
+
+def specimen_bodies(args):
+    """(bodies, time step in s) of the biaxial run whose command line is ``args``: its specimen
+    as laid (bagmodel.geometry.build_specimen at the run's δ, bags, seed and preset with its
+    overrides: the bag particles, the discs they wrap, the fill and the 6 walls, front and back
+    included) and its time
+    step (bagmodel.contacts.time_step).  Plain numpy, no YADE: a few seconds for a `fast`
+    specimen.  A shear step costs in proportion to the bodies, and every phase's steps scale
+    as 1/dt (its budgets are physical times), so a case costs about bodies / dt."""
+    from bagmodel.case_identity import CaseRequest
+    from bagmodel.contacts import time_step
+    from bagmodel.geometry import build_specimen
+    req = CaseRequest.from_args(list(args))[0]
+    preset = req.load_preset()
+    lay = build_specimen(preset.geometry, req.n_bags, req.delta_deg, req.seed)
+    return sum(len(b.outline) + len(b.discs) for b in lay.bags) + len(lay.fill) + WALLS, float(time_step(preset))
+
+
+def scaled_price(cases, delta, bags, bodies, dt, preset=None, inertial_max=1e-3):
+    """A run no measured case shares the parameters of (a user's own soilbag), priced from the
+    measured biaxial cases of the nearest δ with bags (or, for a calibration, without), those
+    of ``preset`` where there are any, and of them those without overrides: each one's wall time and floor (:func:`shear_floor`)
+    times (bodies / N_ref) (dt_ref / dt), the run's ``bodies`` and time step ``dt`` (s,
+    :func:`specimen_bodies`) against the case's recorded n_bodies and dt_s; their mean.
+    Returns dict(wall_s, floor_s, from_delta, n_measured, bodies, bodies_ref, dt_ratio), or
+    None without a usable measured case."""
+    ok = [c for c in cases if (c.get("n_bags") or 0) > 0 and bags > 0 or (c.get("n_bags") or 0) == 0 and bags == 0]
+    ok = [c for c in ok if c.get("n_bodies") and math.isfinite(c.get("dt_s", math.nan))
+          and c.get("delta_deg") is not None and not c.get("kind")]       # biaxial cases only
+    for prefer in (lambda c: c.get("preset") == preset, lambda c: not c.get("overrides")):
+        if any(prefer(c) for c in ok):      # the run's preset, then its plain cases
+            ok = [c for c in ok if prefer(c)]
+    if not ok:
+        return None
+    near = min({float(c["delta_deg"]) for c in ok}, key=lambda d: (abs(d - delta), d))
+    cs = [c for c in ok if float(c["delta_deg"]) == near]
+    f = [(bodies / c["n_bodies"]) * (c["dt_s"] / dt) for c in cs]
+    return dict(wall_s=sum(c["wall_s"] * x for c, x in zip(cs, f)) / len(cs),
+                floor_s=sum(shear_floor(c, inertial_max)[1] * x for c, x in zip(cs, f)) / len(cs),
+                from_delta=near, n_measured=len(cs), bodies=bodies,
+                bodies_ref=sum(c["n_bodies"] for c in cs) / len(cs),
+                dt_ratio=sum(c["dt_s"] for c in cs) / len(cs) / dt)
+
+
+def project(cases, runs, inertial_max=1e-3, cores=2, reuse_from=None, scale=None):
     """The study ``runs`` (bagmodel.studies.Run) priced from measured ``cases`` (case_costs).
 
     Each run of a biaxial case gets the mean wall time and floor (:func:`shear_floor`) of
@@ -195,7 +254,12 @@ def project(cases, runs, inertial_max=1e-3, cores=2, reuse_from=None):
     the runner keeps it until ``--rerun-stale``, which runs it).  Returns dict(rows, n_runs,
     n_priced, n_finished, n_copied, n_to_run, to_run_s, to_run_floor_s, all_s, all_floor_s
     (the latter four on ``cores``), cores, unpriced {name: reason}, inertial_max), and
-    n_stale where a run is stale."""
+    n_stale where a run is stale.
+
+    ``scale``: a function of a run's arguments giving its (bodies, dt) (:func:`specimen_bodies`);
+    with it, a run whose parameters no measured case has, not even but for friction, is priced
+    by :func:`scaled_price` (``scaled``: its bodies against the measured ones'), once per δ,
+    bags and parameters."""
     kinds = {}
     for c in cases:
         try:
@@ -203,7 +267,7 @@ def project(cases, runs, inertial_max=1e-3, cores=2, reuse_from=None):
         except (TypeError, ValueError, AttributeError, KeyError):
             continue                           # a summary without its case or parameters
     planned = classify(runs, reuse_from or None)          # as `study run` sorts them
-    rows, unpriced = [], {}
+    rows, unpriced, scaled = [], {}, {}
     for r, plan in zip(runs, planned):
         if not r.is_case:
             unpriced[r.name] = "not a biaxial case"
@@ -219,6 +283,21 @@ def project(cases, runs, inertial_max=1e-3, cores=2, reuse_from=None):
             loose = _without_friction(params)
             same = [k for k in kinds if k[1] == bags and _without_friction(k[2]) == loose]
             proxy = "other friction" if same else None
+        if not same and scale is not None:
+            kind = (delta, bags, params)
+            if kind not in scaled:
+                bodies, dt = scale(r.args)
+                scaled[kind] = scaled_price(cases, delta, bags, bodies, dt, _arg(r.args, "--preset"), inertial_max)
+            x = scaled[kind]
+            if x is not None:
+                finished, copied = plan.kind == "finished", plan.kind == "copy"
+                rows.append(dict(name=r.name, delta_deg=delta, bags=bags, overrides=_overrides(r.args),
+                                 from_delta=None if x["from_delta"] == delta else x["from_delta"],
+                                 n_measured=x["n_measured"], scaled=dict(bodies=x["bodies"], bodies_ref=x["bodies_ref"],
+                                                                        dt_ratio=x["dt_ratio"]),
+                                 finished=finished, copied=copied, **({"stale": True} if plan.kind == "stale" else {}),
+                                 wall_s=x["wall_s"], floor_s=x["floor_s"]))
+                continue
         if not same:
             unpriced[r.name] = "no measured case with its bags and parameters"
             continue
@@ -245,8 +324,10 @@ def project_markdown(p, label):
     overrides), then the totals."""
     groups = {}
     for x in p["rows"]:
+        sc = x.get("scaled")
         g = groups.setdefault((x["bags"] == 0, x["delta_deg"], x["overrides"], x["from_delta"],
-                               bool(x.get("priced_from_other_friction"))),
+                               bool(x.get("priced_from_other_friction")),
+                               None if sc is None else (round(sc["bodies_ref"]), sc["bodies"], round(sc["dt_ratio"], 3))),
                               dict(n=0, finished=0, copied=0, wall=x["wall_s"], floor=x["floor_s"],
                                    m=x["n_measured"]))
         g["n"] += 1
@@ -256,9 +337,14 @@ def project_markdown(p, label):
          "| case kind | runs | finished | to copy | priced from | measured cases | wall per run (s) "
          "| floor per run (s) |",
          "|---|---|---|---|---|---|---|---|"]
-    for (calib, d, ov, fr, other), g in sorted(groups.items(), key=lambda kv: (kv[0][2], kv[0][0], kv[0][1])):
+    for (calib, d, ov, fr, other, sc), g in sorted(groups.items(), key=lambda kv: (kv[0][2], kv[0][0], kv[0][1])):
         kind = ("calibration (no bags)" if calib else f"δ = {d:g}°") + (f", {ov}" if ov else "")
-        src = ("its own" if fr is None else f"δ = {fr:g}°") + (", runs of other friction" if other else "")
+        if sc:
+            src = ("calibrations" if calib else f"δ = {d if fr is None else fr:g}° runs") + \
+                f" of other parameters, scaled by bodies × steps ({sc[0]} → {sc[1]} bodies, " + \
+                ("the same dt)" if abs(sc[2] - 1) < 5e-3 else f"dt {1 / sc[2]:.3g} × theirs)")
+        else:
+            src = ("its own" if fr is None else f"δ = {fr:g}°") + (", runs of other friction" if other else "")
         L.append(f"| {kind} | {g['n']} | {g['finished']} | {g['copied']} | "
                  f"{src} | {g['m']} | {g['wall']:.0f} | {g['floor']:.0f} |")
     c = p["cores"]
@@ -292,6 +378,9 @@ def main(argv=None):
     ap.add_argument("--doc", default=None, help="also write the table as a markdown page (e.g. docs/cost.md)")
     ap.add_argument("--study", default=None, help="also price every run of this study of bagmodel/studies.toml "
                     "from the measured cases (e.g. matrix)")
+    ap.add_argument("--file", default=None, help="price a user's study file instead (make study FILE=...; "
+                    "bagmodel/soilbag.py): runs of a soilbag no measured case has are priced from the nearest "
+                    "measured δ scaled by bodies × steps (specimen_bodies)")
     ap.add_argument("--preset", default=None, help="the study's preset (default: the study's own)")
     ap.add_argument("--seeds", type=int, default=None, help="the study's seeds 1..N (default: the study's)")
     ap.add_argument("--deltas", default=None, help="a grid study's δ list, as make DELTAS= (e.g. \"0 45\"): "
@@ -320,35 +409,49 @@ def main(argv=None):
         except ValueError as exc:
             print(f"cost.py: error: {exc}", file=sys.stderr)
             return 2
-        if not args.study:
-            print("cost.py: error: --stop-rule prices a study: give --study too", file=sys.stderr)
+        if not (args.study or args.file):
+            print("cost.py: error: --stop-rule prices a study: give --study or --file too", file=sys.stderr)
             return 2
+    if args.study and args.file:
+        print("cost.py: error: give --study or --file, not both", file=sys.stderr)
+        return 2
     cases = case_costs(args.root)
     if not cases:
         print(f"cost.py: error: no finished case with phase timings below {args.root!r}", file=sys.stderr)
         return 1
     lines = markdown(cases, args.inertial_max, args.cores)
-    if args.study:
+    if args.study or args.file:
         from bagmodel import studies
+        reuse, scale = args.results, None
         try:
-            st = studies.get(args.study)
-            lists = [None if v is None else _number_list(name, v)
-                     for name, v in (("--deltas", args.deltas), ("--sigma3s", args.sigma3s))]
-            runs = studies.expand(st, args.preset, args.results, lists[0], lists[1], args.seeds)
+            if args.file:
+                from bagmodel import soilbag
+                if args.deltas or args.sigma3s or args.seeds or args.preset:
+                    raise ValueError("--file prices the file's own δ, σ3, seeds and preset: leave out "
+                                     "--deltas, --sigma3s, --seeds and --preset")
+                us = soilbag.read_study(args.file)
+                runs = studies.expand(us.as_study(), us.preset, "/")
+                label, reuse, scale = f"`make study FILE={args.file}`", None, specimen_bodies
+            else:
+                st = studies.get(args.study)
+                lists = [None if v is None else _number_list(name, v)
+                         for name, v in (("--deltas", args.deltas), ("--sigma3s", args.sigma3s))]
+                runs = studies.expand(st, args.preset, args.results, lists[0], lists[1], args.seeds)
         except ValueError as exc:
             print(f"cost.py: error: {exc}", file=sys.stderr)
             return 2
-        preset = args.preset or st.preset
-        seeds = f" --seeds {args.seeds}" if args.seeds else ""
-        seeds += (f" --deltas \"{args.deltas}\"" if args.deltas else "") + \
-            (f" --sigma3s \"{args.sigma3s}\"" if args.sigma3s else "")
-        label = f"`study run {args.study} --preset {preset}{seeds}`"
-        proj = project(cases, runs, args.inertial_max, args.cores, reuse_from=args.results)
+        if not args.file:
+            preset = args.preset or st.preset
+            seeds = f" --seeds {args.seeds}" if args.seeds else ""
+            seeds += (f" --deltas \"{args.deltas}\"" if args.deltas else "") + \
+                (f" --sigma3s \"{args.sigma3s}\"" if args.sigma3s else "")
+            label = f"`study run {args.study} --preset {preset}{seeds}`"
+        proj = project(cases, runs, args.inertial_max, args.cores, reuse_from=reuse, scale=scale)
         lines += [""] + project_markdown(proj, label)
         extra = {}
         if rule is not None:
             cut = with_stop_rule(cases, args.root, rule)
-            proj_rule = project(cut, runs, args.inertial_max, args.cores, reuse_from=args.results)
+            proj_rule = project(cut, runs, args.inertial_max, args.cores, reuse_from=reuse, scale=scale)
             saved = [c["stop_saved"] for c in cut]
             rule_text = f"{rule.drop_fraction:g} drop, {rule.strain_margin:g} strain margin, {rule.eps1_floor:g} floor"
             unread = [c["name"] for c in cut if c.get("stop_unread")]

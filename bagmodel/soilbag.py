@@ -113,6 +113,17 @@ class UserStudy:
         from .stop_rule import as_overrides
         return list(set_args(self.soilbag)) + (as_overrides(self.stop_rule) if self.stop_rule is not None else [])
 
+    def as_study(self):
+        """The grid study (bagmodel.studies.Study) this file declares: its δ and σ3 lists, its
+        bags, seeds 1..N, the soilbag (and the file's stop rule) as --set overrides of every
+        run, the calibration of the fill at every σ3 > 0, into the file's results folder.  The
+        runner (`study run-file`) runs it and `analysis.cost --file` prices it."""
+        from .studies import Study
+        return Study(name=f"file:{os.path.basename(self.path)}", kind="grid",
+                     description=f"the study of {self.path}", preset=self.preset, folder=self.results,
+                     set=tuple(self.set_args()), deltas=self.deltas_deg, sigma3s=self.sigma3s_kPa,
+                     calibration=True, bags=self.soilbag.bags, seeds_per_preset={"default": self.seeds})
+
 
 def _fmt_range(lo, hi, lo_open, hi_open):
     return f"{'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"

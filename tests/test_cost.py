@@ -48,7 +48,8 @@ def test_unfinished_or_untimed_cases_are_skipped_and_cli_errors(tmp_path, capsys
 def measured(folder, delta, bags, wall, sigma3=100.0, seed=1, preset="tiny", **kw):
     from bagmodel.parameters import load_preset
     params = json.loads(json.dumps(load_preset(preset).as_dict(), default=str))
-    write(folder, wall_s=wall, delta_deg=delta, sigma3_kPa=sigma3, n_bags=bags, seed=seed, parameters=params, **kw)
+    write(folder, wall_s=wall, delta_deg=delta, sigma3_kPa=sigma3, n_bags=bags, seed=seed, parameters=params,
+          preset=preset, **kw)
 
 
 def test_projection_prices_every_run_from_its_kind_and_counts_copies_apart(tmp_path):
@@ -234,3 +235,77 @@ def test_a_bad_stop_rule_is_one_line_and_exit_2(rule, needle, tmp_path, capsys):
     assert cost.main([str(tmp_path / "m"), "--study", "matrix", "--preset", "tiny", "--stop-rule", rule]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and needle in err[0], err
+
+
+def test_a_specimen_is_counted_as_yade_builds_it():
+    """specimen_bodies lays the specimen without YADE: its bag particles, discs, fill and 6
+    walls are the n_bodies the smoke fixtures' runs recorded from their YADE scenes, and its
+    dt is the preset's; a bag twice as wide holds about twice the bodies."""
+    from bagmodel.contacts import time_step
+    from bagmodel.parameters import load_preset
+    here = os.path.join(os.path.dirname(__file__), "fixtures", "smoke")
+    for case, bags, delta in (("d45_s100", 3, 45), ("calib_s100", 0, 0)):
+        with open(os.path.join(here, case, "summary.json")) as fh:
+            n = json.load(fh)["n_bodies"]
+        args = ["--delta", str(delta), "--sigma3", "100", "--preset", "smoke", "--bags", str(bags), "--seed", "1",
+                "--out", "x"]
+        assert cost.specimen_bodies(args) == (n, time_step(load_preset("smoke")))
+    from bagmodel import soilbag
+    base = ["--delta", "0", "--sigma3", "100", "--preset", "smoke", "--bags", "3", "--seed", "1", "--out", "x"]
+    wide = base + [a for v in soilbag.set_args(soilbag.soilbag_from_table({"bag": {"width_m": 0.8}}))
+                   for a in ("--set", v)]
+    assert 1.6 < cost.specimen_bodies(wide)[0] / cost.specimen_bodies(base)[0] < 2.2
+
+
+def test_a_user_soilbag_is_priced_from_the_nearest_measured_runs_scaled_by_bodies_and_steps(tmp_path):
+    """A run whose soilbag no measured case has costs the measured cases' wall time and floor
+    times (bodies / theirs) (their dt / its dt), from the nearest δ with bags (calibrations
+    from calibrations), preferring its preset and, of those, the plain runs; a periodic cell
+    and an interface test are no reference; without any reference it stays unpriced."""
+    m = tmp_path / "m"
+    measured(str(m / "d0"), 0.0, 3, 400.0, preset="fast", n_bodies=2000, dt_s=4e-6)
+    measured(str(m / "d0b"), 0.0, 3, 600.0, preset="fast", n_bodies=2000, dt_s=4e-6)
+    measured(str(m / "d0mu"), 0.0, 3, 5000.0, preset="fast", n_bodies=2000, dt_s=4e-6,
+             overrides={"contacts.bag_interface.mu": 0.5})
+    measured(str(m / "d0tiny"), 0.0, 3, 9000.0, preset="tiny", n_bodies=500, dt_s=4e-6)
+    measured(str(m / "d45"), 45.0, 3, 900.0, preset="fast", n_bodies=3000, dt_s=4e-6)
+    measured(str(m / "calib"), 0.0, 0, 100.0, preset="fast", n_bodies=1000, dt_s=4e-6)
+    measured(str(m / "periodic"), 0.0, 0, 7000.0, preset="fast", n_bodies=900, dt_s=4e-6, kind="periodic")
+    cases = cost.case_costs(str(m))
+    x = cost.scaled_price(cases, 10.0, 3, 4000, 2e-6, preset="fast")
+    assert x["from_delta"] == 0.0 and x["n_measured"] == 2
+    assert x["wall_s"] == pytest.approx(500.0 * 2 * 2)                 # twice the bodies, half the dt
+    floor = cost.shear_floor(cost.case_costs(str(m / "d0"))[0])[1]
+    assert x["floor_s"] == pytest.approx(4 * floor)
+    assert cost.scaled_price(cases, 40.0, 6, 3000, 4e-6, preset="fast")["wall_s"] == pytest.approx(900.0)
+    c = cost.scaled_price(cases, 0.0, 0, 2000, 4e-6, preset="fast")
+    assert c["wall_s"] == pytest.approx(200.0) and c["n_measured"] == 1
+    assert cost.scaled_price(cost.case_costs(str(m / "d45")), 0.0, 0, 2000, 4e-6) is None
+
+
+def test_make_cost_prices_a_user_study_file(tmp_path, capsys):
+    """`analysis.cost --file` (make cost FILE=...) prices every run of a user's study, the
+    calibration included, from measured runs scaled by their specimens, and marks those its
+    folder holds finished; a bad file or --file with --study is one line and exit 2."""
+    m = tmp_path / "m"
+    for d in (0.0, 30.0):
+        measured(str(m / f"d{d:g}"), d, 3, 300.0 + d, preset="smoke", n_bodies=1500, dt_s=8.879186889917844e-06)
+    measured(str(m / "calib"), 0.0, 0, 100.0, preset="smoke", n_bodies=565, dt_s=8.879186889917844e-06)
+    study = tmp_path / "my-study.toml"
+    study.write_text('[soilbag.bag]\nwidth_m = 0.5\n[soilbag.stack]\nbags = 3\n'
+                     '[study]\ndeltas_deg = [0, 30]\nsigma3s_kPa = [100]\nseeds = 2\npreset = "smoke"\n'
+                     'results = "out"\n')
+    assert cost.main([str(m), "--file", str(study)]) == 0
+    out = capsys.readouterr().out
+    assert f"Projection of `make study FILE={study}`" in out
+    assert "6 of 6 runs priced." in out, out
+    assert "δ = 30° runs of other parameters, scaled by bodies × steps (1500 → " in out
+    assert "calibrations of other parameters, scaled by bodies × steps (565 → " in out or \
+        "| calibration (no bags)" in out
+    assert cost.main([str(m), "--file", str(study), "--study", "matrix"]) == 2
+    assert "give --study or --file, not both" in capsys.readouterr().err
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[soilbag.bag]\nwidth_m = -1\n[study]\ndeltas_deg = [0]\nsigma3s_kPa = [100]\npreset = "smoke"\nresults = "out"\n')
+    assert cost.main([str(m), "--file", str(bad)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("cost.py: error: ") and "width_m" in err[0], err

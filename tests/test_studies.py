@@ -437,6 +437,9 @@ def test_make_targets_pass_seeds_to_the_runner():
     assert "--doc results/cost.md --json results/cost.json" in dry("cost")
     assert "docs/cost.md" not in dry("cost", "RESULTS=/x") and "study_projection" not in dry("cost")
     assert "--doc docs/cost.md --json results/bench/study_projection.json" in dry("cost", "COST_DOC=docs/cost.md")
+    # a user's study file is priced instead of a study of studies.toml
+    f = dry("cost", "FILE=docs/examples/bag-60x15.toml")
+    assert '--file "docs/examples/bag-60x15.toml"' in f and "--study" not in f
 
 
 def write_donor(folder, preset="tiny", delta=0.0, sigma3=100.0, bags=0, seed=1, overrides=None, status="complete",

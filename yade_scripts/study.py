@@ -261,13 +261,8 @@ def state(case_args, out=None):
 
 
 def user_study(us):
-    """The grid Study of a user's study (bagmodel.soilbag.UserStudy): its δ and σ3 lists, its
-    bags, seeds 1..N, the soilbag (and the file's stop rule) as --set overrides of every run,
-    the calibration of the fill at every σ3 > 0, into the file's results folder."""
-    return S.Study(name=f"file:{os.path.basename(us.path)}", kind="grid",
-                   description=f"the study of {us.path}", preset=us.preset, folder=us.results,
-                   set=tuple(us.set_args()), deltas=us.deltas_deg, sigma3s=us.sigma3s_kPa,
-                   calibration=True, bags=us.soilbag.bags, seeds_per_preset={"default": us.seeds})
+    """The grid Study of a user's study (bagmodel.soilbag.UserStudy.as_study)."""
+    return us.as_study()
 
 
 def run_file(args):
