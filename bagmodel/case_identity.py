@@ -145,9 +145,16 @@ class CaseRequest:
     def load_preset(self):
         """The preset with the overrides applied (bagmodel.parameters.Preset; ParameterError
         on a bad override, or on a bag count its stack cannot lay out: running bond needs whole
-        courses, bagmodel.geometry.check_stack)."""
+        courses, bagmodel.geometry.check_stack).  Without bags the stack's arrangement is
+        dropped (geometry.stack_columns = 1): the calibration of a running-bond study lays its
+        fill as any calibration does."""
         p = load_preset(self.preset, overrides=self.override_dict)
         from .geometry import check_stack
+        if self.n_bags == 0 and p.geometry.stack_columns != 1:
+            # no bags, no arrangement (BAGS_ONLY): the fill is laid in the column's box, as
+            # bagmodel.geometry.stack_columns_of and fitted_box take it for no bags
+            import dataclasses
+            return dataclasses.replace(p, geometry=dataclasses.replace(p.geometry, stack_columns=1))
         try:
             check_stack(self.n_bags, p.geometry.stack_columns, name="--bags")
         except ValueError as exc:

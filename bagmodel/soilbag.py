@@ -121,8 +121,36 @@ class UserStudy:
         from .studies import Study
         return Study(name=f"file:{os.path.basename(self.path)}", kind="grid",
                      description=f"the study of {self.path}", preset=self.preset, folder=self.results,
-                     set=tuple(self.set_args()), deltas=self.deltas_deg, sigma3s=self.sigma3s_kPa,
+                     set=tuple(self.set_args()), calibration_set=self.calibration_box_args(),
+                     deltas=self.deltas_deg, sigma3s=self.sigma3s_kPa,
                      calibration=True, bags=self.soilbag.bags, seeds_per_preset={"default": self.seeds})
+
+    def calibration_box_args(self):
+        """The --set values that put the calibration (the fill alone) in the stack's own box at
+        δ = 0°, so that fill and soilbags are tested between the same walls: () where that box
+        is the three-bag column's, which the calibration takes anyway (bagmodel.geometry.
+        fitted_box with no bags); else the fixed box (geometry.specimen = "square") of the
+        stack's fitted width and height (m), for a running-bond stack with its arrangement
+        dropped (geometry.stack_columns = 1: a calibration has no bags to arrange).  A squat box strengthens the fill through its
+        platens' friction: in the 2 × 3 running-bond wall's box (1.04 × 0.34 m) the fill is
+        stronger than in the column's (0.44 × 0.34 m), docs/results.md."""
+        from .case_identity import CaseRequest
+        if self.soilbag.bags == 0:
+            return ()
+        base = ["--delta", "0", "--sigma3", "100", "--preset", self.preset, "--seed", "1", "--out", "x"]
+        for a in self.set_args():
+            base += ["--set", a]
+        g, g0 = (CaseRequest.from_args(base + ["--bags", str(n)])[0].load_preset().geometry
+                 for n in (self.soilbag.bags, 0))
+        if g.specimen != "fitted":
+            return ()
+        box = geo.fitted_box(g, 0.0, self.soilbag.bags)
+        if box == geo.fitted_box(g0, 0.0, 0):
+            return ()
+        # a fixed box takes a column only: the fill has no arrangement (BAGS_ONLY)
+        column = ("geometry.stack_columns=1",) if g.stack_columns != 1 else ()
+        return column + ("geometry.specimen=square", f"geometry.specimen_width_m={box[0]!r}",
+                         f"geometry.specimen_height_m={box[1]!r}")
 
 
 def _fmt_range(lo, hi, lo_open, hi_open):

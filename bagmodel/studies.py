@@ -89,6 +89,7 @@ class Study:
     folder: str
     set: tuple = ()
     # grid
+    calibration_set: tuple = ()    # --set values of the calibration runs only (after ``set``)
     deltas: tuple = ()
     sigma3s: tuple = ()
     calibration: bool = False
@@ -424,7 +425,8 @@ def _grid_runs(study, preset, root, deltas, sigma3s, n_seeds=None):
                 name = study.case_folder.format(case=case_name(d, s, bags), seed=seed)
             folder = os.path.join(root, name)
             runs.append(Run(name=name, folder=folder, seed=seed,
-                            args=case_args(d, s, preset, bags, seed, study.set, folder)))
+                            args=case_args(d, s, preset, bags, seed,
+                                           study.set + (study.calibration_set if not bags else ()), folder)))
     return runs
 
 

@@ -354,3 +354,45 @@ def test_the_worked_examples_are_valid_studies(name):
         assert (study.soilbag.bags, study.soilbag.arrangement, study.soilbag.columns) == (6, "running-bond", 2)
     else:
         assert (study.soilbag.width_m, study.soilbag.height_m, study.soilbag.columns) == (0.6, 0.15, 1)
+
+
+def test_the_fill_is_calibrated_between_the_stacks_own_walls(tmp_path):
+    """Fill and soilbags are tested in the same box: a stack whose box at δ = 0° is not the
+    three-bag column's (a 2 × 3 running-bond wall, six bags in a column) has its calibration
+    runs, and only those, in a fixed box of the stack's fitted width and height (m, to the
+    bit); a three-bag column of any bag keeps the column's fitted box and no extra --set."""
+    from bagmodel import geometry as geo
+    from bagmodel import studies as S
+    from bagmodel.case_identity import CaseRequest
+    for soil, want_box in (({"stack": {"bags": 6, "arrangement": "running-bond", "columns": 2}}, True),
+                           ({"stack": {"bags": 6}}, True),
+                           ({"bag": {"width_m": 0.6, "height_m": 0.15, "corner_radius_m": 0.015}}, False)):
+        us = sb.read_study(write(tmp_path, soil, dict(STUDY, preset="tiny", deltas_deg=[0, 30], seeds=1)))
+        runs = S.expand(us.as_study(), "tiny", "/")
+        bagged = next(r for r in runs if "d0_" in r.name)
+        box = geo.fitted_box(CaseRequest.from_args(list(bagged.args))[0].load_preset().geometry, 0.0, us.soilbag.bags)
+        for r in runs:
+            req = CaseRequest.from_args(list(r.args))[0]
+            g = req.load_preset().geometry
+            if req.n_bags == 0:
+                if want_box:
+                    assert g.specimen == "square" and g.stack_columns == 1, r.name
+                    assert (g.specimen_width, g.specimen_height) == box, r.name
+                else:
+                    assert g.specimen == "fitted" and "geometry.specimen=square" not in r.args, r.name
+            else:
+                assert g.specimen == "fitted", r.name
+    assert sb.read_study(write(tmp_path, {}, dict(STUDY, preset="tiny"))).calibration_box_args() == ()
+
+
+def test_a_calibration_ignores_the_arrangement_it_has_no_bags_for():
+    """--bags 0 with a running-bond key lays the fill as any calibration does (was: a traceback,
+    three bags not making whole courses of two)."""
+    from bagmodel import geometry as geo
+    from bagmodel.case_identity import CaseRequest
+    from bagmodel.parameters import load_preset
+    r = CaseRequest(0.0, 100.0, 0, 1, "fast", overrides=(("spec.geometry.stack_columns", 2),))
+    g = r.load_preset().geometry
+    assert g.stack_columns == 1
+    assert geo.fitted_box(g, 0.0, 0) == geo.fitted_box(load_preset("fast").geometry, 0.0, 0)
+    assert r.key() == CaseRequest(0.0, 100.0, 0, 1, "fast").key()
