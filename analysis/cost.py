@@ -198,48 +198,63 @@ def _overrides(args):
 
 
 WALLS = 6          # the scene's walls: left, right, bottom, top, back, front (yade_scripts/build.py)
+SIDE_WALLS = 2     # left and right, which an unconfined run (σ3 = 0) has not
 
 
 def specimen_bodies(args):
     """(bodies, time step in s) of the biaxial run whose command line is ``args``: its specimen
     as laid (bagmodel.geometry.build_specimen at the run's δ, bags, seed and preset with its
     overrides: the bag particles, the discs they wrap, the fill and the 6 walls, front and back
-    included) and its time
-    step (bagmodel.contacts.time_step).  Plain numpy, no YADE: a few seconds for a `fast`
-    specimen.  A shear step costs in proportion to the bodies, and every phase's steps scale
-    as 1/dt (its budgets are physical times), so a case costs about bodies / dt."""
+    included; an unconfined run, σ3 = 0, has no fill and no side walls, as yade_scripts/build.py
+    lays it) and its time step (bagmodel.contacts.time_step).  Plain numpy, no YADE: a few
+    seconds for a `fast` specimen.  A step costs in proportion to the bodies; the shear's steps
+    go as 1/dt at a fixed strain rate (:func:`scaled_price`)."""
     from bagmodel.case_identity import CaseRequest
     from bagmodel.contacts import time_step
     from bagmodel.geometry import build_specimen
     req = CaseRequest.from_args(list(args))[0]
     preset = req.load_preset()
-    lay = build_specimen(preset.geometry, req.n_bags, req.delta_deg, req.seed)
-    return sum(len(b.outline) + len(b.discs) for b in lay.bags) + len(lay.fill) + WALLS, float(time_step(preset))
+    unconfined = req.sigma3_kPa == 0
+    lay = build_specimen(preset.geometry, req.n_bags, req.delta_deg, req.seed, with_fill=not unconfined)
+    walls = WALLS - (SIDE_WALLS if unconfined else 0)
+    return sum(len(b.outline) + len(b.discs) for b in lay.bags) + len(lay.fill) + walls, float(time_step(preset))
 
 
-def scaled_price(cases, delta, bags, bodies, dt, preset=None, inertial_max=1e-3):
+def scaled_price(cases, delta, bags, bodies, dt, preset, inertial_max=1e-3, unconfined=False):
     """A run no measured case shares the parameters of (a user's own soilbag), priced from the
-    measured biaxial cases of the nearest δ with bags (or, for a calibration, without), those
-    of ``preset`` where there are any, and of them those without overrides: each one's wall time and floor (:func:`shear_floor`)
-    times (bodies / N_ref) (dt_ref / dt), the run's ``bodies`` and time step ``dt`` (s,
-    :func:`specimen_bodies`) against the case's recorded n_bodies and dt_s; their mean.
+    measured biaxial cases of ``preset`` (a preset's numerics set its strain rate, strain and
+    budgets, which bodies and dt do not scale) at the nearest δ, with bags (or, for a
+    calibration, without), unconfined (σ3 = 0) where the run is and such cases exist, and of
+    those the ones without overrides where there are any.  Each case's time is scaled by
+    f_b = bodies / N_ref in every phase, and its shear also by f_dt = dt_ref / dt (at a fixed
+    strain rate the shear's steps go as 1/dt; the preparation's step budgets of a soilbag are
+    its own steps, bagmodel.parameters: budget_dt_s):
+
+        wall = (wall_ref − shear_ref) f_b + shear_ref f_b f_dt,
+
+    and the floor (:func:`shear_floor`) likewise, its preparation by f_b and its shear by
+    f_b f_dt; their means over the cases.  ``bodies`` and ``dt`` (s): :func:`specimen_bodies`.
     Returns dict(wall_s, floor_s, from_delta, n_measured, bodies, bodies_ref, dt_ratio), or
-    None without a usable measured case."""
-    ok = [c for c in cases if (c.get("n_bags") or 0) > 0 and bags > 0 or (c.get("n_bags") or 0) == 0 and bags == 0]
+    None without a usable measured case of the preset."""
+    ok = [c for c in cases if ((c.get("n_bags") or 0) > 0) == (bags > 0) and c.get("preset") == preset]
     ok = [c for c in ok if c.get("n_bodies") and math.isfinite(c.get("dt_s", math.nan))
           and c.get("delta_deg") is not None and not c.get("kind")]       # biaxial cases only
-    for prefer in (lambda c: c.get("preset") == preset, lambda c: not c.get("overrides")):
-        if any(prefer(c) for c in ok):      # the run's preset, then its plain cases
+    for prefer in (lambda c: (c.get("sigma3_kPa") == 0) == unconfined, lambda c: not c.get("overrides")):
+        if any(prefer(c) for c in ok):
             ok = [c for c in ok if prefer(c)]
     if not ok:
         return None
     near = min({float(c["delta_deg"]) for c in ok}, key=lambda d: (abs(d - delta), d))
     cs = [c for c in ok if float(c["delta_deg"]) == near]
-    f = [(bodies / c["n_bodies"]) * (c["dt_s"] / dt) for c in cs]
-    return dict(wall_s=sum(c["wall_s"] * x for c, x in zip(cs, f)) / len(cs),
-                floor_s=sum(shear_floor(c, inertial_max)[1] * x for c, x in zip(cs, f)) / len(cs),
-                from_delta=near, n_measured=len(cs), bodies=bodies,
-                bodies_ref=sum(c["n_bodies"] for c in cs) / len(cs),
+    walls, floors = [], []
+    for c in cs:
+        fb, fdt = bodies / c["n_bodies"], c["dt_s"] / dt
+        sh = c["phase_wall_s"]["shear"]
+        walls.append((c["wall_s"] - sh) * fb + sh * fb * fdt)
+        prep = c["phase_wall_s"]["growth"] + c["phase_wall_s"]["consolidation"]
+        floors.append(prep * fb + (shear_floor(c, inertial_max)[1] - prep) * fb * fdt)
+    return dict(wall_s=sum(walls) / len(cs), floor_s=sum(floors) / len(cs), from_delta=near, n_measured=len(cs),
+                bodies=bodies, bodies_ref=sum(c["n_bodies"] for c in cs) / len(cs),
                 dt_ratio=sum(c["dt_s"] for c in cs) / len(cs) / dt)
 
 
@@ -284,20 +299,23 @@ def project(cases, runs, inertial_max=1e-3, cores=2, reuse_from=None, scale=None
             same = [k for k in kinds if k[1] == bags and _without_friction(k[2]) == loose]
             proxy = "other friction" if same else None
         if not same and scale is not None:
-            kind = (delta, bags, params)
+            kind = (delta, bags, params, _s3 == 0)
             if kind not in scaled:
                 bodies, dt = scale(r.args)
-                scaled[kind] = scaled_price(cases, delta, bags, bodies, dt, _arg(r.args, "--preset"), inertial_max)
+                scaled[kind] = scaled_price(cases, delta, bags, bodies, dt, _arg(r.args, "--preset"), inertial_max,
+                                            unconfined=_s3 == 0)
             x = scaled[kind]
-            if x is not None:
-                finished, copied = plan.kind == "finished", plan.kind == "copy"
-                rows.append(dict(name=r.name, delta_deg=delta, bags=bags, overrides=_overrides(r.args),
-                                 from_delta=None if x["from_delta"] == delta else x["from_delta"],
-                                 n_measured=x["n_measured"], scaled=dict(bodies=x["bodies"], bodies_ref=x["bodies_ref"],
-                                                                        dt_ratio=x["dt_ratio"]),
-                                 finished=finished, copied=copied, **({"stale": True} if plan.kind == "stale" else {}),
-                                 wall_s=x["wall_s"], floor_s=x["floor_s"]))
+            if x is None:
+                unpriced[r.name] = f"no measured case of preset {_arg(r.args, '--preset')} to scale from"
                 continue
+            finished, copied = plan.kind == "finished", plan.kind == "copy"
+            rows.append(dict(name=r.name, delta_deg=delta, bags=bags, overrides=_overrides(r.args),
+                             from_delta=None if x["from_delta"] == delta else x["from_delta"],
+                             n_measured=x["n_measured"], scaled=dict(bodies=x["bodies"], bodies_ref=x["bodies_ref"],
+                                                                    dt_ratio=x["dt_ratio"], unconfined=_s3 == 0),
+                             finished=finished, copied=copied, **({"stale": True} if plan.kind == "stale" else {}),
+                             wall_s=x["wall_s"], floor_s=x["floor_s"]))
+            continue
         if not same:
             unpriced[r.name] = "no measured case with its bags and parameters"
             continue
@@ -327,7 +345,8 @@ def project_markdown(p, label):
         sc = x.get("scaled")
         g = groups.setdefault((x["bags"] == 0, x["delta_deg"], x["overrides"], x["from_delta"],
                                bool(x.get("priced_from_other_friction")),
-                               None if sc is None else (round(sc["bodies_ref"]), sc["bodies"], round(sc["dt_ratio"], 3))),
+                               None if sc is None else (round(sc["bodies_ref"]), sc["bodies"], round(sc["dt_ratio"], 3),
+                                                        sc["unconfined"])),
                               dict(n=0, finished=0, copied=0, wall=x["wall_s"], floor=x["floor_s"],
                                    m=x["n_measured"]))
         g["n"] += 1
@@ -338,7 +357,8 @@ def project_markdown(p, label):
          "| floor per run (s) |",
          "|---|---|---|---|---|---|---|---|"]
     for (calib, d, ov, fr, other, sc), g in sorted(groups.items(), key=lambda kv: (kv[0][2], kv[0][0], kv[0][1])):
-        kind = ("calibration (no bags)" if calib else f"δ = {d:g}°") + (f", {ov}" if ov else "")
+        kind = ("calibration (no bags)" if calib else f"δ = {d:g}°") + \
+            (", unconfined (σ3 = 0)" if sc and sc[3] else "") + (f", {ov}" if ov else "")
         if sc:
             src = ("calibrations" if calib else f"δ = {d if fr is None else fr:g}° runs") + \
                 f" of other parameters, scaled by bodies × steps ({sc[0]} → {sc[1]} bodies, " + \

@@ -90,11 +90,23 @@ def joint_contacts(contacts, a, b, axis_deg):
 def case_joints(folder):
     """:func:`joint_contacts` of every bed joint of a column's case folder, on the joint's
     axis at the last record (the mean of its two bags' recorded axes), beside the recorded
-    τ/σn there: list of dicts (joint, bags, axis_deg, recorded_tau_over_sigma_n, ...)."""
+    τ/σn there: list of dicts (joint, bags, axis_deg, recorded_tau_over_sigma_n, ...).
+    ValueError (one line) for a running-bond stack, whose interfaces are not bag j on bag
+    j + 1 (bagmodel.geometry.interface_pairs), and for a run recorded without interfaces."""
+    import json
     from bagmodel.records import read_csv
     from bagmodel.series import bag_columns, interface_columns, interface_count
+    try:
+        with open(os.path.join(folder, "summary.json")) as fh:
+            cols = int(((json.load(fh).get("parameters") or {}).get("geometry") or {}).get("stack_columns", 1) or 1)
+    except (OSError, ValueError):
+        cols = 1
+    if cols > 1:
+        raise ValueError("a running-bond stack: only a column's bed joints are read (bag j on bag j + 1)")
     z = np.load(os.path.join(folder, "contacts_final.npz"))
     R = read_csv(os.path.join(folder, "series.csv"))
+    if not interface_count(R):
+        raise ValueError("series.csv has no interface columns (a run recorded before them, or one bag)")
     out = []
     for j in range(interface_count(R)):
         a, b = j, j + 1

@@ -258,29 +258,50 @@ def test_a_specimen_is_counted_as_yade_builds_it():
 
 
 def test_a_user_soilbag_is_priced_from_the_nearest_measured_runs_scaled_by_bodies_and_steps(tmp_path):
-    """A run whose soilbag no measured case has costs the measured cases' wall time and floor
-    times (bodies / theirs) (their dt / its dt), from the nearest δ with bags (calibrations
-    from calibrations), preferring its preset and, of those, the plain runs; a periodic cell
-    and an interface test are no reference; without any reference it stays unpriced."""
+    """A run whose soilbag no measured case has costs the measured cases' time with every phase
+    times f_b = bodies / theirs and the shear also times f_dt = their dt / its dt (its
+    preparation budgets are its own steps), from the nearest δ with bags (calibrations from
+    calibrations, unconfined from unconfined), of its own preset only, the plain runs first;
+    a periodic cell and an interface test are no reference; without a case of its preset it
+    stays unpriced (None)."""
     m = tmp_path / "m"
-    measured(str(m / "d0"), 0.0, 3, 400.0, preset="fast", n_bodies=2000, dt_s=4e-6)
-    measured(str(m / "d0b"), 0.0, 3, 600.0, preset="fast", n_bodies=2000, dt_s=4e-6)
+    ph = lambda g, c, sh: dict(phase_wall_s={"growth": g, "consolidation": c, "shear": sh})
+    measured(str(m / "d0"), 0.0, 3, 400.0, preset="fast", n_bodies=2000, dt_s=4e-6, **ph(40.0, 60.0, 300.0))
+    measured(str(m / "d0b"), 0.0, 3, 600.0, preset="fast", n_bodies=2000, dt_s=4e-6, **ph(60.0, 90.0, 450.0))
     measured(str(m / "d0mu"), 0.0, 3, 5000.0, preset="fast", n_bodies=2000, dt_s=4e-6,
              overrides={"contacts.bag_interface.mu": 0.5})
     measured(str(m / "d0tiny"), 0.0, 3, 9000.0, preset="tiny", n_bodies=500, dt_s=4e-6)
-    measured(str(m / "d45"), 45.0, 3, 900.0, preset="fast", n_bodies=3000, dt_s=4e-6)
-    measured(str(m / "calib"), 0.0, 0, 100.0, preset="fast", n_bodies=1000, dt_s=4e-6)
+    measured(str(m / "d0free"), 0.0, 3, 50.0, sigma3=0.0, preset="fast", n_bodies=1000, dt_s=4e-6,
+             **ph(5.0, 5.0, 40.0))
+    measured(str(m / "d45"), 45.0, 3, 900.0, preset="fast", n_bodies=3000, dt_s=4e-6, **ph(100.0, 100.0, 700.0))
+    measured(str(m / "calib"), 0.0, 0, 100.0, preset="fast", n_bodies=1000, dt_s=4e-6, **ph(10.0, 10.0, 80.0))
     measured(str(m / "periodic"), 0.0, 0, 7000.0, preset="fast", n_bodies=900, dt_s=4e-6, kind="periodic")
     cases = cost.case_costs(str(m))
-    x = cost.scaled_price(cases, 10.0, 3, 4000, 2e-6, preset="fast")
-    assert x["from_delta"] == 0.0 and x["n_measured"] == 2
-    assert x["wall_s"] == pytest.approx(500.0 * 2 * 2)                 # twice the bodies, half the dt
-    floor = cost.shear_floor(cost.case_costs(str(m / "d0"))[0])[1]
-    assert x["floor_s"] == pytest.approx(4 * floor)
-    assert cost.scaled_price(cases, 40.0, 6, 3000, 4e-6, preset="fast")["wall_s"] == pytest.approx(900.0)
-    c = cost.scaled_price(cases, 0.0, 0, 2000, 4e-6, preset="fast")
+    x = cost.scaled_price(cases, 10.0, 3, 4000, 2e-6, "fast")
+    assert x["from_delta"] == 0.0 and x["n_measured"] == 2 and x["dt_ratio"] == pytest.approx(2.0)
+    assert x["wall_s"] == pytest.approx(((100 * 2 + 300 * 4) + (150 * 2 + 450 * 4)) / 2)
+    # the floor: half the shear steps at I = 1e-3 (I = 5e-4 at failure), the same scaling
+    assert x["floor_s"] == pytest.approx(((100 * 2 + 150 * 4) + (150 * 2 + 225 * 4)) / 2)
+    assert cost.scaled_price(cases, 40.0, 6, 3000, 4e-6, "fast")["wall_s"] == pytest.approx(900.0)
+    c = cost.scaled_price(cases, 0.0, 0, 2000, 4e-6, "fast")
     assert c["wall_s"] == pytest.approx(200.0) and c["n_measured"] == 1
-    assert cost.scaled_price(cost.case_costs(str(m / "d45")), 0.0, 0, 2000, 4e-6) is None
+    free = cost.scaled_price(cases, 0.0, 3, 2000, 4e-6, "fast", unconfined=True)
+    assert free["wall_s"] == pytest.approx(100.0) and free["n_measured"] == 1
+    assert cost.scaled_price(cases, 0.0, 3, 2000, 4e-6, "paper") is None            # no case of its preset
+    assert cost.scaled_price(cost.case_costs(str(m / "d45")), 0.0, 0, 2000, 4e-6, "fast") is None
+
+
+def test_an_unconfined_run_is_counted_without_fill_and_side_walls():
+    """σ3 = 0: the bags alone and 4 walls, as build.py lays an unconfined stack."""
+    base = ["--delta", "0", "--preset", "smoke", "--bags", "3", "--seed", "1", "--out", "x"]
+    free, _ = cost.specimen_bodies(base + ["--sigma3", "0"])
+    held, _ = cost.specimen_bodies(base + ["--sigma3", "100"])
+    from bagmodel.geometry import build_specimen
+    from bagmodel.parameters import load_preset
+    lay = build_specimen(load_preset("smoke").geometry, 3, 0.0, 1, with_fill=False)
+    assert free == sum(len(b.outline) + len(b.discs) for b in lay.bags) + 4
+    full = build_specimen(load_preset("smoke").geometry, 3, 0.0, 1)
+    assert held == sum(len(b.outline) + len(b.discs) for b in full.bags) + len(full.fill) + 6 and len(full.fill) > 0
 
 
 def test_make_cost_prices_a_user_study_file(tmp_path, capsys):
@@ -300,8 +321,7 @@ def test_make_cost_prices_a_user_study_file(tmp_path, capsys):
     assert f"Projection of `make study FILE={study}`" in out
     assert "6 of 6 runs priced." in out, out
     assert "δ = 30° runs of other parameters, scaled by bodies × steps (1500 → " in out
-    assert "calibrations of other parameters, scaled by bodies × steps (565 → " in out or \
-        "| calibration (no bags)" in out
+    assert "calibrations of other parameters, scaled by bodies × steps (565 → " in out
     assert cost.main([str(m), "--file", str(study), "--study", "matrix"]) == 2
     assert "give --study or --file, not both" in capsys.readouterr().err
     bad = tmp_path / "bad.toml"

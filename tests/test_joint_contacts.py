@@ -62,3 +62,45 @@ def test_fabric_share_and_tangential_forces_are_counted_by_force():
 def test_the_command_needs_a_folder(capsys):
     assert main([]) == 2
     assert "give one or more case folders" in capsys.readouterr().err
+
+
+def test_a_joint_loaded_on_one_half_shows_its_shear_there():
+    """Contacts of the lower half (along the axis) tilted 15°, of the upper half square: the
+    lower half carries tan 15°, the upper none; swapped halves would swap them."""
+    c = contact_set(0.0)
+    lo, hi = c["x_m"][:10].copy(), c["x_m"][10:20].copy()
+    a = math.radians(15.0)
+    for i in range(5):                                  # the five left-most pairs lean by 15°
+        c["x_m"][10 + i] = lo[i] + 0.002 * math.sin(a)
+        c["y_m"][10 + i] = 0.002 * math.cos(a)
+    x = joint_contacts(c, 0, 1, 0.0)
+    assert x["S_over_N_lower_half"] > 0.2 and x["S_over_N_upper_half"] == pytest.approx(0.0, abs=0.02)
+
+
+def test_a_case_folder_is_read_on_its_bags_recorded_axes(tmp_path):
+    """case_joints reads the last record's axes and τ/σn: a joint of bags 0 and 1 tilted 10° on a
+    bag axis of 20°, recorded τ/σn = tan 10°; a running-bond case and a series without
+    interfaces are refused in one line, and the command exits 1 with it."""
+    import json
+    from analysis.joint_contacts import case_joints
+    from bagmodel.series import bag_columns, interface_columns
+    c = contact_set(10.0, line_deg=20.0)
+    np.savez(tmp_path / "contacts_final.npz", **c)
+    cols = {"eps1": [0.1, 0.15]}
+    for k in (0, 1):
+        cols[bag_columns(k)[3]] = [20.0, 20.0]
+    N, S = interface_columns(0)[:2]
+    cols[N], cols[S] = [1.0, 2.0], [0.1, 2.0 * math.tan(math.radians(10.0))]
+    with open(tmp_path / "series.csv", "w") as fh:
+        fh.write(",".join(cols) + "\n")
+        for i in range(2):
+            fh.write(",".join(str(v[i]) for v in cols.values()) + "\n")
+    (tmp_path / "summary.json").write_text(json.dumps({"parameters": {"geometry": {"stack_columns": 1}}}))
+    (r,) = case_joints(str(tmp_path))
+    assert r["axis_deg"] == pytest.approx(20.0) and r["eps1"] == pytest.approx(0.15)
+    assert r["S_over_N_normals"] == pytest.approx(math.tan(math.radians(10.0)), rel=1e-9)
+    assert r["recorded_tau_over_sigma_n"] == pytest.approx(r["S_over_N_normals"], rel=1e-9)
+    (tmp_path / "summary.json").write_text(json.dumps({"parameters": {"geometry": {"stack_columns": 2}}}))
+    with pytest.raises(ValueError, match="running-bond"):
+        case_joints(str(tmp_path))
+    assert main([str(tmp_path)]) == 1
