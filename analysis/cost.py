@@ -47,7 +47,7 @@ import math
 import os
 import sys
 
-from bagmodel.case_identity import case_key, classify, recorded_parameters, run_key
+from bagmodel.case_identity import CaseRequest, case_key, classify, recorded_parameters, run_key
 
 PHASES = ("growth", "consolidation", "shear")
 
@@ -186,12 +186,6 @@ def _without_friction(parameters_json):
     return json.dumps(p, sort_keys=True)
 
 
-def _arg(args, flag):
-    """The value after ``flag`` in a command line, or None."""
-    args = list(args)
-    return args[args.index(flag) + 1] if flag in args and args.index(flag) + 1 < len(args) else None
-
-
 def _overrides(args):
     """The --set values of a run's command line, as one label."""
     return ", ".join(args[i + 1] for i, a in enumerate(args) if a == "--set" and i + 1 < len(args))
@@ -298,36 +292,33 @@ def project(cases, runs, inertial_max=1e-3, cores=2, reuse_from=None, scale=None
             loose = _without_friction(params)
             same = [k for k in kinds if k[1] == bags and _without_friction(k[2]) == loose]
             proxy = "other friction" if same else None
-        if not same and scale is not None:
+        extra = {"priced_from_other_friction": True} if proxy else {}
+        if not same and scale is not None:     # a soilbag nobody measured: scaled by its specimen
+            preset = CaseRequest.from_args(list(r.args))[0].preset
             kind = (delta, bags, params, _s3 == 0)
             if kind not in scaled:
                 bodies, dt = scale(r.args)
-                scaled[kind] = scaled_price(cases, delta, bags, bodies, dt, _arg(r.args, "--preset"), inertial_max,
-                                            unconfined=_s3 == 0)
+                scaled[kind] = scaled_price(cases, delta, bags, bodies, dt, preset, inertial_max, unconfined=_s3 == 0)
             x = scaled[kind]
             if x is None:
-                unpriced[r.name] = f"no measured case of preset {_arg(r.args, '--preset')} to scale from"
+                unpriced[r.name] = f"no measured case of preset {preset} to scale from"
                 continue
-            finished, copied = plan.kind == "finished", plan.kind == "copy"
-            rows.append(dict(name=r.name, delta_deg=delta, bags=bags, overrides=_overrides(r.args),
-                             from_delta=None if x["from_delta"] == delta else x["from_delta"],
-                             n_measured=x["n_measured"], scaled=dict(bodies=x["bodies"], bodies_ref=x["bodies_ref"],
-                                                                    dt_ratio=x["dt_ratio"], unconfined=_s3 == 0),
-                             finished=finished, copied=copied, **({"stale": True} if plan.kind == "stale" else {}),
-                             wall_s=x["wall_s"], floor_s=x["floor_s"]))
-            continue
-        if not same:
+            wall, floor, from_delta, n_measured = x["wall_s"], x["floor_s"], x["from_delta"], x["n_measured"]
+            extra = {"scaled": dict(bodies=x["bodies"], bodies_ref=x["bodies_ref"], dt_ratio=x["dt_ratio"],
+                                    unconfined=_s3 == 0)}
+        elif not same:
             unpriced[r.name] = "no measured case with its bags and parameters"
             continue
-        near = min(same, key=lambda k: (abs(k[0] - delta), k[0]))
-        cs = kinds[near]
-        finished, copied = plan.kind == "finished", plan.kind == "copy"
+        else:
+            near = min(same, key=lambda k: (abs(k[0] - delta), k[0]))
+            cs = kinds[near]
+            wall = sum(c["wall_s"] for c in cs) / len(cs)
+            floor = sum(shear_floor(c, inertial_max)[1] for c in cs) / len(cs)
+            from_delta, n_measured = near[0], len(cs)
         rows.append(dict(name=r.name, delta_deg=delta, bags=bags, overrides=_overrides(r.args),
-                         from_delta=None if near[0] == delta else near[0], n_measured=len(cs),
-                         **({"priced_from_other_friction": True} if proxy else {}),
-                         finished=finished, copied=copied, **({"stale": True} if plan.kind == "stale" else {}),
-                         wall_s=sum(c["wall_s"] for c in cs) / len(cs),
-                         floor_s=sum(shear_floor(c, inertial_max)[1] for c in cs) / len(cs)))
+                         from_delta=None if from_delta == delta else from_delta, n_measured=n_measured, **extra,
+                         finished=plan.kind == "finished", copied=plan.kind == "copy",
+                         **({"stale": True} if plan.kind == "stale" else {}), wall_s=wall, floor_s=floor))
     todo = [x for x in rows if not (x["finished"] or x["copied"])]
     n_stale = sum(bool(x.get("stale")) for x in rows)
     return dict(**({"n_stale": n_stale} if n_stale else {}), rows=rows, n_runs=len(runs), n_priced=len(rows), n_finished=sum(x["finished"] for x in rows),

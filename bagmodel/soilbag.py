@@ -135,13 +135,11 @@ class UserStudy:
         platens' friction: in the 2 × 3 running-bond wall's box (1.04 × 0.34 m) the fill is
         stronger than in the column's (0.44 × 0.34 m), docs/results.md."""
         from .case_identity import CaseRequest
+        from .studies import case_args
         if self.soilbag.bags == 0:
             return ()
-        base = ["--delta", "0", "--sigma3", "100", "--preset", self.preset, "--seed", "1", "--out", "x"]
-        for a in self.set_args():
-            base += ["--set", a]
-        g, g0 = (CaseRequest.from_args(base + ["--bags", str(n)])[0].load_preset().geometry
-                 for n in (self.soilbag.bags, 0))
+        g, g0 = (CaseRequest.from_args(list(case_args(0, 100, self.preset, n, 1, self.set_args())))[0]
+                 .load_preset().geometry for n in (self.soilbag.bags, 0))
         if g.specimen != "fitted":
             return ()
         box = geo.fitted_box(g, 0.0, self.soilbag.bags)

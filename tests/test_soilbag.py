@@ -75,9 +75,8 @@ def test_the_papers_bag_as_a_specification_is_the_preset_as_written(tmp_path, sp
 def test_the_papers_bag_from_a_file_runs_the_same_commands_as_the_built_in_matrix(tmp_path):
     """So its runs are the built-in study's bit for bit: the same biaxial.py arguments, case by case."""
     from bagmodel import studies as S
-    from yade_scripts.study import user_study
     us = sb.read_study(write(tmp_path, {}, dict(STUDY, preset="tiny", deltas_deg=[0, 45])))
-    mine = {os.path.basename(r.folder): r.args[:-2] for r in S.expand(user_study(us), "tiny", "/")}
+    mine = {os.path.basename(r.folder): r.args[:-2] for r in S.expand(us.as_study(), "tiny", "/")}
     built = {os.path.basename(r.folder): r.args[:-2]
              for r in S.expand("matrix", "tiny", "/r", deltas=[0, 45], n_seeds=3)}
     assert mine == built and len(mine) == 27
@@ -223,7 +222,7 @@ def test_a_stop_rule_in_the_file_reaches_every_run_as_the_presets_three_keys(tmp
     for rule, want in (([0.25, 0.03, 0.08], stop_rule.StopRule(0.25, 0.03, 0.08)), (None, None)):
         st = dict(STUDY, preset="tiny", **({"stop_rule": rule} if rule else {}))
         us = sb.read_study(write(tmp_path, {"bag": {"width_m": 0.6}}, st))
-        runs = studies.expand(ys.user_study(us), None, str(tmp_path / "res"), None, None, None)
+        runs = studies.expand(us.as_study(), None, str(tmp_path / "res"), None, None, None)
         assert runs
         for r in runs:
             req = CaseRequest.from_args(list(r.args))[0]
@@ -270,8 +269,7 @@ def test_the_file_study_lists_its_runs_in_its_own_folder_with_the_soilbag_on_eve
     root = run_file(path, "--print-root").stdout.strip()
     assert root == str(tmp_path / "out")
     from bagmodel import studies as S
-    from yade_scripts.study import user_study
-    runs = S.expand(user_study(sb.read_study(path)), "tiny", "/")
+    runs = S.expand(sb.read_study(path).as_study(), "tiny", "/")
     bagged = [r for r in runs if "--bags" in r.args and r.args[r.args.index("--bags") + 1] == "4"]
     assert len(bagged) == 12
     for r in runs:

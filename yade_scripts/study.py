@@ -40,6 +40,7 @@ from bagmodel.case_identity import BAG_COUNTS, classify, integer, is_locked
 from bagmodel.cases import case_dir
 from bagmodel.cli import OneLineParser
 from yade_scripts import reuse
+from yade_scripts.one_run import EXIT_LOCKED     # a run's exit when its folder is in use
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -82,7 +83,6 @@ def _outcome(run, code):
     return False, f"failed ({why})", f": see {os.path.join(run.folder, 'stdout.log')}"
 
 
-EXIT_LOCKED = 4      # a run's exit when its folder is in use (yade_scripts.run_case)
 IN_USE = "in use by another run: left to it, not run here"
 
 
@@ -260,11 +260,6 @@ def state(case_args, out=None):
     return 0
 
 
-def user_study(us):
-    """The grid Study of a user's study (bagmodel.soilbag.UserStudy.as_study)."""
-    return us.as_study()
-
-
 def run_file(args):
     """`run-file FILE`: read and check the file (exit 2 with one line, nothing written, on a
     bad one), then run its study with the ordinary runner."""
@@ -273,7 +268,7 @@ def run_file(args):
         if args.jobs < 1:
             raise ValueError(f"--jobs={args.jobs} is not accepted (accepted: an integer >= 1)")
         us = soilbag.read_study(args.file)
-        study = user_study(us)
+        study = us.as_study()
         runs = S.expand(study, us.preset, "/")
     except ValueError as exc:
         print(f"study.py: error: {exc}", file=sys.stderr)
@@ -304,7 +299,7 @@ def task(args):
             if any(v is not None for v in (args.preset, args.deltas, args.sigma3s, args.seeds)):
                 raise ValueError("--preset, --deltas, --sigma3s and --seeds are the file's own with --file")
             us = soilbag.read_study(args.file)
-            runs = S.expand(user_study(us), us.preset, "/")
+            runs = S.expand(us.as_study(), us.preset, "/")
         else:
             study = S.get(args.study)
             if args.preset is not None:
